@@ -1,0 +1,4 @@
+//! The `vpf` command.
+fn main() {
+    println!("vpf");
+}

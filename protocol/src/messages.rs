@@ -1,0 +1,304 @@
+//! Message types of the vpf link, host <-> MCU.
+//!
+//! All quantities are SI (metres, seconds, radians) in `f32`; times on the wire are integers in
+//! microseconds or milliseconds where the name says so. The wire form is postcard (varints,
+//! little-endian floats); sizes are bounded at compile time through [`MaxSize`].
+
+use postcard::experimental::max_size::MaxSize;
+use serde::{Deserialize, Serialize};
+
+/// Version of this protocol. A peer that answers `Hello` with another version must not be driven.
+pub const PROTOCOL_VERSION: u16 = 1;
+
+/// Which control law runs (SPEC 4, paper (14) and (15)).
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControlMode {
+    /// Reference tracking alone: omega = omega_t (14).
+    Rt,
+    /// Feedforward plus reference tracking: omega = k_t omega_t + omega_bar (15).
+    FfRt,
+}
+
+/// Which geometric constraint the measurement comes from (SPEC 3).
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeasurementKind {
+    /// Trifocal tensor: m = T221/T232, f2 = T223/T232, f1 = 0 (SPEC 3.2).
+    Tt,
+    /// Epipolar geometry: m = e_cx, f1 = f1_d / d, f2 = 1/cos^2(phi - psi) (SPEC 3.1).
+    Eg,
+}
+
+/// Differential-drive geometry and limits.
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
+pub struct DriveParams {
+    /// Wheel radius [m].
+    pub wheel_radius_m: f32,
+    /// Distance between the two wheel contact points [m].
+    pub track_width_m: f32,
+    /// Largest wheel speed magnitude [rad/s].
+    pub max_wheel_radps: f32,
+    /// Largest wheel acceleration magnitude [rad/s^2]; also the deceleration used to stop.
+    pub max_wheel_accel_radps2: f32,
+}
+
+impl Default for DriveParams {
+    /// A small indoor robot (Pioneer-like): r = 0.0825 m, track 0.33 m, 12 rad/s, 8 rad/s^2.
+    fn default() -> Self {
+        Self {
+            wheel_radius_m: 0.0825,
+            track_width_m: 0.33,
+            max_wheel_radps: 12.0,
+            max_wheel_accel_radps2: 8.0,
+        }
+    }
+}
+
+/// Every parameter of the on-line controller (SPEC 4, Algorithm 1).
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
+pub struct ControlParams {
+    /// RT or FF+RT.
+    pub mode: ControlMode,
+    /// TT or EG measurement.
+    pub kind: MeasurementKind,
+    /// Lower translational speed of (16) [m/s].
+    pub v_min_mps: f32,
+    /// Upper translational speed of (16) [m/s].
+    pub v_max_mps: f32,
+    /// Conservative minimum key-image spacing d_min of (16)-(18) [m].
+    pub d_min_m: f32,
+    /// Spread sigma of the tanh mapping (16) [-].
+    pub sigma: f32,
+    /// Feedforward factor k_m < 0 of (17) [-].
+    pub k_m: f32,
+    /// Weight k_t of the RT term in (15) [-] (ignored in RT mode, where it is 1).
+    pub k_t: f32,
+    /// k * tau: the RT gain is k = gain_k_tau / tau (paper 6.1: 12.5) [-].
+    pub gain_k_tau: f32,
+    /// TT singularity guard: omega_t fades to 0 as |f2| drops from 2x this to this value [-].
+    pub f2_guard: f32,
+    /// omega_t fades out over the last `rt_fade_fraction * tau` of each segment [-].
+    pub rt_fade_fraction: f32,
+    /// Switch at the latest when t > switch_timeout_factor * tau (paper: 1.1) [-].
+    pub switch_timeout_factor: f32,
+    /// Duration of the sigmoid transition of v at a switch [s].
+    pub v_transition_s: f32,
+    /// Controller rate [Hz] (20 to 1000).
+    pub tick_hz: u16,
+    /// Drive geometry and limits.
+    pub drive: DriveParams,
+    /// No valid measurement for this long: omega_t = 0, feedforward only [ms].
+    pub measurement_timeout_ms: u32,
+    /// No message at all for this long: stop within the deceleration limit, report a fault [ms].
+    pub link_timeout_ms: u32,
+}
+
+impl Default for ControlParams {
+    /// The paper's 6.2 set (TT, RT, d_min 1.4 m, v in [0.2, 0.4] m/s, sigma 0.1, k_m -2, k = 12.5/tau),
+    /// 100 Hz, 250 ms measurement timeout, 200 ms link timeout.
+    fn default() -> Self {
+        Self {
+            mode: ControlMode::Rt,
+            kind: MeasurementKind::Tt,
+            v_min_mps: 0.2,
+            v_max_mps: 0.4,
+            d_min_m: 1.4,
+            sigma: 0.1,
+            k_m: -2.0,
+            k_t: 1.0,
+            gain_k_tau: 12.5,
+            f2_guard: 0.05,
+            rt_fade_fraction: 0.2,
+            switch_timeout_factor: 1.1,
+            v_transition_s: 1.0,
+            tick_hz: 100,
+            drive: DriveParams::default(),
+            measurement_timeout_ms: 250,
+            link_timeout_ms: 200,
+        }
+    }
+}
+
+/// Why a measurement is valid or not. A bit set; `VALID` alone means usable.
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct MeasurementFlags(pub u8);
+
+impl MeasurementFlags {
+    /// The measurement may drive the controller.
+    pub const VALID: u8 = 1 << 0;
+    /// Too few matched features for the estimator.
+    pub const TOO_FEW_FEATURES: u8 = 1 << 1;
+    /// The robust estimator did not converge or had too few inliers.
+    pub const ESTIMATION_FAILED: u8 = 1 << 2;
+    /// Degenerate geometry (short baseline, planar scene) or |normaliser| too small.
+    pub const DEGENERATE: u8 = 1 << 3;
+    /// The image is too old to be trusted.
+    pub const STALE: u8 = 1 << 4;
+
+    /// A valid measurement.
+    pub const fn valid() -> Self {
+        Self(Self::VALID)
+    }
+    /// An invalid measurement with the given reason bits (VALID cleared).
+    pub const fn invalid(reason: u8) -> Self {
+        Self(reason & !Self::VALID)
+    }
+    /// True when the VALID bit is set.
+    pub const fn is_valid(self) -> bool {
+        self.0 & Self::VALID != 0
+    }
+}
+
+/// One visual measurement for the segment ending at key image `target_index` (SPEC 3).
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// Increasing sequence number (one per camera frame); older ones are ignored.
+    pub seq: u32,
+    /// Key image this measurement is taken against.
+    pub target_index: u16,
+    /// m: T221/T232 (TT) or e_cx (EG) [-].
+    pub m: f32,
+    /// f2: T223/T232 (TT) or 1/cos^2(phi - psi) (EG) [-].
+    pub f2: f32,
+    /// f1 * d = sin(phi - psi)/cos^2(phi - psi) for EG; 0 for TT [-].
+    pub f1_d: f32,
+    /// Image error (19) against the target key image [px].
+    pub image_error_px: f32,
+    /// Inliers of the robust estimate.
+    pub inliers: u16,
+    /// Time from image capture to sending [us].
+    pub age_us: u32,
+    /// Validity and, if invalid, why.
+    pub flags: MeasurementFlags,
+}
+
+/// One key-image segment of the plan, streamed: the firmware holds a fixed window.
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    /// Index of the key image this segment ends at (the first segment ends at key 1).
+    pub index: u16,
+    /// Key-image curvature m_ki of SPEC 3.3 [-].
+    pub m_ki: f32,
+    /// True for the last segment of the route: after it the robot stops.
+    pub last: bool,
+}
+
+/// Messages from the host to the MCU.
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
+pub enum HostToMcu {
+    /// Opens a session; the MCU answers `HelloAck`.
+    Hello {
+        /// The host's [`PROTOCOL_VERSION`].
+        protocol_version: u16,
+    },
+    /// Sets every controller parameter. Only accepted while not running.
+    Configure(ControlParams),
+    /// One segment of the plan.
+    Segment(Segment),
+    /// One visual measurement.
+    Measurement(Measurement),
+    /// Start (or resume) following the plan.
+    Start,
+    /// Stop now (decelerate within the limits).
+    Stop,
+    /// Keeps the link alive when there is nothing else to send.
+    Heartbeat,
+}
+
+/// Controller state reported in telemetry.
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerState {
+    /// Not configured or no plan.
+    Idle,
+    /// Configured, plan present, waiting for `Start`.
+    Ready,
+    /// Following the plan.
+    Running,
+    /// Decelerating to a stop (Stop, link loss, end of plan starvation).
+    Stopping,
+    /// Standing still after a stop or a fault.
+    Stopped,
+    /// The last key image was reached.
+    Finished,
+}
+
+/// Fault bits (also in `Telemetry::faults`).
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FaultCode {
+    /// No message for `link_timeout_ms`.
+    LinkTimeout,
+    /// No valid measurement for `measurement_timeout_ms`.
+    MeasurementTimeout,
+    /// The plan window ran empty while running.
+    PlanStarved,
+    /// `Configure` carried a parameter out of range.
+    BadConfig,
+    /// `Hello` carried another protocol version.
+    VersionMismatch,
+    /// Frames were dropped by the decoder (CRC, COBS, unknown, oversize).
+    BadFrames,
+}
+
+impl FaultCode {
+    /// The bit of this fault in `Telemetry::faults`.
+    pub const fn bit(self) -> u16 {
+        match self {
+            FaultCode::LinkTimeout => 1 << 0,
+            FaultCode::MeasurementTimeout => 1 << 1,
+            FaultCode::PlanStarved => 1 << 2,
+            FaultCode::BadConfig => 1 << 3,
+            FaultCode::VersionMismatch => 1 << 4,
+            FaultCode::BadFrames => 1 << 5,
+        }
+    }
+}
+
+/// Periodic controller state.
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
+pub struct Telemetry {
+    /// Controller tick counter.
+    pub tick: u32,
+    /// State machine state.
+    pub state: ControllerState,
+    /// Key image currently targeted.
+    pub target_index: u16,
+    /// Time since the last switch [s].
+    pub t_segment_s: f32,
+    /// Commanded translational speed [m/s].
+    pub v_mps: f32,
+    /// Commanded rotational speed [rad/s].
+    pub omega_radps: f32,
+    /// RT term omega_t (14) [rad/s].
+    pub omega_t_radps: f32,
+    /// Reference m_d(t) (13) [-].
+    pub m_d: f32,
+    /// Left wheel speed command [rad/s].
+    pub wheel_left_radps: f32,
+    /// Right wheel speed command [rad/s].
+    pub wheel_right_radps: f32,
+    /// Active fault bits ([`FaultCode::bit`]).
+    pub faults: u16,
+}
+
+/// Messages from the MCU to the host.
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
+pub enum McuToHost {
+    /// Answer to `Hello`.
+    HelloAck {
+        /// The MCU's [`PROTOCOL_VERSION`].
+        protocol_version: u16,
+        /// How many segments the plan window holds.
+        plan_capacity: u16,
+    },
+    /// Periodic state.
+    Telemetry(Telemetry),
+    /// The plan window has room: send segments from this index on.
+    NeedSegments {
+        /// First segment index wanted.
+        from_index: u16,
+    },
+    /// A fault was raised.
+    Fault {
+        /// Which one.
+        code: FaultCode,
+    },
+}

@@ -1,0 +1,1 @@
+//! Shared helpers of the whole-loop tests (see `tests/tests/`).
