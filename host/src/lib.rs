@@ -1,4 +1,15 @@
 //! # vpf-host
 //!
-//! The laptop side of vpf: geometry on the unit sphere, the simulator and the `vpf` command.
+//! The laptop side of vpf. Data flows one way:
+//! images -> features -> [`geometry`] -> measurement -> [`link`] -> controller (firmware) -> wheels.
+//!
+//! * [`camera`]: the unified (generic) camera model of SPEC 2, calibration and mounting.
+//! * [`geometry`]: estimators on unit rays: essential matrix, trifocal tensor, RANSAC, measurements.
+//! * [`link`]: byte links to the MCU: an in-memory simulated serial line and a real serial port.
+//! * [`sim`]: the closed-loop simulator (scene, path, plant, metrics, plots, scenarios).
 #![deny(missing_docs)]
+
+pub mod camera;
+pub mod geometry;
+pub mod link;
+pub mod sim;

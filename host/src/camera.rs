@@ -1,0 +1,1 @@
+//! The unified camera model (SPEC 2).

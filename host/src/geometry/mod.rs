@@ -1,0 +1,1 @@
+//! Two- and three-view geometry on unit rays (SPEC 3).

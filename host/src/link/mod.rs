@@ -1,0 +1,1 @@
+//! Byte links between the host and the MCU.
