@@ -8,9 +8,19 @@
 //! * [`decoder`]: a streaming decoder that takes arbitrary chunks, yields whole valid messages and
 //!   drops and counts bad frames.
 //!
+//! Largest frames, delimiter included: [`HOST_TO_MCU_MAX_FRAME`] = 82 bytes (a `Configure`),
+//! [`MCU_TO_HOST_MAX_FRAME`] = 47 bytes (a `Telemetry`); checked at compile time to fit 256.
+//!
 //! `no_std`, allocation-free, never panics on any input.
 #![no_std]
 #![deny(missing_docs)]
 
+pub mod decoder;
+pub mod frame;
 pub mod messages;
+
+pub use decoder::{DecodeStats, Decoder, HostToMcuDecoder, McuToHostDecoder};
+pub use frame::{
+    decode, encode, max_frame_len, FrameError, HOST_TO_MCU_MAX_FRAME, MCU_TO_HOST_MAX_FRAME,
+};
 pub use messages::*;
