@@ -1,5 +1,26 @@
 //! # vpf-firmware
 //!
-//! The on-line part of Algorithm 1 (SPEC 4) as pure, hardware-free `no_std` logic.
+//! The on-line part of Algorithm 1 (SPEC 4) as pure, hardware-free `no_std` logic: no allocation,
+//! no panics, all `f32` (libm), driven by an explicit clock in microseconds so host tests and the
+//! simulator run exactly what a board runs.
+//!
+//! * [`law`]: the formulas (13)-(18).
+//! * [`smooth`]: smooth weights and transitions (guard, RT fade-out, v blending).
+//! * [`config`]: validation of `Configure`.
+//! * [`plan`]: the streamed plan window.
+//! * [`controller`]: the segment state machine, switching and failsafes.
+//! * [`drive`]: differential-drive kinematics and wheel limits.
+//! * [`motor`], [`encoder`], [`speed_loop`]: the wheel hardware side (embedded-hal).
+//! * [`node`]: the protocol-facing layer a board (or the simulator) runs.
 #![no_std]
 #![deny(missing_docs)]
+
+pub mod config;
+pub mod controller;
+pub mod drive;
+pub mod law;
+pub mod plan;
+pub mod smooth;
+
+pub use controller::{Controller, MeasurementUse, Status, WheelCommand};
+pub use plan::PLAN_CAPACITY;

@@ -1,0 +1,158 @@
+//! Differential drive: body speeds (v, omega) <-> wheel speeds, with the wheel speed and
+//! acceleration limits of [`DriveParams`].
+//!
+//! Forward: w_l = (v - omega b/2)/r, w_r = (v + omega b/2)/r (omega > 0 turns left, SPEC 1),
+//! with r the wheel radius and b the track width. Inverse (odometry): v = r (w_l + w_r)/2,
+//! omega = r (w_r - w_l)/b.
+
+use libm::fabsf;
+use vpf_protocol::DriveParams;
+
+/// A pair of wheel speeds [rad/s].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WheelSpeeds {
+    /// Left wheel [rad/s].
+    pub left_radps: f32,
+    /// Right wheel [rad/s].
+    pub right_radps: f32,
+}
+
+impl WheelSpeeds {
+    /// Both wheels standing still.
+    pub const ZERO: Self = Self {
+        left_radps: 0.0,
+        right_radps: 0.0,
+    };
+
+    /// The larger of the two magnitudes [rad/s].
+    pub fn max_abs_radps(&self) -> f32 {
+        fabsf(self.left_radps).max(fabsf(self.right_radps))
+    }
+
+    /// Both wheels multiplied by `factor`.
+    fn scaled(self, factor: f32) -> Self {
+        Self {
+            left_radps: self.left_radps * factor,
+            right_radps: self.right_radps * factor,
+        }
+    }
+}
+
+/// Body speeds of the robot.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BodySpeeds {
+    /// Translational speed [m/s].
+    pub v_mps: f32,
+    /// Rotational speed, > 0 to the left [rad/s].
+    pub omega_radps: f32,
+}
+
+/// Wheel speeds for (v, omega), no limits applied. Non-finite inputs give zero speeds.
+pub fn wheels_from_body(params: &DriveParams, v_mps: f32, omega_radps: f32) -> WheelSpeeds {
+    if !v_mps.is_finite() || !omega_radps.is_finite() {
+        return WheelSpeeds::ZERO;
+    }
+    let half_track_m = 0.5 * params.track_width_m;
+    WheelSpeeds {
+        left_radps: (v_mps - omega_radps * half_track_m) / params.wheel_radius_m,
+        right_radps: (v_mps + omega_radps * half_track_m) / params.wheel_radius_m,
+    }
+}
+
+/// Body speeds of given wheel speeds (odometry).
+pub fn body_from_wheels(params: &DriveParams, wheels: WheelSpeeds) -> BodySpeeds {
+    let r = params.wheel_radius_m;
+    BodySpeeds {
+        v_mps: 0.5 * r * (wheels.left_radps + wheels.right_radps),
+        omega_radps: r * (wheels.right_radps - wheels.left_radps) / params.track_width_m,
+    }
+}
+
+/// Scales both wheels by one factor so neither exceeds `max_wheel_radps`: the curvature
+/// omega / v is kept (only the speed along the path drops).
+pub fn saturate(params: &DriveParams, wheels: WheelSpeeds) -> WheelSpeeds {
+    let peak_radps = wheels.max_abs_radps();
+    if peak_radps > params.max_wheel_radps && peak_radps > 0.0 {
+        wheels.scaled(params.max_wheel_radps / peak_radps)
+    } else {
+        wheels
+    }
+}
+
+/// Moves `current` toward `target` by at most `max_wheel_accel_radps2 * dt_s` per wheel.
+/// The change of both wheels is scaled by one factor, so the wheel with the larger change is at
+/// the limit and the other keeps its proportion: a stop from (w_l, w_r) keeps the curvature.
+pub fn limit_acceleration(
+    params: &DriveParams,
+    current: WheelSpeeds,
+    target: WheelSpeeds,
+    dt_s: f32,
+) -> WheelSpeeds {
+    let step_radps = params.max_wheel_accel_radps2 * dt_s.max(0.0);
+    let change = WheelSpeeds {
+        left_radps: target.left_radps - current.left_radps,
+        right_radps: target.right_radps - current.right_radps,
+    };
+    let peak_radps = change.max_abs_radps();
+    if peak_radps <= step_radps {
+        return target;
+    }
+    let change = change.scaled(step_radps / peak_radps);
+    WheelSpeeds {
+        left_radps: current.left_radps + change.left_radps,
+        right_radps: current.right_radps + change.right_radps,
+    }
+}
+
+/// The drive stage of the controller: holds the last wheel command and applies both limits.
+#[derive(Clone, Copy, Debug)]
+pub struct DiffDrive {
+    params: DriveParams,
+    wheels: WheelSpeeds,
+}
+
+impl DiffDrive {
+    /// A drive at rest.
+    pub const fn new(params: DriveParams) -> Self {
+        Self {
+            params,
+            wheels: WheelSpeeds::ZERO,
+        }
+    }
+
+    /// Its geometry and limits.
+    pub fn params(&self) -> &DriveParams {
+        &self.params
+    }
+
+    /// Changes geometry and limits, keeping the current wheel command.
+    pub fn set_params(&mut self, params: DriveParams) {
+        self.params = params;
+    }
+
+    /// Next wheel command for (v, omega): inverse kinematics, speed saturation (curvature kept),
+    /// then the acceleration limit over `dt_s`.
+    pub fn command(&mut self, v_mps: f32, omega_radps: f32, dt_s: f32) -> WheelSpeeds {
+        let target = saturate(
+            &self.params,
+            wheels_from_body(&self.params, v_mps, omega_radps),
+        );
+        self.wheels = limit_acceleration(&self.params, self.wheels, target, dt_s);
+        self.wheels
+    }
+
+    /// The last wheel command.
+    pub fn wheels(&self) -> WheelSpeeds {
+        self.wheels
+    }
+
+    /// Body speeds of the last wheel command.
+    pub fn body(&self) -> BodySpeeds {
+        body_from_wheels(&self.params, self.wheels)
+    }
+
+    /// True when both wheels are commanded to 0.
+    pub fn is_stopped(&self) -> bool {
+        self.wheels == WheelSpeeds::ZERO
+    }
+}

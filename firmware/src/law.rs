@@ -1,0 +1,148 @@
+//! The formulas of the control law (SPEC 4; paper (13)-(18)), in `f32`.
+
+use core::f32::consts::{FRAC_PI_2, PI};
+
+use libm::{cosf, fabsf, sinf, tanhf};
+use vpf_protocol::{ControlMode, ControlParams};
+
+/// (16): translational speed of a segment from its key-image curvature `m_ki`.
+/// v = (v_max + v_min)/2 + (v_max - v_min)/2 tanh(pi/2 - |m_ki / d_min| / sigma).
+pub fn speed_mps(v_min_mps: f32, v_max_mps: f32, d_min_m: f32, sigma: f32, m_ki: f32) -> f32 {
+    let mid_mps = 0.5 * (v_max_mps + v_min_mps);
+    let half_span_mps = 0.5 * (v_max_mps - v_min_mps);
+    mid_mps + half_span_mps * tanhf(FRAC_PI_2 - fabsf(m_ki / d_min_m) / sigma)
+}
+
+/// (17): feedforward rotational speed omega_bar = k_m v m_ki / d_min (k_m < 0).
+pub fn omega_bar_radps(k_m: f32, v_mps: f32, m_ki: f32, d_min_m: f32) -> f32 {
+    k_m * v_mps * m_ki / d_min_m
+}
+
+/// (18): segment time tau = d_min / v.
+pub fn tau_s(d_min_m: f32, v_mps: f32) -> f32 {
+    d_min_m / v_mps
+}
+
+/// Lower bound of the EG distance estimate as a fraction of d_min ([`eg_distance_m`]).
+pub const EG_DISTANCE_FLOOR_FRACTION: f32 = 0.2;
+
+/// The firmware's estimate of the distance d to the target for EG (f1 = f1_d / d, SPEC 3.1):
+/// d_hat = max(d_min - s, 0.2 d_min), with s the distance driven since the switch (integrated from
+/// the commanded v). At a switch the robot is about one key spacing (>= d_min) from the target,
+/// so d_min - s is a conservative (short) distance; the floor keeps f1 bounded near the target.
+pub fn eg_distance_m(d_min_m: f32, driven_m: f32) -> f32 {
+    (d_min_m - driven_m).max(EG_DISTANCE_FLOOR_FRACTION * d_min_m)
+}
+
+/// What a segment of the plan asks for, from the parameters and its `m_ki` (Algorithm 1, off-line part).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SegmentPlan {
+    /// Translational speed (16) [m/s].
+    pub v_mps: f32,
+    /// Time to reach d_min (18) [s].
+    pub tau_s: f32,
+    /// RT gain k = gain_k_tau / tau [1/s].
+    pub k: f32,
+    /// Feedforward rotational speed (17) [rad/s] (used in FF+RT only).
+    pub omega_bar_radps: f32,
+    /// Feedforward curvature omega_bar / v = k_m m_ki / d_min [1/m]: the controller blends this
+    /// between segments and multiplies it by the current v, so omega_bar follows v's transition.
+    pub curvature_ff_per_m: f32,
+}
+
+impl SegmentPlan {
+    /// The plan of the segment with key-image curvature `m_ki` ((16), (17), (18), k = gain_k_tau / tau).
+    pub fn new(params: &ControlParams, m_ki: f32) -> Self {
+        let v_mps = speed_mps(
+            params.v_min_mps,
+            params.v_max_mps,
+            params.d_min_m,
+            params.sigma,
+            m_ki,
+        );
+        let tau_s = tau_s(params.d_min_m, v_mps);
+        Self {
+            v_mps,
+            tau_s,
+            k: params.gain_k_tau / tau_s,
+            omega_bar_radps: omega_bar_radps(params.k_m, v_mps, m_ki, params.d_min_m),
+            curvature_ff_per_m: params.k_m * m_ki / params.d_min_m,
+        }
+    }
+}
+
+/// The reference (13) and its time derivative at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference {
+    /// m_d(t) [-].
+    pub m_d: f32,
+    /// m_d'(t) [1/s].
+    pub m_d_dot: f32,
+}
+
+/// (13): m_d(t) = m(0)/2 (1 + cos(pi t / tau)) and m_d'(t) = -(pi m(0) / (2 tau)) sin(pi t / tau)
+/// for 0 <= t <= tau, both 0 after tau (and for tau <= 0). t < 0 is taken as 0.
+pub fn reference(m0: f32, t_s: f32, tau_s: f32) -> Reference {
+    if tau_s <= 0.0 || t_s > tau_s {
+        return Reference {
+            m_d: 0.0,
+            m_d_dot: 0.0,
+        };
+    }
+    let phase = PI * t_s.max(0.0) / tau_s;
+    Reference {
+        m_d: 0.5 * m0 * (1.0 + cosf(phase)),
+        m_d_dot: -(PI * m0 / (2.0 * tau_s)) * sinf(phase),
+    }
+}
+
+/// (14): omega_t = -(f1/f2) v + (m_d' - k zeta)/f2, with zeta = m - m_d (11).
+/// The caller keeps f2 away from 0 (singularity guard); a non-finite result is returned as 0.
+pub fn omega_t_radps(f1: f32, f2: f32, v_mps: f32, zeta: f32, m_d_dot: f32, k: f32) -> f32 {
+    let omega = (-f1 * v_mps + m_d_dot - k * zeta) / f2;
+    if omega.is_finite() {
+        omega
+    } else {
+        0.0
+    }
+}
+
+/// (15): omega = k_t omega_t + omega_bar in FF+RT; RT is omega_t alone (k_t = 1, omega_bar = 0).
+pub fn omega_radps(mode: ControlMode, k_t: f32, omega_t_radps: f32, omega_bar_radps: f32) -> f32 {
+    match mode {
+        ControlMode::Rt => omega_t_radps,
+        ControlMode::FfRt => k_t * omega_t_radps + omega_bar_radps,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn straight_segment_drives_near_v_max() {
+        let p = ControlParams::default();
+        let plan = SegmentPlan::new(&p, 0.0);
+        // tanh(pi/2) = 0.917: v = 0.3 + 0.1 * 0.917.
+        assert!((plan.v_mps - 0.391_715_2).abs() < 1e-6);
+        assert_eq!(plan.omega_bar_radps, 0.0);
+        assert!((plan.tau_s * plan.v_mps - p.d_min_m).abs() < 1e-6);
+        assert!((plan.k * plan.tau_s - 12.5).abs() < 1e-5);
+    }
+
+    #[test]
+    fn omega_t_gives_first_order_error_dynamics() {
+        // (12) with (14): zeta' = f1 v + f2 omega_t - m_d' = -k zeta.
+        let (f1, f2, v, zeta, m_d_dot, k) = (0.3, -0.7, 0.35, 0.02, -0.01, 3.5);
+        let w = omega_t_radps(f1, f2, v, zeta, m_d_dot, k);
+        let zeta_dot = f1 * v + f2 * w - m_d_dot;
+        assert!((zeta_dot + k * zeta).abs() < 1e-6);
+        assert_eq!(omega_t_radps(0.0, 0.0, 0.3, 0.0, 0.0, 1.0), 0.0);
+    }
+
+    #[test]
+    fn rt_mode_ignores_feedforward() {
+        assert_eq!(omega_radps(ControlMode::Rt, 0.1, 0.5, 2.0), 0.5);
+        assert!((omega_radps(ControlMode::FfRt, 0.1, 0.5, 2.0) - 2.05).abs() < 1e-6);
+    }
+}
