@@ -1,0 +1,80 @@
+//! Planar robot pose and angle helpers (SPEC 1).
+
+use serde::{Deserialize, Serialize};
+
+/// Robot pose chi = (x, y, phi) in the world plane (SPEC 1): at phi = 0 the robot drives along +y,
+/// omega > 0 turns left.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct Pose {
+    /// x [m].
+    pub x_m: f64,
+    /// y [m].
+    pub y_m: f64,
+    /// Heading phi [rad].
+    pub phi_rad: f64,
+}
+
+impl Pose {
+    /// A pose from its three components.
+    pub const fn new(x_m: f64, y_m: f64, phi_rad: f64) -> Self {
+        Self { x_m, y_m, phi_rad }
+    }
+
+    /// Unit heading (forward) direction in the world: (-sin phi, cos phi) (1).
+    pub fn forward(&self) -> [f64; 2] {
+        [-self.phi_rad.sin(), self.phi_rad.cos()]
+    }
+
+    /// Unit lateral direction to the right of the heading: (cos phi, sin phi).
+    pub fn right(&self) -> [f64; 2] {
+        [self.phi_rad.cos(), self.phi_rad.sin()]
+    }
+
+    /// This pose moved by `lateral_m` to the right and `forward_m` ahead, heading turned by `dphi_rad`.
+    pub fn offset(&self, lateral_m: f64, forward_m: f64, dphi_rad: f64) -> Self {
+        let r = self.right();
+        let f = self.forward();
+        Self {
+            x_m: self.x_m + lateral_m * r[0] + forward_m * f[0],
+            y_m: self.y_m + lateral_m * r[1] + forward_m * f[1],
+            phi_rad: self.phi_rad + dphi_rad,
+        }
+    }
+}
+
+/// Wraps an angle to (-pi, pi] (SPEC 1).
+pub fn wrap_angle(a_rad: f64) -> f64 {
+    use std::f64::consts::PI;
+    let mut w = a_rad.rem_euclid(2.0 * PI);
+    if w > PI {
+        w -= 2.0 * PI;
+    }
+    w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn wrap_angle_range() {
+        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-12);
+        assert!((wrap_angle(2.0 * PI + 0.25) - 0.25).abs() < 1e-12);
+    }
+
+    #[test]
+    fn directions_follow_spec_1() {
+        // phi = 0 drives along +y; the right-hand side is +x.
+        let p = Pose::new(0.0, 0.0, 0.0);
+        assert!((p.forward()[1] - 1.0).abs() < 1e-12);
+        assert!((p.right()[0] - 1.0).abs() < 1e-12);
+        // phi = +90 deg (a left turn) drives along -x.
+        let q = Pose::new(0.0, 0.0, PI / 2.0);
+        assert!((q.forward()[0] + 1.0).abs() < 1e-12);
+        let o = q.offset(1.0, 2.0, 0.0);
+        assert!((o.x_m + 2.0).abs() < 1e-12 && (o.y_m - 1.0).abs() < 1e-12);
+    }
+}
