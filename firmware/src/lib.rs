@@ -18,9 +18,12 @@
 pub mod config;
 pub mod controller;
 pub mod drive;
+pub mod encoder;
 pub mod law;
+pub mod motor;
 pub mod plan;
 pub mod smooth;
+pub mod speed_loop;
 
 pub use controller::{Controller, MeasurementUse, Status, WheelCommand};
 pub use plan::PLAN_CAPACITY;

@@ -1,0 +1,424 @@
+//! The controller's rules with scripted measurements: switching (image error, 1.1 tau, never
+//! before tau), measurement filtering, failsafes (measurement and link timeouts, Stop), end of
+//! route, plan starvation and rejected configurations.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use vpf_firmware::config::ConfigError;
+use vpf_firmware::{Controller, MeasurementUse, WheelCommand};
+use vpf_protocol::{
+    ControlMode, ControlParams, ControllerState, FaultCode, Measurement, MeasurementFlags, Segment,
+};
+
+const TICK_US: u64 = 10_000; // 100 Hz (the default tick_hz)
+const CAMERA_EVERY: u64 = 3; // a measurement every 30 ms
+
+fn segment(index: u16, m_ki: f32, last: bool) -> Segment {
+    Segment { index, m_ki, last }
+}
+
+fn measurement(seq: u32, target_index: u16, m: f32, image_error_px: f32) -> Measurement {
+    Measurement {
+        seq,
+        target_index,
+        m,
+        f2: -0.5,
+        f1_d: 0.0,
+        image_error_px,
+        inliers: 20,
+        age_us: 0,
+        flags: MeasurementFlags::valid(),
+    }
+}
+
+/// A controller driven tick by tick with a scripted camera; the link is kept alive unless
+/// `link_alive` is false.
+struct Bench {
+    c: Controller,
+    now_us: u64,
+    ticks: u64,
+    seq: u32,
+    last_camera_us: u64,
+    link_alive: bool,
+}
+
+impl Bench {
+    fn new(params: ControlParams, segments: &[Segment]) -> Self {
+        let mut c = Controller::new();
+        c.configure(params).unwrap();
+        for s in segments {
+            c.push_segment(*s).unwrap();
+        }
+        assert_eq!(c.state(), ControllerState::Ready);
+        assert!(c.start(0));
+        Self {
+            c,
+            now_us: 0,
+            ticks: 0,
+            seq: 0,
+            last_camera_us: 0,
+            link_alive: true,
+        }
+    }
+
+    fn t_s(&self) -> f32 {
+        self.now_us as f32 * 1e-6
+    }
+
+    /// One tick; `camera(t_segment_s)` gives (m, image error) or None for no frame.
+    fn tick_with(&mut self, camera: &mut dyn FnMut(f32) -> Option<(f32, f32)>) -> WheelCommand {
+        if self.ticks % CAMERA_EVERY == 0 {
+            if let Some((m, e)) = camera(self.c.status().t_segment_s) {
+                self.seq += 1;
+                self.last_camera_us = self.now_us;
+                let target = self.c.target_index();
+                self.c
+                    .measurement(&measurement(self.seq, target, m, e), self.now_us);
+            }
+        }
+        if self.link_alive {
+            self.c.link_activity(self.now_us);
+        }
+        let cmd = self.c.tick(self.now_us);
+        self.ticks += 1;
+        self.now_us += TICK_US;
+        cmd
+    }
+
+    /// Ticks until the first switch; returns the segment time of the tick before it and tau.
+    fn time_of_first_switch(
+        &mut self,
+        camera: &mut dyn FnMut(f32) -> Option<(f32, f32)>,
+    ) -> (f32, f32) {
+        let tau_s = self.c.segment_plan().unwrap().tau_s;
+        for _ in 0..2_000 {
+            let t_before_s = self.c.status().t_segment_s;
+            if self.tick_with(camera).switched {
+                // The switching tick first advanced the segment time by one tick.
+                return (t_before_s + TICK_US as f32 * 1e-6, tau_s);
+            }
+        }
+        panic!("no switch");
+    }
+}
+
+fn two_segments() -> [Segment; 2] {
+    [segment(1, 0.0, false), segment(2, 0.0, true)]
+}
+
+#[test]
+fn image_error_rise_after_tau_switches_never_before() {
+    // Image error rising all the time: the rule may only act after tau, on the second rise.
+    let mut b = Bench::new(ControlParams::default(), &two_segments());
+    let (t_switch, tau) = b.time_of_first_switch(&mut |t| Some((0.0, 100.0 + 10.0 * t)));
+    eprintln!("rising error: switch at t = {t_switch:.3} s, tau = {tau:.3} s");
+    assert!(t_switch > tau, "switched at {t_switch} <= tau {tau}");
+    // Two camera frames after tau, plus the tick that acts on it.
+    assert!(t_switch <= tau + 2.0 * 0.03 + 0.011, "late: {t_switch}");
+    assert!(t_switch < 1.1 * tau);
+    assert_eq!(b.c.target_index(), 2);
+}
+
+#[test]
+fn decreasing_image_error_switches_at_1_1_tau() {
+    let mut b = Bench::new(ControlParams::default(), &two_segments());
+    let (t_switch, tau) = b.time_of_first_switch(&mut |t| Some((0.0, 500.0 - 10.0 * t)));
+    eprintln!(
+        "falling error: switch at t = {t_switch:.3} s, 1.1 tau = {:.3} s",
+        1.1 * tau
+    );
+    assert!(
+        t_switch > 1.1 * tau && t_switch <= 1.1 * tau + 0.011,
+        "{t_switch}"
+    );
+}
+
+#[test]
+fn single_rises_do_not_switch() {
+    // Error alternating up and down after tau (never two rises in a row): timer decides.
+    let mut b = Bench::new(ControlParams::default(), &two_segments());
+    let mut k = 0u32;
+    let (t_switch, tau) = b.time_of_first_switch(&mut |_| {
+        k += 1;
+        Some((0.0, 100.0 + (k % 2) as f32))
+    });
+    assert!(
+        t_switch > 1.1 * tau,
+        "switched early at {t_switch} (tau {tau})"
+    );
+    // Same with the rises carried by invalid or foreign measurements: they are ignored.
+    let mut b = Bench::new(ControlParams::default(), &two_segments());
+    let mut seq = 1000;
+    let tau = b.c.segment_plan().unwrap().tau_s;
+    while b.c.status().t_segment_s <= tau + 0.2 {
+        seq += 1;
+        let mut bad = measurement(seq, 1, 0.0, seq as f32);
+        bad.flags = MeasurementFlags::invalid(MeasurementFlags::TOO_FEW_FEATURES);
+        assert_eq!(b.c.measurement(&bad, b.now_us), MeasurementUse::Invalid);
+        seq += 1;
+        let foreign = measurement(seq, 2, 0.0, seq as f32);
+        assert_eq!(
+            b.c.measurement(&foreign, b.now_us),
+            MeasurementUse::OtherTarget
+        );
+        assert!(!b.tick_with(&mut |_| None).switched);
+    }
+}
+
+#[test]
+fn old_foreign_and_invalid_measurements_are_ignored() {
+    let mut b = Bench::new(ControlParams::default(), &two_segments());
+    for _ in 0..100 {
+        b.tick_with(&mut |_| None);
+    }
+    let now = b.now_us;
+    assert_eq!(
+        b.c.measurement(&measurement(10, 1, 0.05, 50.0), now),
+        MeasurementUse::Used
+    );
+    assert_eq!(
+        b.c.measurement(&measurement(10, 1, 0.5, 50.0), now),
+        MeasurementUse::Old
+    );
+    assert_eq!(
+        b.c.measurement(&measurement(9, 1, 0.5, 50.0), now),
+        MeasurementUse::Old
+    );
+    assert_eq!(
+        b.c.measurement(&measurement(11, 2, 0.5, 50.0), now),
+        MeasurementUse::OtherTarget
+    );
+    let mut nan = measurement(12, 1, f32::NAN, 50.0);
+    assert_eq!(b.c.measurement(&nan, now), MeasurementUse::Invalid);
+    nan.seq = 13;
+    nan.m = 0.5;
+    nan.f2 = f32::INFINITY;
+    assert_eq!(b.c.measurement(&nan, now), MeasurementUse::Invalid);
+    // The held measurement is still the first one: m(0) = 0.05 -> zeta = 0 at once.
+    b.c.tick(now);
+    let s = *b.c.status();
+    assert!((s.m_d - 0.05).abs() < 1e-3, "m_d {}", s.m_d);
+    assert!(s.omega_t_radps.abs() < 0.01, "omega_t {}", s.omega_t_radps);
+}
+
+#[test]
+fn measurement_timeout_falls_back_to_feedforward() {
+    let params = ControlParams {
+        mode: ControlMode::FfRt,
+        k_t: 0.5,
+        ..ControlParams::default()
+    };
+    let mut b = Bench::new(params, &[segment(1, -0.05, false), segment(2, 0.0, true)]);
+    let plan = b.c.segment_plan().unwrap();
+    // Measurements with a lateral error until 1.5 s: omega_t is active.
+    while b.t_s() < 1.5 {
+        b.tick_with(&mut |t| Some((0.05 + 0.01 * t, 100.0)));
+    }
+    assert!(b.c.status().omega_t_radps.abs() > 1e-3);
+    assert_eq!(b.c.faults() & FaultCode::MeasurementTimeout.bit(), 0);
+    // Camera gone: within the timeout omega_t continues from the held measurement ...
+    let lost_at = b.last_camera_us as f32 * 1e-6;
+    while b.t_s() < lost_at + 0.24 {
+        b.tick_with(&mut |_| None);
+        assert_eq!(b.c.faults() & FaultCode::MeasurementTimeout.bit(), 0);
+    }
+    assert!(b.c.status().omega_t_radps.abs() > 1e-3);
+    // ... after it omega_t = 0 and omega is the feedforward alone, with the fault bit up.
+    while b.t_s() < lost_at + 0.30 {
+        b.tick_with(&mut |_| None);
+    }
+    let s = *b.c.status();
+    assert_ne!(b.c.faults() & FaultCode::MeasurementTimeout.bit(), 0);
+    assert_eq!(s.omega_t_radps, 0.0);
+    assert!(
+        (s.omega_law_radps - plan.omega_bar_radps).abs() < 1e-6,
+        "omega {} vs omega_bar {}",
+        s.omega_law_radps,
+        plan.omega_bar_radps
+    );
+    assert!(plan.omega_bar_radps > 0.0);
+    assert_eq!(s.state, ControllerState::Running);
+    // A measurement again: the fault clears and omega_t is back.
+    b.tick_with(&mut |t| Some((0.05 + 0.01 * t, 100.0)));
+    b.tick_with(&mut |_| None);
+    assert_eq!(b.c.faults() & FaultCode::MeasurementTimeout.bit(), 0);
+    assert!(b.c.status().omega_t_radps.abs() > 1e-3);
+}
+
+/// Wheel commands while stopping: every tick within the acceleration limit, and zero no later
+/// than (largest wheel speed at the start of the stop) / accel + one tick.
+fn check_stop(b: &mut Bench, mut during: impl FnMut(&mut Bench)) -> (f32, f32) {
+    let accel = b.c.params().drive.max_wheel_accel_radps2;
+    let dt = TICK_US as f32 * 1e-6;
+    let w0 = b.c.status().wheels;
+    let speed0 = w0.max_abs_radps();
+    assert!(speed0 > 1.0, "not moving before the stop: {speed0}");
+    let curvature0 = b.c.status().omega_radps / b.c.status().v_mps;
+    let start_s = b.t_s();
+    let mut prev = w0;
+    let mut stopped_after = None;
+    for _ in 0..1_000 {
+        during(b);
+        let cmd = b.tick_with(&mut |_| Some((0.0, 100.0)));
+        let dl = (cmd.left_radps - prev.left_radps).abs();
+        let dr = (cmd.right_radps - prev.right_radps).abs();
+        assert!(
+            dl <= accel * dt * 1.0001 && dr <= accel * dt * 1.0001,
+            "accel {dl} {dr}"
+        );
+        if cmd.v_mps != 0.0 {
+            // The stop keeps the path's curvature.
+            assert!((cmd.omega_radps / cmd.v_mps - curvature0).abs() < 1e-3);
+        }
+        prev = b.c.status().wheels;
+        if cmd.left_radps == 0.0 && cmd.right_radps == 0.0 {
+            stopped_after = Some(b.t_s() - start_s);
+            break;
+        }
+    }
+    let took = stopped_after.expect("stopped");
+    (took, speed0 / accel + dt)
+}
+
+#[test]
+fn link_timeout_stops_within_the_deceleration_bound() {
+    let params = ControlParams {
+        mode: ControlMode::FfRt,
+        ..ControlParams::default()
+    };
+    let mut b = Bench::new(params, &[segment(1, 0.05, false), segment(2, 0.0, true)]);
+    while b.t_s() < 2.0 {
+        b.tick_with(&mut |_| Some((0.0, 100.0)));
+    }
+    b.link_alive = false;
+    let silent_at = b.t_s();
+    // Link timeout 200 ms: still running at 190 ms ...
+    while b.t_s() < silent_at + 0.19 {
+        b.tick_with(&mut |_| Some((0.0, 100.0)));
+    }
+    assert_eq!(b.c.state(), ControllerState::Running);
+    while b.c.state() == ControllerState::Running {
+        b.tick_with(&mut |_| Some((0.0, 100.0)));
+        assert!(b.t_s() < silent_at + 0.22, "no link timeout");
+    }
+    assert_ne!(b.c.faults() & FaultCode::LinkTimeout.bit(), 0);
+    assert_eq!(b.c.state(), ControllerState::Stopping);
+    // Measurements keep coming (on another path) but no longer steer.
+    let (took, bound) = check_stop(&mut b, |_| {});
+    eprintln!("link timeout: stopped in {took:.3} s, bound {bound:.3} s");
+    assert!(took <= bound + 1e-4, "took {took} > {bound}");
+    b.tick_with(&mut |_| None);
+    assert_eq!(b.c.state(), ControllerState::Stopped);
+    assert_eq!(b.c.status().wheels.max_abs_radps(), 0.0);
+    // The link comes back: the fault clears, the robot stays stopped until Start.
+    b.link_alive = true;
+    b.tick_with(&mut |_| None);
+    assert_eq!(b.c.faults() & FaultCode::LinkTimeout.bit(), 0);
+    assert_eq!(b.c.state(), ControllerState::Stopped);
+    assert!(b.c.start(b.now_us));
+    assert_eq!(b.c.state(), ControllerState::Running);
+    assert_eq!(b.c.target_index(), 1, "resumes the same segment");
+}
+
+#[test]
+fn stop_decelerates_to_stopped() {
+    let mut b = Bench::new(ControlParams::default(), &two_segments());
+    while b.t_s() < 2.0 {
+        b.tick_with(&mut |_| Some((0.0, 100.0)));
+    }
+    b.c.stop();
+    assert_eq!(b.c.state(), ControllerState::Stopping);
+    let (took, bound) = check_stop(&mut b, |_| {});
+    assert!(took <= bound + 1e-4, "took {took} > {bound}");
+    b.tick_with(&mut |_| None);
+    assert_eq!(b.c.state(), ControllerState::Stopped);
+    // Configure is refused while moving, accepted once stopped.
+    let mut moving = Bench::new(ControlParams::default(), &two_segments());
+    moving.tick_with(&mut |_| None);
+    assert_eq!(
+        moving.c.configure(ControlParams::default()),
+        Err(ConfigError::WhileRunning)
+    );
+    assert_ne!(moving.c.faults() & FaultCode::BadConfig.bit(), 0);
+    assert_eq!(b.c.configure(ControlParams::default()), Ok(()));
+    assert_eq!(b.c.state(), ControllerState::Idle);
+}
+
+#[test]
+fn route_end_finishes_and_starvation_stops() {
+    // Two segments, the second last: Finished after the second switch, wheels at rest.
+    let mut b = Bench::new(ControlParams::default(), &two_segments());
+    let mut switches = 0;
+    while b.c.state() == ControllerState::Running && b.t_s() < 20.0 {
+        switches += usize::from(b.tick_with(&mut |_| Some((0.0, 100.0))).switched);
+    }
+    assert_eq!(switches, 2);
+    assert_eq!(b.c.state(), ControllerState::Stopping);
+    while b.c.state() == ControllerState::Stopping {
+        b.tick_with(&mut |_| None);
+    }
+    assert_eq!(b.c.state(), ControllerState::Finished);
+    assert_eq!(b.c.status().wheels.max_abs_radps(), 0.0);
+    assert!(!b.c.start(b.now_us), "a finished route does not restart");
+
+    // Segments without `last` and no more coming: PlanStarved, stop; more segments + Start resume.
+    let mut b = Bench::new(ControlParams::default(), &[segment(1, 0.0, false)]);
+    while b.c.state() == ControllerState::Running && b.t_s() < 20.0 {
+        b.tick_with(&mut |_| Some((0.0, 100.0)));
+    }
+    assert_ne!(b.c.faults() & FaultCode::PlanStarved.bit(), 0);
+    assert_eq!(b.c.need_segments(), Some(2));
+    while b.c.state() == ControllerState::Stopping {
+        b.tick_with(&mut |_| None);
+    }
+    assert_eq!(b.c.state(), ControllerState::Stopped);
+    assert_eq!(b.c.target_index(), 2);
+    b.c.push_segment(segment(2, 0.0, true)).unwrap();
+    assert_eq!(b.c.faults() & FaultCode::PlanStarved.bit(), 0);
+    assert!(b.c.start(b.now_us));
+    assert_eq!(b.c.target_index(), 2);
+}
+
+#[test]
+fn v_ramps_from_zero_and_blends_between_segments() {
+    // Segment 1 straight (fast), segment 2 curved (slow): v never steps.
+    let params = ControlParams::default();
+    let mut b = Bench::new(params, &[segment(1, 0.0, false), segment(2, 0.15, true)]);
+    let dt = TICK_US as f32 * 1e-6;
+    // Smoothstep over v_transition_s: slope at most 1.5 dv / T.
+    let max_dv = 1.5 * 0.4 / params.v_transition_s * dt + 1e-6;
+    let mut prev_v = 0.0;
+    let mut seen_switch = false;
+    while b.c.state() == ControllerState::Running {
+        let cmd = b.tick_with(&mut |_| Some((0.0, 100.0)));
+        let v = b.c.status().v_law_mps;
+        if b.c.state() == ControllerState::Running {
+            assert!(
+                (v - prev_v).abs() <= max_dv,
+                "v step {} at {}",
+                v - prev_v,
+                b.t_s()
+            );
+        }
+        seen_switch |= cmd.switched;
+        prev_v = v;
+    }
+    assert!(seen_switch);
+}
+
+#[test]
+fn rejected_configure_raises_bad_config() {
+    let mut c = Controller::new();
+    let bad = ControlParams {
+        tick_hz: 5,
+        ..ControlParams::default()
+    };
+    assert_eq!(c.configure(bad), Err(ConfigError::TickRate));
+    assert_ne!(c.faults() & FaultCode::BadConfig.bit(), 0);
+    assert!(!c.is_configured());
+    assert!(!c.start(0));
+    assert_eq!(c.configure(ControlParams::default()), Ok(()));
+    assert_eq!(c.faults() & FaultCode::BadConfig.bit(), 0);
+    // Configured but no plan: cannot start.
+    assert!(!c.start(0));
+    assert_eq!(c.state(), ControllerState::Idle);
+}
