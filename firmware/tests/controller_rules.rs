@@ -66,7 +66,7 @@ impl Bench {
 
     /// One tick; `camera(t_segment_s)` gives (m, image error) or None for no frame.
     fn tick_with(&mut self, camera: &mut dyn FnMut(f32) -> Option<(f32, f32)>) -> WheelCommand {
-        if self.ticks % CAMERA_EVERY == 0 {
+        if self.ticks.rem_euclid(CAMERA_EVERY) == 0 {
             if let Some((m, e)) = camera(self.c.status().t_segment_s) {
                 self.seq += 1;
                 self.last_camera_us = self.now_us;
