@@ -6,11 +6,13 @@
 //! * [`scene`]: the 3D points the camera sees.
 //! * [`plant`]: the robot (unicycle (1) driven by wheel speeds).
 //! * [`metrics`]: ground-truth errors, `metrics.json`, `trajectory.csv`.
+//! * [`plots`]: SVG figures of a run and of a noise sweep.
 
 pub mod error;
 pub mod metrics;
 pub mod path;
 pub mod plant;
+pub mod plots;
 pub mod pose;
 pub mod scene;
 

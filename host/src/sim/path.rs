@@ -93,6 +93,7 @@ pub struct Closest {
 #[derive(Clone, Debug)]
 pub struct Path {
     step_m: f64,
+    length_m: f64,
     poses: Vec<Pose>,
 }
 
@@ -148,7 +149,7 @@ impl Path {
             p.validate()?;
         }
         let total: f64 = primitives.iter().map(Primitive::length_m).sum();
-        let n = (total / step_m).ceil() as usize;
+        let n = (total / step_m - 1e-9).ceil().max(1.0) as usize;
         let mut poses = Vec::with_capacity(n + 1);
         let mut piece_start = start;
         let mut piece_s0 = 0.0;
@@ -168,7 +169,7 @@ impl Path {
                 poses.push(p.pose_after(piece_start, (s - piece_s0).clamp(0.0, p.length_m())));
             }
         }
-        Self::from_poses(poses, step_m)
+        Self::from_poses(poses, step_m, total)
     }
 
     /// The paper's 54 m loop ([`paper_loop_primitives`]).
@@ -181,6 +182,7 @@ impl Path {
         )
         .unwrap_or_else(|_| Self {
             step_m: Self::DEFAULT_STEP_M,
+            length_m: 1.0,
             poses: vec![PAPER_LOOP_START, PAPER_LOOP_START.offset(0.0, 1.0, 0.0)],
         })
     }
@@ -216,7 +218,7 @@ impl Path {
             ));
         }
         let total = cum[cum.len() - 1];
-        let n = (total / step_m).ceil() as usize;
+        let n = (total / step_m - 1e-9).ceil().max(1.0) as usize;
         let mut xy = Vec::with_capacity(n + 1);
         let mut j = 0;
         for k in 0..=n {
@@ -246,14 +248,18 @@ impl Path {
             prev_phi = Some(phi);
             poses.push(Pose::new(xy[k][0], xy[k][1], phi));
         }
-        Self::from_poses(poses, step_m)
+        Self::from_poses(poses, step_m, total)
     }
 
-    fn from_poses(poses: Vec<Pose>, step_m: f64) -> Result<Self, SimError> {
-        if poses.len() < 2 {
+    fn from_poses(poses: Vec<Pose>, step_m: f64, length_m: f64) -> Result<Self, SimError> {
+        if poses.len() < 2 || length_m.is_nan() || length_m <= 0.0 {
             return Err(SimError::Path("path shorter than one sample step".into()));
         }
-        Ok(Self { step_m, poses })
+        Ok(Self {
+            step_m,
+            length_m,
+            poses,
+        })
     }
 
     /// Sampling step [m].
@@ -263,11 +269,7 @@ impl Path {
 
     /// Total arc length [m].
     pub fn length_m(&self) -> f64 {
-        let n = self.poses.len() - 1;
-        // The last sample may be closer than one step to the previous one.
-        let a = self.poses[n - 1];
-        let b = self.poses[n];
-        (n - 1) as f64 * self.step_m + (b.x_m - a.x_m).hypot(b.y_m - a.y_m)
+        self.length_m
     }
 
     /// The samples, every `step_m`.
@@ -277,9 +279,9 @@ impl Path {
 
     fn s_of(&self, k: usize) -> f64 {
         if k + 1 >= self.poses.len() {
-            self.length_m()
+            self.length_m
         } else {
-            k as f64 * self.step_m
+            (k as f64 * self.step_m).min(self.length_m)
         }
     }
 
