@@ -132,7 +132,11 @@ fn encode_fits_exactly_sized_buffers_and_refuses_smaller() {
         // Every shorter buffer is refused cleanly (never a panic inside the COBS flavor).
         for len in 0..need {
             let mut small = vec![0u8; len];
-            assert_eq!(encode(&msg, &mut small), Err(FrameError::BufferTooSmall), "{len}");
+            assert_eq!(
+                encode(&msg, &mut small),
+                Err(FrameError::BufferTooSmall),
+                "{len}"
+            );
         }
     }
 }
