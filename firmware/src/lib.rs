@@ -21,9 +21,11 @@ pub mod drive;
 pub mod encoder;
 pub mod law;
 pub mod motor;
+pub mod node;
 pub mod plan;
 pub mod smooth;
 pub mod speed_loop;
 
 pub use controller::{Controller, MeasurementUse, Status, WheelCommand};
+pub use node::Node;
 pub use plan::PLAN_CAPACITY;

@@ -1,0 +1,259 @@
+//! The protocol-facing layer a board (or the simulator) runs: bytes in, wheel commands and
+//! frames out. It owns the frame decoder, the [`Controller`] and a small TX queue.
+//!
+//! A board calls [`Node::receive`] with whatever the UART delivered, [`Node::tick`] at
+//! `tick_hz` and sends what [`Node::poll_tx`] writes. Session: `Hello` (answered by `HelloAck`
+//! with [`PLAN_CAPACITY`]), `Configure`, `Segment`s (the node asks for more with
+//! `NeedSegments`), `Start`, then `Measurement`s (and `Heartbeat`s when there is nothing else).
+
+use heapless::Deque;
+use vpf_protocol::frame::{encode, MCU_TO_HOST_MAX_FRAME};
+use vpf_protocol::{
+    DecodeStats, FaultCode, HostToMcu, HostToMcuDecoder, McuToHost, Telemetry, PROTOCOL_VERSION,
+};
+
+use crate::controller::{Controller, WheelCommand};
+use crate::plan::PLAN_CAPACITY;
+
+/// Messages the TX queue holds (at most one `Telemetry` and one `NeedSegments` among them).
+pub const TX_QUEUE_LEN: usize = 8;
+
+/// Telemetry rate [Hz]: one `Telemetry` every `tick_hz / TELEMETRY_HZ` ticks, and one at each switch.
+pub const TELEMETRY_HZ: u16 = 10;
+
+/// Faults that are conditions (raised as a `Fault` message when they appear). `BadConfig` and
+/// `VersionMismatch` are events: a `Fault` is sent for each offending message.
+const CONDITION_FAULTS: u16 = FaultCode::LinkTimeout.bit()
+    | FaultCode::MeasurementTimeout.bit()
+    | FaultCode::PlanStarved.bit()
+    | FaultCode::BadFrames.bit();
+
+/// Every fault code, to turn bits back into codes.
+const ALL_FAULTS: [FaultCode; 6] = [
+    FaultCode::LinkTimeout,
+    FaultCode::MeasurementTimeout,
+    FaultCode::PlanStarved,
+    FaultCode::BadConfig,
+    FaultCode::VersionMismatch,
+    FaultCode::BadFrames,
+];
+
+/// The MCU side of the link.
+pub struct Node {
+    decoder: HostToMcuDecoder,
+    controller: Controller,
+    tx: Deque<McuToHost, TX_QUEUE_LEN>,
+    ticks: u32,
+    ticks_since_telemetry: u32,
+    /// `VersionMismatch` while the last `Hello` carried another version.
+    node_faults: u16,
+    /// Decoder drops already covered by a telemetry frame.
+    dropped_reported: u32,
+    /// Condition faults active on the previous tick.
+    conditions_seen: u16,
+    tx_dropped: u32,
+}
+
+impl Default for Node {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Node {
+    /// A node with an unconfigured controller.
+    pub fn new() -> Self {
+        Self {
+            decoder: HostToMcuDecoder::new(),
+            controller: Controller::new(),
+            tx: Deque::new(),
+            ticks: 0,
+            ticks_since_telemetry: 0,
+            node_faults: 0,
+            dropped_reported: 0,
+            conditions_seen: 0,
+            tx_dropped: 0,
+        }
+    }
+
+    /// Bytes received at `now_us`, in any chunking; every complete valid frame is handled.
+    pub fn receive(&mut self, bytes: &[u8], now_us: u64) {
+        for &byte in bytes {
+            if let Some(msg) = self.decoder.push(byte) {
+                self.handle(msg, now_us);
+            }
+        }
+    }
+
+    /// One decoded message (what [`Node::receive`] does per frame; the simulator may call it
+    /// directly). Every message refreshes the link timer.
+    pub fn handle(&mut self, msg: HostToMcu, now_us: u64) {
+        self.controller.link_activity(now_us);
+        match msg {
+            HostToMcu::Hello { protocol_version } => {
+                self.queue(McuToHost::HelloAck {
+                    protocol_version: PROTOCOL_VERSION,
+                    plan_capacity: PLAN_CAPACITY as u16,
+                });
+                if protocol_version == PROTOCOL_VERSION {
+                    self.node_faults &= !FaultCode::VersionMismatch.bit();
+                } else {
+                    self.node_faults |= FaultCode::VersionMismatch.bit();
+                    self.queue_fault(FaultCode::VersionMismatch);
+                }
+            }
+            HostToMcu::Configure(params) => match self.controller.configure(params) {
+                Ok(()) => self.queue_need_segments(),
+                Err(_) => self.queue_fault(FaultCode::BadConfig),
+            },
+            HostToMcu::Segment(segment) => {
+                // Duplicates and gaps are dropped; the next NeedSegments asks again.
+                let _ = self.controller.push_segment(segment);
+            }
+            HostToMcu::Measurement(m) => {
+                let _ = self.controller.measurement(&m, now_us);
+            }
+            HostToMcu::Start => {
+                let _ = self.controller.start(now_us);
+            }
+            HostToMcu::Stop => self.controller.stop(),
+            HostToMcu::Heartbeat => {}
+        }
+    }
+
+    /// One control period at `now_us`: the controller's tick, then `Fault`s for new conditions,
+    /// `Telemetry` every `tick_hz / TELEMETRY_HZ` ticks and at each switch, and `NeedSegments`
+    /// with the telemetry while the plan window has room.
+    pub fn tick(&mut self, now_us: u64) -> WheelCommand {
+        let cmd = self.controller.tick(now_us);
+        self.ticks = self.ticks.wrapping_add(1);
+
+        let conditions = self.faults() & CONDITION_FAULTS;
+        let appeared = conditions & !self.conditions_seen;
+        self.conditions_seen = conditions;
+        for code in ALL_FAULTS {
+            if appeared & code.bit() != 0 {
+                self.queue_fault(code);
+            }
+        }
+
+        // The periodic schedule is not shifted by the extra telemetry at a switch.
+        self.ticks_since_telemetry = self.ticks_since_telemetry.saturating_add(1);
+        let every = u32::from((self.controller.params().tick_hz / TELEMETRY_HZ).max(1));
+        let periodic = self.ticks_since_telemetry >= every;
+        if periodic {
+            self.ticks_since_telemetry = 0;
+        }
+        if cmd.switched || periodic {
+            let telemetry = self.telemetry();
+            self.queue(McuToHost::Telemetry(telemetry));
+            self.dropped_reported = self.decoder.dropped();
+            self.queue_need_segments();
+        }
+        cmd
+    }
+
+    /// Writes as many whole queued frames as fit into `out` and returns the bytes written.
+    /// `out` of [`MCU_TO_HOST_MAX_FRAME`] bytes always takes at least one frame.
+    pub fn poll_tx(&mut self, out: &mut [u8]) -> usize {
+        let mut written: usize = 0;
+        let mut frame = [0u8; MCU_TO_HOST_MAX_FRAME];
+        while let Some(msg) = self.tx.front() {
+            let Ok(len) = encode(msg, &mut frame) else {
+                // Cannot happen for our own messages; never block the queue on one.
+                let _ = self.tx.pop_front();
+                self.tx_dropped = self.tx_dropped.saturating_add(1);
+                continue;
+            };
+            let (Some(dst), Some(src)) = (
+                out.get_mut(written..written.saturating_add(len)),
+                frame.get(..len),
+            ) else {
+                break;
+            };
+            dst.copy_from_slice(src);
+            written += len;
+            let _ = self.tx.pop_front();
+        }
+        written
+    }
+
+    /// Takes the next queued message unencoded (for an in-process host).
+    pub fn pop_message(&mut self) -> Option<McuToHost> {
+        self.tx.pop_front()
+    }
+
+    /// The telemetry the node would send now.
+    pub fn telemetry(&self) -> Telemetry {
+        let s = self.controller.status();
+        Telemetry {
+            tick: self.ticks,
+            state: s.state,
+            target_index: s.target_index,
+            t_segment_s: s.t_segment_s,
+            v_mps: s.v_mps,
+            omega_radps: s.omega_radps,
+            omega_t_radps: s.omega_t_radps,
+            m_d: s.m_d,
+            wheel_left_radps: s.wheels.left_radps,
+            wheel_right_radps: s.wheels.right_radps,
+            faults: self.faults(),
+        }
+    }
+
+    /// Active fault bits: the controller's, `VersionMismatch`, and `BadFrames` while frames were
+    /// dropped since the last telemetry.
+    pub fn faults(&self) -> u16 {
+        let bad_frames = if self.decoder.dropped() > self.dropped_reported {
+            FaultCode::BadFrames.bit()
+        } else {
+            0
+        };
+        self.controller.faults() | self.node_faults | bad_frames
+    }
+
+    /// The controller (state, target index, status, plan).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The decoder's counters (frames decoded and dropped).
+    pub fn decode_stats(&self) -> DecodeStats {
+        self.decoder.stats()
+    }
+
+    /// Messages dropped because the TX queue was full.
+    pub fn tx_dropped(&self) -> u32 {
+        self.tx_dropped
+    }
+
+    fn queue_fault(&mut self, code: FaultCode) {
+        self.queue(McuToHost::Fault { code });
+    }
+
+    fn queue_need_segments(&mut self) {
+        if let Some(from_index) = self.controller.need_segments() {
+            self.queue(McuToHost::NeedSegments { from_index });
+        }
+    }
+
+    /// Queues `msg`; a `Telemetry` or `NeedSegments` replaces a queued one of its kind (only
+    /// the newest matters), so these never crowd out acks and faults.
+    fn queue(&mut self, msg: McuToHost) {
+        let same_kind = |queued: &McuToHost| {
+            matches!(
+                (queued, &msg),
+                (McuToHost::Telemetry(_), McuToHost::Telemetry(_))
+                    | (
+                        McuToHost::NeedSegments { .. },
+                        McuToHost::NeedSegments { .. }
+                    )
+            )
+        };
+        if let Some(slot) = self.tx.iter_mut().find(|queued| same_kind(queued)) {
+            *slot = msg;
+        } else if self.tx.push_back(msg).is_err() {
+            self.tx_dropped = self.tx_dropped.saturating_add(1);
+        }
+    }
+}
