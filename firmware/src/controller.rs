@@ -18,7 +18,7 @@
 //! curvature c = k_m m_ki / d_min blended the same way, so omega_bar has no step either.
 
 use vpf_protocol::{
-    ControlMode, ControlParams, ControllerState, FaultCode, Measurement, MeasurementKind, Segment,
+    ControlParams, ControllerState, FaultCode, Measurement, MeasurementKind, Segment,
 };
 
 use crate::config::{validate, ConfigError};
@@ -581,11 +581,6 @@ impl Controller {
         } else {
             None
         }
-    }
-
-    /// The control mode in use.
-    pub fn mode(&self) -> ControlMode {
-        self.params.mode
     }
 }
 

@@ -14,6 +14,8 @@
 //! * [`node`]: the protocol-facing layer a board (or the simulator) runs.
 #![no_std]
 #![deny(missing_docs)]
+// No indexing that could panic: `get()` everywhere.
+#![deny(clippy::indexing_slicing)]
 
 pub mod config;
 pub mod controller;

@@ -67,11 +67,6 @@ impl Transition {
         let w = smoothstep(0.0, self.duration_us as f32, elapsed_us as f32);
         self.from + (self.to - self.from) * w
     }
-
-    /// The value the transition ends at.
-    pub const fn target(&self) -> f32 {
-        self.to
-    }
 }
 
 /// Seconds to whole microseconds, saturating (negative and NaN give 0).
