@@ -163,8 +163,10 @@ impl ActiveSegment {
         let t_s = self.t_s();
         let tau_s = self.plan.tau_s;
         let reference = law::reference(start.m0, t_s - start.t0_s, tau_s - start.t0_s);
-        let (Some(held), true, true) = (self.held, fresh, t_s < tau_s) else {
-            return (0.0, reference.m_d);
+        // Feedforward only without a fresh measurement, and for t >= tau.
+        let held = match self.held {
+            Some(held) if fresh && t_s < tau_s => held,
+            _ => return (0.0, reference.m_d),
         };
         let guard = smoothstep(params.f2_guard, 2.0 * params.f2_guard, held.f2.abs());
         let weight = guard * rt_fade_weight(t_s, tau_s, params.rt_fade_fraction);
