@@ -97,7 +97,7 @@ fn check_route(sim: &RouteSim, label: &str) -> Steps {
         assert!(closest < 0.25, "{label}: key {i} missed by {closest} m");
     }
     eprintln!(
-        "{label}: {} switches; largest omega step at switches {:.5} rad/s (law {:.5}), inside \
+        "{label}: {} switches between segments (then the route end); largest omega step at switches {:.5} rad/s (law {:.5}), inside \
          segments {:.5} rad/s (law {:.5}), at tau (law) {:.5}; worst closest approach to a key \
          {:.3} m; finished at {:.1} s",
         steps.switches,
