@@ -171,22 +171,15 @@ fn old_foreign_and_invalid_measurements_are_ignored() {
         b.tick_with(&mut |_| None);
     }
     let now = b.now_us;
-    assert_eq!(
-        b.c.measurement(&measurement(10, 1, 0.05, 50.0), now),
-        MeasurementUse::Used
-    );
-    assert_eq!(
-        b.c.measurement(&measurement(10, 1, 0.5, 50.0), now),
-        MeasurementUse::Old
-    );
-    assert_eq!(
-        b.c.measurement(&measurement(9, 1, 0.5, 50.0), now),
-        MeasurementUse::Old
-    );
-    assert_eq!(
-        b.c.measurement(&measurement(11, 2, 0.5, 50.0), now),
-        MeasurementUse::OtherTarget
-    );
+    for (seq, target, m, expected) in [
+        (10, 1, 0.05, MeasurementUse::Used),
+        (10, 1, 0.5, MeasurementUse::Old),
+        (9, 1, 0.5, MeasurementUse::Old),
+        (11, 2, 0.5, MeasurementUse::OtherTarget),
+    ] {
+        let got = b.c.measurement(&measurement(seq, target, m, 50.0), now);
+        assert_eq!(got, expected, "seq {seq} target {target}");
+    }
     let mut nan = measurement(12, 1, f32::NAN, 50.0);
     assert_eq!(b.c.measurement(&nan, now), MeasurementUse::Invalid);
     nan.seq = 13;

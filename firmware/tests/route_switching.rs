@@ -138,40 +138,32 @@ fn switches_only_after_tau_in_order() {
     assert_eq!(previous_target, 10);
 }
 
-#[test]
-fn omega_continuous_at_switches_rt() {
-    let sim = run_route(ControlMode::Rt, 0.0, FADE);
-    let steps = check_route(&sim, "RT");
+/// The route finishes, every key is passed closely, and the largest omega step across a switch
+/// is no larger than the largest one inside the segments.
+fn assert_continuous_at_switches(mode: ControlMode, m_noise: f64, label: &str) {
+    let sim = run_route(mode, m_noise, FADE);
+    let steps = check_route(&sim, label);
     assert!(
         steps.at_switch <= steps.inside,
-        "RT: step at switch {} > inside {}",
+        "{label}: step at switch {} > inside {}",
         steps.at_switch,
         steps.inside
     );
+}
+
+#[test]
+fn omega_continuous_at_switches_rt() {
+    assert_continuous_at_switches(ControlMode::Rt, 0.0, "RT");
 }
 
 #[test]
 fn omega_continuous_at_switches_ff_rt() {
-    let sim = run_route(ControlMode::FfRt, 0.0, FADE);
-    let steps = check_route(&sim, "FF+RT");
-    assert!(
-        steps.at_switch <= steps.inside,
-        "FF+RT: step at switch {} > inside {}",
-        steps.at_switch,
-        steps.inside
-    );
+    assert_continuous_at_switches(ControlMode::FfRt, 0.0, "FF+RT");
 }
 
 #[test]
 fn omega_continuous_at_switches_with_noise() {
-    let sim = run_route(ControlMode::Rt, M_NOISE, FADE);
-    let steps = check_route(&sim, "RT noisy");
-    assert!(
-        steps.at_switch <= steps.inside,
-        "noisy: step at switch {} > inside {}",
-        steps.at_switch,
-        steps.inside
-    );
+    assert_continuous_at_switches(ControlMode::Rt, M_NOISE, "RT noisy");
 }
 
 #[test]
