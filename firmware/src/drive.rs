@@ -125,11 +125,6 @@ impl DiffDrive {
         &self.params
     }
 
-    /// Changes geometry and limits, keeping the current wheel command.
-    pub fn set_params(&mut self, params: DriveParams) {
-        self.params = params;
-    }
-
     /// Next wheel command for (v, omega): inverse kinematics, speed saturation (curvature kept),
     /// then the acceleration limit over `dt_s`.
     pub fn command(&mut self, v_mps: f32, omega_radps: f32, dt_s: f32) -> WheelSpeeds {
