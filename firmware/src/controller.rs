@@ -133,7 +133,7 @@ impl ActiveSegment {
         Self {
             index: segment.index,
             last: segment.last,
-            plan: SegmentPlan::new(params, segment.m_ki),
+            plan: SegmentPlan::new(params, segment.m_ki, segment.taught_distance_m),
             t_us: 0,
             reference: None,
             held: None,
@@ -175,7 +175,11 @@ impl ActiveSegment {
         }
         let f1 = match params.kind {
             MeasurementKind::Tt => 0.0,
-            MeasurementKind::Eg => held.f1_d / law::eg_distance_m(params.d_min_m, self.driven_m),
+            MeasurementKind::Eg => {
+                let d_hat_m =
+                    law::eg_distance_m(params.d_min_m, self.plan.taught_distance_m, self.driven_m);
+                held.f1_d / d_hat_m
+            }
         };
         let zeta = held.m - reference.m_d;
         let omega_t = law::omega_t_radps(f1, held.f2, v_mps, zeta, reference.m_d_dot, self.plan.k);

@@ -2,8 +2,8 @@
 
 use core::f32::consts::{FRAC_PI_2, PI};
 
-use libm::{cosf, fabsf, sinf, tanhf};
-use vpf_protocol::{ControlMode, ControlParams};
+use libm::{atanf, cosf, fabsf, sinf, tanhf};
+use vpf_protocol::{ControlMode, ControlParams, Feedforward};
 
 /// (16): translational speed of a segment from its key-image curvature `m_ki`.
 /// v = (v_max + v_min)/2 + (v_max - v_min)/2 tanh(pi/2 - |m_ki / d_min| / sigma).
@@ -18,6 +18,18 @@ pub fn omega_bar_radps(k_m: f32, v_mps: f32, m_ki: f32, d_min_m: f32) -> f32 {
     k_m * v_mps * m_ki / d_min_m
 }
 
+/// Feedforward curvature omega_bar / v [1/m] of a segment.
+/// `PaperKm`: k_m m_ki / d_min (17). `TaughtArc`: an arc through keys i-1 and i turns by
+/// 2 atan(m_ki) (the chord's bearing is half the turn, SPEC 3.3) over the taught distance s_i,
+/// so the curvature is -2 atan(m_ki) / s_i (left turns have m_ki < 0). Falls back to (17)
+/// when s_i is not a positive number.
+pub fn curvature_ff_per_m(params: &ControlParams, m_ki: f32, taught_distance_m: f32) -> f32 {
+    match params.feedforward {
+        Feedforward::TaughtArc if taught_distance_m > 0.0 => -2.0 * atanf(m_ki) / taught_distance_m,
+        _ => params.k_m * m_ki / params.d_min_m,
+    }
+}
+
 /// (18): segment time tau = d_min / v.
 pub fn tau_s(d_min_m: f32, v_mps: f32) -> f32 {
     d_min_m / v_mps
@@ -27,11 +39,17 @@ pub fn tau_s(d_min_m: f32, v_mps: f32) -> f32 {
 pub const EG_DISTANCE_FLOOR_FRACTION: f32 = 0.2;
 
 /// The firmware's estimate of the distance d to the target for EG (f1 = f1_d / d, SPEC 3.1):
-/// d_hat = max(d_min - s, 0.2 d_min), with s the distance driven since the switch (integrated from
-/// the commanded v). At a switch the robot is about one key spacing (>= d_min) from the target,
-/// so d_min - s is a conservative (short) distance; the floor keeps f1 bounded near the target.
-pub fn eg_distance_m(d_min_m: f32, driven_m: f32) -> f32 {
-    (d_min_m - driven_m).max(EG_DISTANCE_FLOOR_FRACTION * d_min_m)
+/// d_hat = max(d_seg - s, 0.2 d_min), with s the distance driven since the switch (integrated from
+/// the commanded v) and d_seg the taught key-to-key distance when known, else d_min. At a switch
+/// the robot is about one key spacing (>= d_min) from the target, so d_seg - s is the remaining
+/// distance (conservative when d_seg = d_min); the floor keeps f1 bounded near the target.
+pub fn eg_distance_m(d_min_m: f32, taught_distance_m: f32, driven_m: f32) -> f32 {
+    let d_seg_m = if taught_distance_m > 0.0 {
+        taught_distance_m
+    } else {
+        d_min_m
+    };
+    (d_seg_m - driven_m).max(EG_DISTANCE_FLOOR_FRACTION * d_min_m)
 }
 
 /// What a segment of the plan asks for, from the parameters and its `m_ki` (Algorithm 1, off-line part).
@@ -45,14 +63,17 @@ pub struct SegmentPlan {
     pub k: f32,
     /// Feedforward rotational speed (17) [rad/s] (used in FF+RT only).
     pub omega_bar_radps: f32,
-    /// Feedforward curvature omega_bar / v = k_m m_ki / d_min [1/m]: the controller blends this
+    /// Taught key-to-key distance s_i [m] (0 when unknown).
+    pub taught_distance_m: f32,
+    /// Feedforward curvature omega_bar / v [1/m] ([`curvature_ff_per_m`]): the controller blends this
     /// between segments and multiplies it by the current v, so omega_bar follows v's transition.
     pub curvature_ff_per_m: f32,
 }
 
 impl SegmentPlan {
-    /// The plan of the segment with key-image curvature `m_ki` ((16), (17), (18), k = gain_k_tau / tau).
-    pub fn new(params: &ControlParams, m_ki: f32) -> Self {
+    /// The plan of the segment with key-image curvature `m_ki` and taught length
+    /// `taught_distance_m` ((16), (17), (18), k = gain_k_tau / tau).
+    pub fn new(params: &ControlParams, m_ki: f32, taught_distance_m: f32) -> Self {
         let v_mps = speed_mps(
             params.v_min_mps,
             params.v_max_mps,
@@ -61,12 +82,14 @@ impl SegmentPlan {
             m_ki,
         );
         let tau_s = tau_s(params.d_min_m, v_mps);
+        let curvature = curvature_ff_per_m(params, m_ki, taught_distance_m);
         Self {
             v_mps,
             tau_s,
             k: params.gain_k_tau / tau_s,
-            omega_bar_radps: omega_bar_radps(params.k_m, v_mps, m_ki, params.d_min_m),
-            curvature_ff_per_m: params.k_m * m_ki / params.d_min_m,
+            omega_bar_radps: curvature * v_mps,
+            taught_distance_m,
+            curvature_ff_per_m: curvature,
         }
     }
 }
@@ -122,12 +145,37 @@ mod tests {
     #[test]
     fn straight_segment_drives_near_v_max() {
         let p = ControlParams::default();
-        let plan = SegmentPlan::new(&p, 0.0);
+        let plan = SegmentPlan::new(&p, 0.0, 0.0);
         // tanh(pi/2) = 0.917: v = 0.3 + 0.1 * 0.917.
         assert!((plan.v_mps - 0.391_715_2).abs() < 1e-6);
         assert_eq!(plan.omega_bar_radps, 0.0);
         assert!((plan.tau_s * plan.v_mps - p.d_min_m).abs() < 1e-6);
         assert!((plan.k * plan.tau_s - 12.5).abs() < 1e-5);
+    }
+
+    #[test]
+    fn taught_arc_feedforward_reproduces_the_arc_curvature() {
+        // Keys 1.5 m of arc apart on a left turn of radius 4 m: the heading turns by L/R, the
+        // chord's bearing in key i-1's frame is half of it, to the left (t_x < 0).
+        let (radius_m, arc_m) = (4.0_f32, 1.5_f32);
+        let m_ki = -libm::tanf(0.5 * arc_m / radius_m);
+        let p = ControlParams {
+            feedforward: Feedforward::TaughtArc,
+            ..ControlParams::default()
+        };
+        let plan = SegmentPlan::new(&p, m_ki, arc_m);
+        assert!((plan.curvature_ff_per_m - 1.0 / radius_m).abs() < 1e-6);
+        assert!((plan.omega_bar_radps - plan.v_mps / radius_m).abs() < 1e-6);
+        // Unknown taught distance: the paper's (17).
+        let fallback = SegmentPlan::new(&p, m_ki, 0.0);
+        assert!((fallback.curvature_ff_per_m - p.k_m * m_ki / p.d_min_m).abs() < 1e-7);
+    }
+
+    #[test]
+    fn eg_distance_uses_the_taught_spacing_and_a_floor() {
+        assert!((eg_distance_m(1.4, 1.6, 0.5) - 1.1).abs() < 1e-6);
+        assert!((eg_distance_m(1.4, 0.0, 0.5) - 0.9).abs() < 1e-6);
+        assert!((eg_distance_m(1.4, 1.6, 5.0) - 0.28).abs() < 1e-6);
     }
 
     #[test]

@@ -61,7 +61,10 @@ impl PlanWindow {
 
     /// Appends `segment`. The first segment of a route may have any index; later ones must follow on.
     pub fn push(&mut self, segment: Segment) -> Result<(), PlanError> {
-        if !segment.m_ki.is_finite() {
+        if !segment.m_ki.is_finite()
+            || !segment.taught_distance_m.is_finite()
+            || segment.taught_distance_m < 0.0
+        {
             return Err(PlanError::BadValue);
         }
         if let Some(expected) = self.next_index {
@@ -140,6 +143,7 @@ mod tests {
         Segment {
             index,
             m_ki: 0.01 * f32::from(index),
+            taught_distance_m: 1.5,
             last,
         }
     }
@@ -171,6 +175,7 @@ mod tests {
         let bad = Segment {
             index: 20,
             m_ki: f32::NAN,
+            taught_distance_m: 1.5,
             last: false,
         };
         assert_eq!(plan.push(bad), Err(PlanError::BadValue));

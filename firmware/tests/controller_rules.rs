@@ -13,7 +13,12 @@ const TICK_US: u64 = 10_000; // 100 Hz (the default tick_hz)
 const CAMERA_EVERY: u64 = 3; // a measurement every 30 ms
 
 fn segment(index: u16, m_ki: f32, last: bool) -> Segment {
-    Segment { index, m_ki, last }
+    Segment {
+        index,
+        m_ki,
+        taught_distance_m: 0.0,
+        last,
+    }
 }
 
 fn measurement(seq: u32, target_index: u16, m: f32, image_error_px: f32) -> Measurement {

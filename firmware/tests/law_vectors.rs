@@ -47,7 +47,7 @@ fn segment_plan_and_reference_match_vectors() {
     let mut samples = 0;
     for s in segments {
         let m_ki = num(s, "m_ki") as f32;
-        let plan = SegmentPlan::new(&params, m_ki);
+        let plan = SegmentPlan::new(&params, m_ki, 0.0);
         close(&format!("v(m_ki={m_ki})"), plan.v_mps, num(s, "v"));
         close(&format!("tau(m_ki={m_ki})"), plan.tau_s, num(s, "tau"));
         close(&format!("k(m_ki={m_ki})"), plan.k, num(s, "k"));

@@ -28,6 +28,17 @@ pub enum MeasurementKind {
     Eg,
 }
 
+/// Where the feedforward omega_bar of FF+RT (15) comes from.
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Feedforward {
+    /// The paper's (17): omega_bar = k_m v m_ki / d_min.
+    PaperKm,
+    /// The taught arc: a circular arc through keys i-1 and i turns by 2 atan(m_ki) over the
+    /// taught key-to-key distance s_i (teach odometry, `Segment::taught_distance_m`), so
+    /// omega_bar = -2 atan(m_ki) v / s_i. Falls back to `PaperKm` where s_i is unknown (0).
+    TaughtArc,
+}
+
 /// Differential-drive geometry and limits.
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
 pub struct DriveParams {
@@ -70,6 +81,8 @@ pub struct ControlParams {
     pub sigma: f32,
     /// Feedforward factor k_m < 0 of (17) [-].
     pub k_m: f32,
+    /// Source of omega_bar in FF+RT.
+    pub feedforward: Feedforward,
     /// Weight k_t of the RT term in (15) [-] (ignored in RT mode, where it is 1).
     pub k_t: f32,
     /// k * tau: the RT gain is k = gain_k_tau / tau (paper 6.1: 12.5) [-].
@@ -104,6 +117,7 @@ impl Default for ControlParams {
             d_min_m: 1.4,
             sigma: 0.1,
             k_m: -2.0,
+            feedforward: Feedforward::PaperKm,
             k_t: 1.0,
             gain_k_tau: 12.5,
             f2_guard: 0.05,
@@ -178,6 +192,9 @@ pub struct Segment {
     pub index: u16,
     /// Key-image curvature m_ki of SPEC 3.3 [-].
     pub m_ki: f32,
+    /// Distance from key i-1 to key i measured by odometry while teaching [m]; 0 when unknown.
+    /// Used by [`Feedforward::TaughtArc`] and as the EG distance estimate.
+    pub taught_distance_m: f32,
     /// True for the last segment of the route: after it the robot stops.
     pub last: bool,
 }

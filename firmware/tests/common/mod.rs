@@ -156,6 +156,7 @@ impl RouteSim {
             let segment = Segment {
                 index: i as u16,
                 m_ki: m_ki(&keys[i - 1], &keys[i]) as f32,
+                taught_distance_m: 1.5,
                 last: i + 1 == keys.len(),
             };
             controller.push_segment(segment).expect("plan has room");

@@ -22,6 +22,7 @@ pub fn host_samples() -> Vec<HostToMcu> {
         d_min_m: 1.25,
         sigma: 0.3,
         k_m: -1.5,
+        feedforward: Feedforward::TaughtArc,
         k_t: 0.8,
         gain_k_tau: 11.0,
         f2_guard: 0.07,
@@ -47,11 +48,13 @@ pub fn host_samples() -> Vec<HostToMcu> {
         HostToMcu::Segment(Segment {
             index: 17,
             m_ki: -0.0421,
+            taught_distance_m: 1.5,
             last: false,
         }),
         HostToMcu::Segment(Segment {
             index: 300,
             m_ki: 0.5,
+            taught_distance_m: 1.5,
             last: true,
         }),
         HostToMcu::Measurement(Measurement {
@@ -180,6 +183,11 @@ fn any_params() -> impl Strategy<Value = ControlParams> {
                 d_min_m: f[2],
                 sigma: f[3],
                 k_m: f[4],
+                feedforward: if eg {
+                    Feedforward::PaperKm
+                } else {
+                    Feedforward::TaughtArc
+                },
                 k_t: f[5],
                 gain_k_tau: f[6],
                 f2_guard: f[7],
@@ -201,8 +209,14 @@ pub fn any_host_msg() -> impl Strategy<Value = HostToMcu> {
             protocol_version: v
         }),
         any_params().prop_map(HostToMcu::Configure),
-        (any::<u16>(), any_f32(), any::<bool>())
-            .prop_map(|(index, m_ki, last)| { HostToMcu::Segment(Segment { index, m_ki, last }) }),
+        (any::<u16>(), any_f32(), any::<bool>()).prop_map(|(index, m_ki, last)| {
+            HostToMcu::Segment(Segment {
+                index,
+                m_ki,
+                taught_distance_m: 0.0,
+                last,
+            })
+        }),
         (
             any::<u32>(),
             any::<u16>(),
