@@ -419,6 +419,10 @@ fn short_baseline_shows_in_the_eg_conditioning() {
         let eg = eg_measurement(&current, &target, &direct(EstimatorKind::Planar)).unwrap();
         let tt = tt_measurement(&target, &prev, &current, &direct(EstimatorKind::Planar)).unwrap();
         let gap = eg.conditioning.next_over_largest;
+        println!(
+            "baseline {dist} m: EG next_over_largest {gap:.2e}, TT {:.2e}",
+            tt.conditioning.next_over_largest
+        );
         assert!(
             gap < last,
             "EG gap not shrinking at {dist} m: {gap} >= {last}"
