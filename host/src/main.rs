@@ -1,4 +1,13 @@
-//! The `vpf` command.
+//! The `vpf` command: simulations of the paper's setups and of scenario files.
+//!
+//! `vpf sim --scenario NAME|FILE`, `vpf scenarios`, `vpf demo`. Errors print a message naming the
+//! problem and exit with status 1 (usage errors: 2).
+
+mod cli;
+
 fn main() {
-    println!("vpf");
+    if let Err(e) = cli::main() {
+        eprintln!("vpf: error: {e:#}");
+        std::process::exit(1);
+    }
 }

@@ -7,14 +7,30 @@
 //! * [`plant`]: the robot (unicycle (1) driven by wheel speeds).
 //! * [`metrics`]: ground-truth errors, `metrics.json`, `trajectory.csv`.
 //! * [`plots`]: SVG figures of a run and of a noise sweep.
+//! * [`scenario`]: TOML scenario files and the built-ins.
+//! * [`render`]: synthetic images from a true pose, with pixel noise.
+//! * [`teach`]: key images and the plan (m_ki per segment).
+//! * [`measure`]: the host estimator of one frame -> a protocol measurement.
+//! * [`host`]: the host's protocol session with the controller.
+//! * [`run`]: the closed loop of one run.
+//! * [`montecarlo`]: many seeds and noise levels in parallel, summaries.
+//! * [`output`]: the files a run or a Monte Carlo writes.
 
 pub mod error;
+pub mod host;
+pub mod measure;
 pub mod metrics;
+pub mod montecarlo;
+pub mod output;
 pub mod path;
 pub mod plant;
 pub mod plots;
 pub mod pose;
+pub mod render;
+pub mod run;
+pub mod scenario;
 pub mod scene;
+pub mod teach;
 
 pub use error::SimError;
 pub use pose::{wrap_angle, Pose};

@@ -1,0 +1,54 @@
+//! `vpf demo`: the paper's 6.2 setup with FF+RT, complete, with a short table of results.
+
+use anyhow::Context;
+use vpf_host::sim::output::write_run;
+use vpf_host::sim::run::{run as run_once, RunOptions, World};
+use vpf_host::sim::scenario::Scenario;
+
+/// The scenario the demo runs.
+const DEMO_SCENARIO: &str = "paper-6.2-ffrtw";
+
+/// Runs the demo into `out`.
+pub fn run(out: &std::path::Path) -> anyhow::Result<()> {
+    let scenario = Scenario::builtin(DEMO_SCENARIO)
+        .context("the demo scenario is missing from the built-ins")??;
+    let world = World::build(&scenario, std::path::Path::new("."))?;
+    let started = std::time::Instant::now();
+    let r = run_once(&world, &RunOptions::default())?;
+    let wall = started.elapsed().as_secs_f64();
+    let files = write_run(out, &world, &r)
+        .with_context(|| format!("writing the outputs into {}", out.display()))?;
+    let m = &r.metrics;
+    println!("vpf demo: {} ({})", m.scenario, scenario.description);
+    println!("  {:<34} {}", "completed", m.completed);
+    println!(
+        "  {:<34} {}/{}",
+        "key images reached", m.key_images_reached, m.key_images_total
+    );
+    println!("  {:<34} {:.1} s", "duration (simulated)", m.duration_s);
+    println!("  {:<34} {:.1} m", "distance", m.distance_m);
+    println!(
+        "  {:<34} {:.3} m (max {:.3} m)",
+        "mean position error", m.mean_position_error_m, m.max_position_error_m
+    );
+    println!(
+        "  {:<34} {:.2} deg (max {:.2} deg)",
+        "mean angular error",
+        m.mean_angular_error_rad.to_degrees(),
+        m.max_angular_error_rad.to_degrees()
+    );
+    println!(
+        "  {:<34} {:.2} px",
+        "mean image error", m.mean_image_error_px
+    );
+    println!(
+        "  {:<34} {:.4} rad/s (at switches {:.4})",
+        "max omega step per tick", m.max_omega_step_radps, m.max_omega_step_at_switch_radps
+    );
+    println!("  {:<34} {:.2} s", "wall time", wall);
+    println!("  outputs:");
+    for f in files {
+        println!("    {}", f.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,123 @@
+//! `vpf sim`: one run, or a Monte Carlo with `--runs`.
+
+use super::SimArgs;
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use vpf_host::sim::metrics::to_json;
+use vpf_host::sim::montecarlo::{jobs, run_jobs, summarise_runs};
+use vpf_host::sim::output::{write_monte_carlo, write_run};
+use vpf_host::sim::run::{run as run_once, RunOptions, World};
+use vpf_host::sim::scenario::Scenario;
+
+/// Runs `vpf sim`.
+pub fn run(args: &SimArgs) -> anyhow::Result<()> {
+    let (mut scenario, base) = Scenario::load(&args.scenario)?;
+    if let Some(seed) = args.seed {
+        scenario.seed = seed;
+    }
+    if args.keys == Some(0) || args.keys == Some(1) {
+        anyhow::bail!("--keys must be at least 2");
+    }
+    if args.runs == Some(0) {
+        anyhow::bail!("--runs must be at least 1");
+    }
+    let world = World::build(&scenario, &base)?;
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let runs = args.runs.or_else(|| {
+        scenario
+            .sweep
+            .as_ref()
+            .map(|s| s.runs_per_level)
+            .filter(|_| false)
+    });
+    match runs {
+        None if scenario.sweep.is_none() => single(&world, args, &out_dir),
+        None => monte_carlo(
+            &world,
+            scenario.sweep.as_ref().map_or(1, |s| s.runs_per_level),
+            args,
+            &out_dir,
+        ),
+        Some(n) => monte_carlo(&world, n, args, &out_dir),
+    }
+}
+
+fn single(world: &World, args: &SimArgs, out_dir: &std::path::Path) -> anyhow::Result<()> {
+    let out = run_once(
+        world,
+        &RunOptions {
+            seed: None,
+            max_keys: args.keys,
+            pixel_sigma_px: None,
+        },
+    )?;
+    let files = write_run(out_dir, world, &out)
+        .with_context(|| format!("writing the outputs into {}", out_dir.display()))?;
+    if args.json {
+        println!("{}", to_json(&out.metrics)?);
+    } else {
+        let m = &out.metrics;
+        eprintln!(
+            "{}: completed {} ({}/{} key images), {:.1} s, mean position error {:.3} m, max {:.3} m",
+            m.scenario,
+            m.completed,
+            m.key_images_reached,
+            m.key_images_total,
+            m.duration_s,
+            m.mean_position_error_m,
+            m.max_position_error_m
+        );
+        for f in files {
+            eprintln!("  wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+fn monte_carlo(
+    world: &World,
+    runs: usize,
+    args: &SimArgs,
+    out_dir: &std::path::Path,
+) -> anyhow::Result<()> {
+    let jobs = jobs(world, runs);
+    let bar = ProgressBar::new(jobs.len() as u64);
+    if let Ok(style) =
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs (eta {eta})")
+    {
+        bar.set_style(style);
+    }
+    if args.json {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let metrics = run_jobs(world, &jobs, args.keys, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let summary = summarise_runs(&world.scenario.name, &metrics)?;
+    let file = write_monte_carlo(out_dir, &metrics, &summary)
+        .with_context(|| format!("writing the outputs into {}", out_dir.display()))?;
+    if args.json {
+        println!("{}", to_json(&summary)?);
+    } else {
+        eprintln!(
+            "{}: {} runs, {} completed",
+            summary.scenario, summary.runs, summary.completed_runs
+        );
+        for l in &summary.levels {
+            let g = |k: &str| l.metrics.get(k).map_or(f64::NAN, |s| s.mean);
+            eprintln!(
+                "  noise {:.2} px: {}/{} completed, mean position error {:.4} m, mean angular error {:.4} rad",
+                l.pixel_noise_px,
+                l.completed_runs,
+                l.runs,
+                g("mean_position_error_m"),
+                g("mean_angular_error_rad")
+            );
+        }
+        eprintln!("  wrote {}", file.display());
+    }
+    Ok(())
+}

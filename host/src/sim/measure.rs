@@ -1,0 +1,252 @@
+//! The host estimator of one camera frame: the TT or EG measurement against the current target
+//! key image and the image error (19), packed as a protocol [`Measurement`]. A frame the
+//! estimator cannot use is flagged invalid with the reason, never sent as valid.
+
+use super::render::Frame;
+use super::teach::{common_pixels, common_rays, KeyImage};
+use crate::geometry::{
+    eg_measurement, image_error_px, tt_measurement, GeometryError, MeasurementOptions,
+};
+use vpf_protocol::{Measurement, MeasurementFlags, MeasurementKind};
+
+/// Fewest points the simulator hands to an estimator (the planar TT needs 7 triplets, the 8-point
+/// EG 8 pairs: the estimator itself reports the exact need).
+pub const MIN_POINTS: usize = 7;
+
+/// Estimator settings of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimatorConfig {
+    /// TT or EG.
+    pub kind: MeasurementKind,
+    /// Options of the TT estimator.
+    pub tt: MeasurementOptions,
+    /// Options of the EG estimator.
+    pub eg: MeasurementOptions,
+    /// A fit whose `next_over_largest` conditioning is below this is flagged DEGENERATE.
+    pub min_conditioning: f64,
+}
+
+fn flag_of(e: &GeometryError) -> u8 {
+    match e {
+        GeometryError::TooFewPoints { .. } => MeasurementFlags::TOO_FEW_FEATURES,
+        GeometryError::Degenerate => MeasurementFlags::DEGENERATE,
+        _ => MeasurementFlags::ESTIMATION_FAILED,
+    }
+}
+
+/// The measurement of `current` against target key `target_index` (`keys[target_index]`, with
+/// `keys[target_index - 1]` as the TT's previous view). `seq` and `age_us` are filled by the caller.
+pub fn measure(
+    cfg: &EstimatorConfig,
+    keys: &[KeyImage],
+    target_index: u16,
+    current: &Frame,
+) -> Measurement {
+    let i = usize::from(target_index);
+    let mut out = Measurement {
+        seq: 0,
+        target_index,
+        m: 0.0,
+        f2: 0.0,
+        f1_d: 0.0,
+        image_error_px: 0.0,
+        inliers: 0,
+        age_us: 0,
+        flags: MeasurementFlags::invalid(MeasurementFlags::ESTIMATION_FAILED),
+    };
+    let (Some(target), Some(prev)) = (keys.get(i), i.checked_sub(1).and_then(|p| keys.get(p)))
+    else {
+        return out;
+    };
+    let (cur_px, tgt_px) = common_pixels(current, &target.frame);
+    let image_error = image_error_px(&cur_px, &tgt_px);
+    let estimate: Result<(f64, f64, f64, usize, f64), GeometryError> = match cfg.kind {
+        MeasurementKind::Tt => {
+            let (ids, r) = common_rays(&[&target.frame, &prev.frame, current]);
+            if ids.len() < MIN_POINTS {
+                Err(GeometryError::TooFewPoints {
+                    needed: MIN_POINTS,
+                    got: ids.len(),
+                })
+            } else {
+                tt_measurement(&r[0], &r[1], &r[2], &cfg.tt)
+                    .map(|t| (t.m, t.f2, 0.0, t.inliers, t.conditioning.next_over_largest))
+            }
+        }
+        MeasurementKind::Eg => {
+            let (ids, r) = common_rays(&[current, &target.frame]);
+            if ids.len() < MIN_POINTS + 1 {
+                Err(GeometryError::TooFewPoints {
+                    needed: MIN_POINTS + 1,
+                    got: ids.len(),
+                })
+            } else {
+                eg_measurement(&r[0], &r[1], &cfg.eg).map(|e| {
+                    (
+                        e.m,
+                        e.f2,
+                        e.f1_d,
+                        e.inliers,
+                        e.conditioning.next_over_largest,
+                    )
+                })
+            }
+        }
+    };
+    match (estimate, image_error) {
+        (Ok((m, f2, f1_d, inliers, cond)), Ok(err)) => {
+            out.m = m as f32;
+            out.f2 = f2 as f32;
+            out.f1_d = f1_d as f32;
+            out.image_error_px = err as f32;
+            out.inliers = u16::try_from(inliers).unwrap_or(u16::MAX);
+            let finite = [out.m, out.f2, out.f1_d, out.image_error_px]
+                .iter()
+                .all(|v| v.is_finite());
+            out.flags = if !finite {
+                MeasurementFlags::invalid(MeasurementFlags::ESTIMATION_FAILED)
+            } else if cond.is_nan() || cond < cfg.min_conditioning {
+                MeasurementFlags::invalid(MeasurementFlags::DEGENERATE)
+            } else {
+                MeasurementFlags::valid()
+            };
+        }
+        (Err(e), _) => out.flags = MeasurementFlags::invalid(flag_of(&e)),
+        (_, Err(e)) => out.flags = MeasurementFlags::invalid(flag_of(&e)),
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use crate::sim::path::Path;
+    use crate::sim::pose::Pose;
+    use crate::sim::render::render;
+    use crate::sim::scene::Scene;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    fn setup() -> (Camera, Scene, Vec<KeyImage>) {
+        let cam = Camera::paper_paracatadioptric_6_2();
+        let scene = Scene::paper();
+        let path = Path::paper_loop();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let keys = [10.0, 11.5]
+            .iter()
+            .map(|&s| {
+                let pose = path.pose_at(s);
+                KeyImage {
+                    s_m: s,
+                    pose,
+                    frame: render(&cam, &scene, &pose, 0.0, 0.0, &mut rng),
+                }
+            })
+            .collect();
+        (cam, scene, keys)
+    }
+
+    fn cfg(kind: MeasurementKind) -> EstimatorConfig {
+        EstimatorConfig {
+            kind,
+            tt: MeasurementOptions::default(),
+            eg: MeasurementOptions::default(),
+            min_conditioning: 1e-9,
+        }
+    }
+
+    /// Target camera centre in the current camera's frame (lateral, forward) (SPEC 3.2).
+    fn t_in(current: &Pose, target: &Pose) -> (f64, f64) {
+        let d = [target.x_m - current.x_m, target.y_m - current.y_m];
+        let r = current.right();
+        let f = current.forward();
+        (d[0] * r[0] + d[1] * r[1], d[0] * f[0] + d[1] * f[1])
+    }
+
+    #[test]
+    fn tt_measurement_of_a_noise_free_frame_matches_the_geometry() {
+        let (cam, scene, keys) = setup();
+        let path = Path::paper_loop();
+        let pose = path.pose_at(10.6).offset(0.1, 0.0, 0.05);
+        let f = render(
+            &cam,
+            &scene,
+            &pose,
+            0.0,
+            0.0,
+            &mut ChaCha8Rng::seed_from_u64(2),
+        );
+        let m = measure(&cfg(MeasurementKind::Tt), &keys, 1, &f);
+        assert!(m.flags.is_valid());
+        // m = t_x2 / (-t_y1), f2 = t_y2 / (-t_y1) (SPEC 3.2), t_i the target centre in camera i:
+        // t_y1 > 0 is the previous key's forward distance to the target.
+        let (tx2, ty2) = t_in(&pose, &keys[1].pose);
+        let (_, ty1) = t_in(&keys[0].pose, &keys[1].pose);
+        assert!(ty1 > 1.4);
+        assert!(
+            (f64::from(m.m) - tx2 / -ty1).abs() < 1e-4,
+            "m {} vs {}",
+            m.m,
+            tx2 / -ty1
+        );
+        assert!(
+            (f64::from(m.f2) - ty2 / -ty1).abs() < 1e-4,
+            "f2 {} vs {}",
+            m.f2,
+            ty2 / -ty1
+        );
+        assert!(m.image_error_px > 0.0);
+        assert_eq!(usize::from(m.inliers), 12);
+    }
+
+    #[test]
+    fn eg_measurement_is_valid_and_image_error_zero_at_the_target() {
+        let (cam, scene, keys) = setup();
+        let pose = keys[1].pose.offset(0.05, -0.8, 0.0);
+        let f = render(
+            &cam,
+            &scene,
+            &pose,
+            0.0,
+            0.0,
+            &mut ChaCha8Rng::seed_from_u64(2),
+        );
+        let m = measure(&cfg(MeasurementKind::Eg), &keys, 1, &f);
+        assert!(m.flags.is_valid(), "{m:?}");
+        // e_cx = tan(bearing of the target in the current frame) = t_x / t_y for phi - psi.
+        let (tx, ty) = t_in(&pose, &keys[1].pose);
+        assert!(
+            (f64::from(m.m) - tx / ty).abs() < 1e-4,
+            "{} vs {}",
+            m.m,
+            tx / ty
+        );
+        let at = measure(&cfg(MeasurementKind::Eg), &keys, 1, &keys[1].frame);
+        assert!(at.image_error_px.abs() < 1e-6 || !at.flags.is_valid());
+    }
+
+    #[test]
+    fn too_few_points_and_bad_targets_are_flagged_invalid() {
+        let (cam, scene, keys) = setup();
+        let mut f = render(
+            &cam,
+            &scene,
+            &keys[0].pose,
+            0.0,
+            0.0,
+            &mut ChaCha8Rng::seed_from_u64(2),
+        );
+        for j in 0..7 {
+            f.rays[j] = None;
+            f.pixels[j] = None;
+        }
+        let m = measure(&cfg(MeasurementKind::Tt), &keys, 1, &f);
+        assert!(!m.flags.is_valid());
+        assert_ne!(m.flags.0 & MeasurementFlags::TOO_FEW_FEATURES, 0);
+        let m = measure(&cfg(MeasurementKind::Tt), &keys, 0, &f);
+        assert!(!m.flags.is_valid());
+        let m = measure(&cfg(MeasurementKind::Tt), &keys, 5, &f);
+        assert!(!m.flags.is_valid());
+    }
+}

@@ -1,0 +1,74 @@
+//! Writing a run's files: `metrics.json`, `trajectory.csv` and the SVG plots; and the files of a
+//! Monte Carlo (per-run metrics, `summary.json`, the noise-sweep plot).
+
+use super::error::SimError;
+use super::metrics::{to_json, trajectory_csv, Metrics};
+use super::montecarlo::Summary;
+use super::plots::{plot_noise_sweep, plot_run};
+use super::run::{RunOutput, World};
+use std::path::{Path, PathBuf};
+
+fn write(path: &Path, text: &str) -> Result<(), SimError> {
+    std::fs::write(path, text).map_err(|source| SimError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+/// Creates `dir` (and its parents).
+pub fn ensure_dir(dir: &Path) -> Result<(), SimError> {
+    std::fs::create_dir_all(dir).map_err(|source| SimError::Io {
+        path: dir.display().to_string(),
+        source,
+    })
+}
+
+/// Writes `metrics.json`, `trajectory.csv` and the plots of one run into `dir`; returns the files.
+pub fn write_run(dir: &Path, world: &World, out: &RunOutput) -> Result<Vec<PathBuf>, SimError> {
+    ensure_dir(dir)?;
+    let metrics = dir.join("metrics.json");
+    write(&metrics, &to_json(&out.metrics)?)?;
+    let traj = dir.join("trajectory.csv");
+    write(&traj, &trajectory_csv(&out.records))?;
+    let title = format!(
+        "{}: taught path, replayed path ({} {}), key images",
+        world.scenario.name, out.metrics.measurement, out.metrics.controller
+    );
+    plot_run(dir, &title, &world.path, &out.key_poses, &out.records)?;
+    let mut files = vec![metrics, traj];
+    files.extend(super::plots::RUN_PLOTS.iter().map(|f| dir.join(f)));
+    Ok(files)
+}
+
+/// Writes `runs/<level>-<seed>.json` for every run, `summary.json`, and for a sweep with more
+/// than one level `noise_sweep.svg`; returns the summary file.
+pub fn write_monte_carlo(
+    dir: &Path,
+    runs: &[Metrics],
+    summary: &Summary,
+) -> Result<PathBuf, SimError> {
+    let run_dir = dir.join("runs");
+    ensure_dir(&run_dir)?;
+    for m in runs {
+        let name = format!("noise{:.2}-seed{}.json", m.pixel_noise_px, m.seed);
+        write(&run_dir.join(name), &to_json(m)?)?;
+    }
+    let file = dir.join("summary.json");
+    write(&file, &to_json(summary)?)?;
+    if summary.levels.len() > 1 {
+        let rows: Vec<(f64, f64, f64)> = summary
+            .levels
+            .iter()
+            .map(|l| {
+                let get = |k: &str| l.metrics.get(k).map_or(f64::NAN, |s| s.mean);
+                (
+                    l.pixel_noise_px,
+                    get("mean_position_error_m"),
+                    get("mean_angular_error_rad"),
+                )
+            })
+            .collect();
+        plot_noise_sweep(&dir.join("noise_sweep.svg"), &rows)?;
+    }
+    Ok(file)
+}

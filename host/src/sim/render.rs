@@ -1,0 +1,148 @@
+//! Synthetic images: the scene points seen from a true pose through the camera, with Gaussian
+//! pixel noise, lifted back to unit rays as the host would.
+
+use super::pose::Pose;
+use super::scene::Scene;
+use crate::camera::Camera;
+use crate::geometry::Ray;
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+
+/// One synthetic image: per scene point (by index) its noisy pixel and lifted unit ray, or `None`
+/// when the point is not seen (outside the image or the model).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    /// Noisy pixels [px].
+    pub pixels: Vec<Option<[f64; 2]>>,
+    /// Unit rays of the noisy pixels, canonical frame.
+    pub rays: Vec<Option<Ray>>,
+}
+
+impl Frame {
+    /// Number of points seen.
+    pub fn seen(&self) -> usize {
+        self.rays.iter().filter(|r| r.is_some()).count()
+    }
+}
+
+/// The ray from the camera (on the robot's rotation axis at `camera_height_m`, SPEC 1) to a world
+/// point, in the canonical frame: X = lateral right, Y = down, Z = forward.
+pub fn world_to_canonical(pose: &Pose, camera_height_m: f64, point_m: &[f64; 3]) -> Ray {
+    let d = [point_m[0] - pose.x_m, point_m[1] - pose.y_m];
+    let r = pose.right();
+    let f = pose.forward();
+    Ray::new(
+        d[0] * r[0] + d[1] * r[1],
+        -(point_m[2] - camera_height_m),
+        d[0] * f[0] + d[1] * f[1],
+    )
+}
+
+/// Renders the scene from `pose` with pixel noise of `sigma_px` on each coordinate. A point is seen
+/// when its true projection is in the image and its noisy pixel still lifts.
+pub fn render<R: Rng>(
+    camera: &Camera,
+    scene: &Scene,
+    pose: &Pose,
+    camera_height_m: f64,
+    sigma_px: f64,
+    rng: &mut R,
+) -> Frame {
+    let noise = Normal::new(0.0, sigma_px.max(0.0)).ok();
+    let mut pixels = Vec::with_capacity(scene.len());
+    let mut rays = Vec::with_capacity(scene.len());
+    for p in scene.points() {
+        let seen = camera
+            .project(&world_to_canonical(pose, camera_height_m, p))
+            .and_then(|px| {
+                // Draw the noise of every projected point, seen or not, so the stream of one point
+                // does not depend on another's visibility.
+                let n = match noise {
+                    Some(n) if sigma_px > 0.0 => [n.sample(rng), n.sample(rng)],
+                    _ => [0.0, 0.0],
+                };
+                let noisy = [px[0] + n[0], px[1] + n[1]];
+                camera.lift(noisy).map(|ray| (noisy, ray))
+            });
+        pixels.push(seen.map(|s| s.0));
+        rays.push(seen.map(|s| s.1));
+    }
+    Frame { pixels, rays }
+}
+
+/// Number of scene points whose true projection from `pose` falls inside the image.
+pub fn visible_count(camera: &Camera, scene: &Scene, pose: &Pose, camera_height_m: f64) -> usize {
+    scene
+        .points()
+        .iter()
+        .filter(|p| {
+            camera
+                .project(&world_to_canonical(pose, camera_height_m, p))
+                .is_some()
+        })
+        .count()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn canonical_frame_axes() {
+        // Robot at the origin heading +y: a point ahead and above is at Z > 0, Y < 0.
+        let p = Pose::default();
+        let r = world_to_canonical(&p, 0.0, &[1.0, 2.0, 3.0]);
+        assert_eq!((r.x, r.y, r.z), (1.0, -3.0, 2.0));
+        // Heading +90 deg (facing -x): the point (-2, 0) is straight ahead, (0, -1) to the right... of
+        // a robot facing -x the right-hand side is +y.
+        let q = Pose::new(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+        let a = world_to_canonical(&q, 0.0, &[-2.0, 0.0, 0.0]);
+        assert!((a.z - 2.0).abs() < 1e-12 && a.x.abs() < 1e-12);
+        let b = world_to_canonical(&q, 0.0, &[0.0, 1.0, 0.0]);
+        assert!((b.x - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn noise_free_render_lifts_back_to_true_rays() {
+        let cam = Camera::paper_paracatadioptric_6_2();
+        let scene = Scene::paper();
+        let pose = Pose::new(-6.0, -4.0, 0.3);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let f = render(&cam, &scene, &pose, 0.0, 0.0, &mut rng);
+        assert_eq!(f.seen(), 12);
+        for (p, ray) in scene.points().iter().zip(&f.rays) {
+            let truth = world_to_canonical(&pose, 0.0, p).normalize();
+            let r = ray.unwrap();
+            assert!((r - truth).norm() < 1e-9);
+        }
+        // With noise, the rays move by about sigma / focal.
+        let g = render(&cam, &scene, &pose, 0.0, 1.0, &mut rng);
+        let err: f64 = f
+            .rays
+            .iter()
+            .zip(&g.rays)
+            .map(|(a, b)| (a.unwrap() - b.unwrap()).norm())
+            .sum::<f64>()
+            / 12.0;
+        assert!(err > 1e-4 && err < 1e-2, "{err}");
+    }
+
+    #[test]
+    fn points_outside_the_field_of_view_are_not_seen() {
+        let cam = Camera::paper_paracatadioptric_6_2();
+        // A point 10 m ahead at 1 m height is 84 deg from the zenith: outside the 1024x768 image.
+        let scene = Scene::from_points(vec![[0.0, 10.0, 1.0], [0.0, 1.0, 10.0]]).unwrap();
+        let f = render(
+            &cam,
+            &scene,
+            &Pose::default(),
+            0.0,
+            0.0,
+            &mut ChaCha8Rng::seed_from_u64(1),
+        );
+        assert!(f.rays[0].is_none() && f.rays[1].is_some());
+        assert_eq!(visible_count(&cam, &scene, &Pose::default(), 0.0), 1);
+    }
+}
