@@ -35,7 +35,16 @@ pub fn write_run(dir: &Path, world: &World, out: &RunOutput) -> Result<Vec<PathB
         world.scenario.name, out.metrics.measurement, out.metrics.controller
     );
     plot_run(dir, &title, &world.path, &out.key_poses, &out.records)?;
-    let mut files = vec![metrics, traj];
+    let sw = dir.join("switches.csv");
+    let mut text = String::from("t_s,key_index,key_s_m,robot_s_m,distance_m\n");
+    for e in &out.switches {
+        text.push_str(&format!(
+            "{:.3},{},{:.4},{:.4},{:.4}\n",
+            e.t_s, e.key_index, e.key_s_m, e.robot_s_m, e.distance_m
+        ));
+    }
+    write(&sw, &text)?;
+    let mut files = vec![metrics, traj, sw];
     files.extend(super::plots::RUN_PLOTS.iter().map(|f| dir.join(f)));
     Ok(files)
 }

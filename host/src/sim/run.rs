@@ -76,6 +76,21 @@ pub struct RunOptions {
     pub pixel_sigma_px: Option<f64>,
 }
 
+/// The controller leaving a key image (a segment switch).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwitchEvent {
+    /// Time since Start [s].
+    pub t_s: f64,
+    /// The key image the controller was heading for.
+    pub key_index: u16,
+    /// Arc length of that key image [m].
+    pub key_s_m: f64,
+    /// Arc length of the robot's closest path point at the switch [m].
+    pub robot_s_m: f64,
+    /// Distance between the robot and the key image's pose [m].
+    pub distance_m: f64,
+}
+
 /// Everything a run produced.
 #[derive(Clone, Debug)]
 pub struct RunOutput {
@@ -87,6 +102,8 @@ pub struct RunOutput {
     pub key_poses: Vec<Pose>,
     /// The plan.
     pub segments: Vec<Segment>,
+    /// Every switch, in order.
+    pub switches: Vec<SwitchEvent>,
 }
 
 fn stream(seed: u64, s: u64) -> ChaCha8Rng {
@@ -230,8 +247,7 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
     let mut last_m = f64::NAN;
     let (mut frames, mut frames_dropped) = (0u64, 0u64);
     let mut switch_ticks = Vec::new();
-    let mut switch_distances = Vec::new();
-    let mut switches = 0usize;
+    let mut switch_events: Vec<SwitchEvent> = Vec::new();
     let mut finished = false;
     let mut distance_m = 0.0;
 
@@ -296,11 +312,17 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
                     target_index: before,
                 });
                 if wc.switched {
-                    switches += 1;
                     switch_ticks.push(records.len() - 1);
-                    if let Some(k) = memory.keys.get(usize::from(before)) {
-                        switch_distances.push((pose.x_m - k.pose.x_m).hypot(pose.y_m - k.pose.y_m));
-                    }
+                    let key = memory.keys.get(usize::from(before));
+                    switch_events.push(SwitchEvent {
+                        t_s: (t - t0) as f64 * 1e-6,
+                        key_index: before,
+                        key_s_m: key.map_or(f64::NAN, |k| k.s_m),
+                        robot_s_m: c.s_m,
+                        distance_m: key.map_or(f64::NAN, |k| {
+                            (pose.x_m - k.pose.x_m).hypot(pose.y_m - k.pose.y_m)
+                        }),
+                    });
                 }
                 if state == ControllerState::Finished {
                     finished = true;
@@ -362,7 +384,7 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
         // A measurement frame cut by a full queue is dropped by the decoder; count it once per frame.
         frames_dropped += u64::from(node.decode_stats().dropped());
     }
-    let key_images_reached = (1 + switches).min(n_keys);
+    let key_images_reached = (1 + switch_events.len()).min(n_keys);
     let metrics = summarise(
         &records,
         &RunSummaryInput {
@@ -374,7 +396,7 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
             finished,
             key_images_total: n_keys,
             key_images_reached,
-            switch_distances_m: switch_distances,
+            switch_distances_m: switch_events.iter().map(|e| e.distance_m).collect(),
             switch_ticks,
             distance_m,
             frames,
@@ -389,5 +411,6 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
         records,
         key_poses: memory.keys.iter().map(|k| k.pose).collect(),
         segments: memory.segments,
+        switches: switch_events,
     })
 }

@@ -33,28 +33,30 @@ impl Rectangle {
     }
 }
 
-/// The paper's scene (figure 10, SPEC 5): three rectangles high above the 54 m loop, at 15, 17 and
-/// 19 m, so that an upward-looking catadioptric camera (about 44 deg of half field along the
-/// heading) sees at least 10 of the 12 corners from every pose within 2 m of the loop.
+/// The paper's scene (figure 10, SPEC 5): three horizontal rectangles high above the 54 m loop
+/// (13.6 to 18.7 m), so that an upward-looking catadioptric camera (about 44 deg of half field along
+/// the heading) sees at least 10 of the 12 corners from every pose within 1 m of the loop, headings
+/// within 0.2 rad of the tangent. Their sizes and places were chosen by a seeded random search that
+/// minimised the TT measurement noise (RMS of m at 1 px) under that visibility constraint.
 pub fn paper_rectangles() -> [Rectangle; 3] {
     [
         Rectangle {
-            centre_m: [-11.0, -3.7],
-            size_m: [6.0, 3.0],
-            z_m: 15.0,
-            yaw_rad: 0.3,
+            centre_m: [-15.3, -7.5],
+            size_m: [7.7, 11.5],
+            z_m: 18.5,
+            yaw_rad: 0.26,
         },
         Rectangle {
-            centre_m: [-2.0, -5.7],
-            size_m: [5.0, 4.0],
-            z_m: 17.0,
-            yaw_rad: -0.2,
+            centre_m: [-1.3, -2.2],
+            size_m: [8.7, 3.3],
+            z_m: 13.6,
+            yaw_rad: 0.30,
         },
         Rectangle {
-            centre_m: [-6.0, -4.2],
-            size_m: [4.0, 6.0],
-            z_m: 19.0,
-            yaw_rad: 0.8,
+            centre_m: [-7.0, -1.1],
+            size_m: [4.4, 9.2],
+            z_m: 18.7,
+            yaw_rad: 0.93,
         },
     ]
 }
