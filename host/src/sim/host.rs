@@ -9,6 +9,13 @@ use vpf_protocol::{
     Segment, Telemetry, PROTOCOL_VERSION,
 };
 
+/// Time after which an unanswered Hello or Configure is sent again [us].
+pub const RETRY_US: u64 = 200_000;
+
+/// Longest silence of the host once configured: a Heartbeat keeps the controller's link timer
+/// alive when no other message was sent for this long [us].
+pub const HEARTBEAT_US: u64 = 50_000;
+
 /// Where the session is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
@@ -35,6 +42,11 @@ pub struct HostSession {
     faults: Vec<FaultCode>,
     version_ok: bool,
     bytes_sent: u64,
+    /// When the message that opened the current phase was last sent [us].
+    phase_sent_us: u64,
+    /// When anything was last sent [us].
+    last_sent_us: u64,
+    now_us: u64,
 }
 
 impl HostSession {
@@ -54,16 +66,22 @@ impl HostSession {
             faults: Vec::new(),
             version_ok: false,
             bytes_sent: 0,
+            phase_sent_us: 0,
+            last_sent_us: 0,
+            now_us: 0,
         }
     }
 
     fn send<L: ByteLink + ?Sized>(&mut self, link: &mut L, msg: &HostToMcu) -> io::Result<()> {
         self.bytes_sent += write_frame(link, msg)? as u64;
+        self.last_sent_us = self.now_us;
         Ok(())
     }
 
-    /// Opens the session (sends Hello).
-    pub fn open<L: ByteLink + ?Sized>(&mut self, link: &mut L) -> io::Result<()> {
+    /// Opens the session (sends Hello) at `now_us`.
+    pub fn open<L: ByteLink + ?Sized>(&mut self, link: &mut L, now_us: u64) -> io::Result<()> {
+        self.now_us = now_us;
+        self.phase_sent_us = now_us;
         self.send(
             link,
             &HostToMcu::Hello {
@@ -74,12 +92,36 @@ impl HostSession {
         Ok(())
     }
 
-    /// Reads what arrived and answers it.
-    pub fn poll<L: ByteLink + ?Sized>(&mut self, link: &mut L) -> io::Result<()> {
+    /// Reads what arrived at `now_us` and answers it; repeats a Hello or Configure left
+    /// unanswered for [`RETRY_US`] (a lossy line).
+    pub fn poll<L: ByteLink + ?Sized>(&mut self, link: &mut L, now_us: u64) -> io::Result<()> {
+        self.now_us = now_us;
         let mut inbox = Vec::new();
         pump(link, &mut self.decoder, |m| inbox.push(m))?;
         for msg in inbox {
             self.handle(link, msg)?;
+        }
+        if now_us.saturating_sub(self.phase_sent_us) >= RETRY_US {
+            match self.phase {
+                Phase::Greeting => {
+                    self.phase_sent_us = now_us;
+                    self.send(
+                        link,
+                        &HostToMcu::Hello {
+                            protocol_version: PROTOCOL_VERSION,
+                        },
+                    )?;
+                }
+                Phase::Configuring => {
+                    self.phase_sent_us = now_us;
+                    self.send(link, &HostToMcu::Configure(self.params))?;
+                }
+                Phase::New | Phase::Started => {}
+            }
+        }
+        let configured = matches!(self.phase, Phase::Configuring | Phase::Started);
+        if configured && now_us.saturating_sub(self.last_sent_us) >= HEARTBEAT_US {
+            self.send(link, &HostToMcu::Heartbeat)?;
         }
         Ok(())
     }
@@ -95,6 +137,7 @@ impl HostSession {
                 if self.version_ok && self.phase == Phase::Greeting {
                     self.send(link, &HostToMcu::Configure(self.params))?;
                     self.phase = Phase::Configuring;
+                    self.phase_sent_us = self.now_us;
                 }
             }
             McuToHost::NeedSegments { from_index } => {
@@ -188,5 +231,84 @@ impl HostSession {
     /// Bytes written so far.
     pub fn bytes_sent(&self) -> u64 {
         self.bytes_sent
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::{Direction, SimLink, SimLinkConfig};
+    use vpf_firmware::Node;
+
+    fn segments(n: u16) -> Vec<Segment> {
+        (1..=n)
+            .map(|index| Segment {
+                index,
+                m_ki: 0.0,
+                taught_distance_m: 1.5,
+                last: index == n,
+            })
+            .collect()
+    }
+
+    /// Runs host and node over a SimLink for `ms` milliseconds, 1 ms per step, 100 Hz ticks.
+    fn exchange(
+        host: &mut HostSession,
+        node: &mut Node,
+        link: &mut SimLink,
+        from_ms: u64,
+        ms: u64,
+    ) {
+        let mut buf = [0u8; 512];
+        for k in from_ms..from_ms + ms {
+            let t = k * 1000;
+            link.advance(t);
+            loop {
+                let n = link.recv(Direction::HostToMcu, &mut buf);
+                if n == 0 {
+                    break;
+                }
+                node.receive(&buf[..n], t);
+            }
+            if k % 10 == 0 {
+                let _ = node.tick(t);
+                let n = node.poll_tx(&mut buf);
+                link.send(Direction::McuToHost, &buf[..n]);
+            }
+            host.poll(&mut link.host(), t).unwrap();
+        }
+    }
+
+    #[test]
+    fn session_configures_streams_the_plan_and_starts() {
+        let mut link = SimLink::new(SimLinkConfig::default()).unwrap();
+        let mut node = Node::new();
+        // More segments than the window holds: the rest follow on NeedSegments.
+        let mut host = HostSession::new(ControlParams::default(), segments(40));
+        host.open(&mut link.host(), 0).unwrap();
+        exchange(&mut host, &mut node, &mut link, 0, 300);
+        assert_eq!(host.phase(), Phase::Started);
+        assert_eq!(node.controller().state(), ControllerState::Running);
+        assert_eq!(host.controller_state(), Some(ControllerState::Running));
+        assert_eq!(host.target_index(), 1);
+        assert!(host.faults().is_empty());
+    }
+
+    #[test]
+    fn a_lost_hello_is_repeated() {
+        let mut link = SimLink::new(SimLinkConfig::default()).unwrap();
+        let mut node = Node::new();
+        let mut host = HostSession::new(ControlParams::default(), segments(3));
+        host.open(&mut link.host(), 0).unwrap();
+        // The Hello is lost: read it away before the node sees it.
+        link.advance(50_000);
+        let mut sink = [0u8; 256];
+        while link.recv(Direction::HostToMcu, &mut sink) > 0 {}
+        exchange(&mut host, &mut node, &mut link, 50, 150);
+        assert_eq!(host.phase(), Phase::Greeting);
+        // After RETRY_US the Hello goes out again and the session completes.
+        exchange(&mut host, &mut node, &mut link, 200, 400);
+        assert_eq!(host.phase(), Phase::Started);
+        assert_eq!(node.controller().state(), ControllerState::Running);
     }
 }

@@ -197,7 +197,9 @@ mod tests {
             ty2 / -ty1
         );
         assert!(m.image_error_px > 0.0);
-        assert_eq!(usize::from(m.inliers), 12);
+        let (common, _) = common_rays(&[&keys[1].frame, &keys[0].frame, &f]);
+        assert!(common.len() >= 10);
+        assert_eq!(usize::from(m.inliers), common.len());
     }
 
     #[test]

@@ -223,7 +223,7 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
         SimLink::new(SimLinkConfig::symmetric(line, seed)).map_err(|e| loop_err("link", e))?;
     let mut node = Node::new();
     let mut host = HostSession::new(params, memory.segments.clone());
-    host.open(&mut link.host())
+    host.open(&mut link.host(), 0)
         .map_err(|e| loop_err("host", e))?;
 
     let tick_hz = f64::from(sc.rates.controller_hz.max(1));
@@ -331,7 +331,7 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
         }
 
         // Host: read the MCU's frames and answer them.
-        host.poll(&mut link.host())
+        host.poll(&mut link.host(), t)
             .map_err(|e| loop_err("host", e))?;
         match host.controller_state() {
             Some(ControllerState::Finished) => finished = true,

@@ -2,6 +2,7 @@
 //! m_ki per segment from the key images alone (SPEC 3.3).
 
 use super::error::SimError;
+use super::measure::MIN_POINTS;
 use super::path::Path;
 use super::pose::Pose;
 use super::render::{render, Frame};
@@ -87,11 +88,21 @@ pub fn teach<R: Rng>(
     let last = keys.len() - 1;
     let mut segments = Vec::with_capacity(last);
     for i in 1..=last {
+        let views: Vec<&Frame> = if i >= 2 {
+            vec![&keys[i].frame, &keys[i - 1].frame, &keys[i - 2].frame]
+        } else {
+            vec![&keys[i].frame, &keys[i - 1].frame]
+        };
+        let (ids, r) = common_rays(&views);
+        if ids.len() < MIN_POINTS + usize::from(i < 2) {
+            return Err(SimError::Plan(format!(
+                "m_ki of segment {i}: only {} points are seen in the key images it uses",
+                ids.len()
+            )));
+        }
         let m_ki = if i >= 2 {
-            let (_, r) = common_rays(&[&keys[i].frame, &keys[i - 1].frame, &keys[i - 2].frame]);
             key_curvature_m_ki(&r[0], &r[1], Some(&r[2]), tt_options)
         } else {
-            let (_, r) = common_rays(&[&keys[i].frame, &keys[i - 1].frame]);
             key_curvature_m_ki(&r[0], &r[1], None, eg_options)
         }
         .map_err(|e| SimError::Plan(format!("m_ki of segment {i}: {e}")))?;
