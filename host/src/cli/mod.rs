@@ -66,3 +66,96 @@ pub fn main() -> anyhow::Result<()> {
         Command::Demo { out } => demo::run(&out),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sim_arguments_parse() {
+        let cli = Cli::try_parse_from([
+            "vpf",
+            "sim",
+            "--scenario",
+            "paper-6.2-rt",
+            "--seed",
+            "4",
+            "--runs",
+            "3",
+            "--json",
+        ])
+        .unwrap();
+        match cli.command {
+            Command::Sim(a) => {
+                assert_eq!(a.scenario, "paper-6.2-rt");
+                assert_eq!((a.seed, a.runs, a.json), (Some(4), Some(3), true));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(Cli::try_parse_from(["vpf", "sim"]).is_err());
+        assert!(Cli::try_parse_from(["vpf", "sim", "--scenario", "x", "--seed", "-1"]).is_err());
+        let demo = Cli::try_parse_from(["vpf", "demo"]).unwrap();
+        assert!(matches!(demo.command, Command::Demo { out } if out == PathBuf::from("out/demo")));
+    }
+
+    #[test]
+    fn bad_inputs_are_errors_not_panics() {
+        let args = |scenario: &str, keys: Option<usize>, runs: Option<usize>| SimArgs {
+            scenario: scenario.into(),
+            out: Some(std::env::temp_dir().join("vpf-cli-test-unused")),
+            seed: None,
+            runs,
+            json: false,
+            keys,
+        };
+        let e = sim::run(&args("no-such-scenario", None, None)).unwrap_err();
+        assert!(e.to_string().contains("neither a built-in"), "{e}");
+        let e = sim::run(&args("paper-6.2-rt", Some(1), None)).unwrap_err();
+        assert!(e.to_string().contains("--keys"), "{e}");
+        let e = sim::run(&args("paper-6.2-rt", None, Some(0))).unwrap_err();
+        assert!(e.to_string().contains("--runs"), "{e}");
+        let bad = std::env::temp_dir().join(format!("vpf-bad-{}.toml", std::process::id()));
+        std::fs::write(&bad, "name = 3\n").unwrap();
+        let e = sim::run(&args(&bad.display().to_string(), None, None)).unwrap_err();
+        assert!(e.to_string().contains("name"), "{e}");
+        std::fs::remove_file(&bad).ok();
+    }
+
+    #[test]
+    fn a_short_run_writes_its_files() {
+        let dir = std::env::temp_dir().join(format!("vpf-cli-run-{}", std::process::id()));
+        let a = SimArgs {
+            scenario: "paper-6.2-rt".into(),
+            out: Some(dir.clone()),
+            seed: Some(2),
+            runs: None,
+            json: false,
+            keys: Some(3),
+        };
+        sim::run(&a).unwrap();
+        for f in [
+            "metrics.json",
+            "trajectory.csv",
+            "switches.csv",
+            "path.svg",
+            "errors.svg",
+            "velocities.svg",
+            "measurement.svg",
+        ] {
+            assert!(dir.join(f).exists(), "{f}");
+        }
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap())
+                .unwrap();
+        assert_eq!(m["key_images_total"], 3);
+        // A Monte Carlo of two seeds writes the summary.
+        let mc = SimArgs { runs: Some(2), ..a };
+        sim::run(&mc).unwrap();
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(s["runs"], 2);
+        assert_eq!(s["levels"][0]["runs"], 2);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

@@ -27,22 +27,11 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    let runs = args.runs.or_else(|| {
-        scenario
-            .sweep
-            .as_ref()
-            .map(|s| s.runs_per_level)
-            .filter(|_| false)
-    });
-    match runs {
-        None if scenario.sweep.is_none() => single(&world, args, &out_dir),
-        None => monte_carlo(
-            &world,
-            scenario.sweep.as_ref().map_or(1, |s| s.runs_per_level),
-            args,
-            &out_dir,
-        ),
-        Some(n) => monte_carlo(&world, n, args, &out_dir),
+    // A sweep scenario is a Monte Carlo even without --runs (its own runs per level).
+    match (args.runs, &scenario.sweep) {
+        (Some(n), _) => monte_carlo(&world, n, args, &out_dir),
+        (None, Some(sweep)) => monte_carlo(&world, sweep.runs_per_level, args, &out_dir),
+        (None, None) => single(&world, args, &out_dir),
     }
 }
 

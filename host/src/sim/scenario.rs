@@ -541,7 +541,8 @@ pub struct StartSection {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MetricsSection {
-    /// Half width of the window around a switch for `max_omega_step_at_switch_radps` [s].
+    /// Half width of the window around a switch for `max_omega_step_at_switch_radps` [s]
+    /// (default 0.1: the last ticks of the old segment and the new segment's first measurements).
     pub switch_window_s: f64,
     /// Settled errors are taken once the target key image is at least this one.
     pub settled_from_key: u16,
@@ -550,7 +551,7 @@ pub struct MetricsSection {
 impl Default for MetricsSection {
     fn default() -> Self {
         Self {
-            switch_window_s: 0.5,
+            switch_window_s: 0.1,
             settled_from_key: 6,
         }
     }
