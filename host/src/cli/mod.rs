@@ -95,7 +95,9 @@ mod tests {
         assert!(Cli::try_parse_from(["vpf", "sim"]).is_err());
         assert!(Cli::try_parse_from(["vpf", "sim", "--scenario", "x", "--seed", "-1"]).is_err());
         let demo = Cli::try_parse_from(["vpf", "demo"]).unwrap();
-        assert!(matches!(demo.command, Command::Demo { out } if out == PathBuf::from("out/demo")));
+        assert!(
+            matches!(demo.command, Command::Demo { out } if out == std::path::Path::new("out/demo"))
+        );
     }
 
     #[test]
