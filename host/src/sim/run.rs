@@ -345,9 +345,10 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
         // Camera frame: render from the true pose, estimate, queue for sending.
         if t >= frame_at(frame_k) {
             frame_k += 1;
-            if host.phase() == Phase::Started {
+            let target = host.target_index();
+            // Past the last key image (the robot is stopping) there is nothing to measure.
+            if host.phase() == Phase::Started && target >= 1 && usize::from(target) < n_keys {
                 frames += 1;
-                let target = host.target_index();
                 let f = render(
                     &world.camera,
                     &world.scene,
@@ -356,19 +357,15 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
                     sigma_px,
                     &mut frame_rng,
                 );
-                if usize::from(target) < n_keys && target >= 1 {
-                    let mut m = measure(&est, &memory.keys, target, &f);
-                    m.age_us = u32::try_from(latency_us).unwrap_or(u32::MAX);
-                    if m.flags.is_valid() {
-                        last_image_error = f64::from(m.image_error_px);
-                        last_m = f64::from(m.m);
-                    } else {
-                        frames_dropped += 1;
-                    }
-                    pending.push_back((t + latency_us, m));
+                let mut m = measure(&est, &memory.keys, target, &f);
+                m.age_us = u32::try_from(latency_us).unwrap_or(u32::MAX);
+                if m.flags.is_valid() {
+                    last_image_error = f64::from(m.image_error_px);
+                    last_m = f64::from(m.m);
                 } else {
                     frames_dropped += 1;
                 }
+                pending.push_back((t + latency_us, m));
             }
         }
         while pending.front().is_some_and(|p| p.0 <= t) {
