@@ -24,7 +24,7 @@ pub enum ConfigError {
     Gain,
     /// Needs f2_guard > 0.
     Guard,
-    /// Needs 0 <= rt_fade_fraction <= 1.
+    /// Needs 0 <= rt_fade_fraction <= 1, 0 <= rt_fade_in_fraction and their sum <= 1.
     Fade,
     /// Needs switch_timeout_factor >= 1 (never switch before tau).
     SwitchTimeout,
@@ -50,6 +50,7 @@ pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
         p.gain_k_tau,
         p.f2_guard,
         p.rt_fade_fraction,
+        p.rt_fade_in_fraction,
         p.switch_timeout_factor,
         p.v_transition_s,
         p.drive.wheel_radius_m,
@@ -70,7 +71,12 @@ pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
     }
     check(p.gain_k_tau > 0.0, ConfigError::Gain)?;
     check(p.f2_guard > 0.0, ConfigError::Guard)?;
-    check((0.0..=1.0).contains(&p.rt_fade_fraction), ConfigError::Fade)?;
+    check(
+        (0.0..=1.0).contains(&p.rt_fade_fraction)
+            && p.rt_fade_in_fraction >= 0.0
+            && p.rt_fade_fraction + p.rt_fade_in_fraction <= 1.0,
+        ConfigError::Fade,
+    )?;
     check(p.switch_timeout_factor >= 1.0, ConfigError::SwitchTimeout)?;
     check(p.v_transition_s > 0.0, ConfigError::Transition)?;
     let d = &p.drive;
@@ -104,7 +110,7 @@ mod tests {
         let ok = ControlParams::default();
         assert_eq!(validate(&ok), Ok(()));
         type Edit = fn(&mut ControlParams);
-        let cases: [(Edit, ConfigError); 13] = [
+        let cases: [(Edit, ConfigError); 15] = [
             (|p| p.tick_hz = 19, ConfigError::TickRate),
             (|p| p.tick_hz = 1001, ConfigError::TickRate),
             (|p| p.v_min_mps = 0.5, ConfigError::Speeds),
@@ -120,6 +126,8 @@ mod tests {
                 ConfigError::Feedforward,
             ),
             (|p| p.rt_fade_fraction = 1.5, ConfigError::Fade),
+            (|p| p.rt_fade_in_fraction = -0.1, ConfigError::Fade),
+            (|p| p.rt_fade_in_fraction = 0.9, ConfigError::Fade),
             (
                 |p| p.switch_timeout_factor = 0.9,
                 ConfigError::SwitchTimeout,

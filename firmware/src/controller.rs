@@ -8,24 +8,29 @@
 //! camera frame plus the link latency, a few percent of tau). Until then omega_t = 0.
 //!
 //! omega_t is multiplied by two smooth weights: the singularity guard smoothstep(|f2|) between
-//! `f2_guard` and `2 f2_guard`, and the fade-out over the last `rt_fade_fraction` tau, which is
-//! exactly 0 at t = tau. For t > tau: m_d = 0 and omega_t = 0 (feedforward only). Switch when
+//! `f2_guard` and `2 f2_guard`, the fade-out over the last `rt_fade_fraction` tau, which is
+//! exactly 0 at t = tau, and the optional fade-in over `rt_fade_in_fraction` tau from the
+//! reference start. For t > tau: m_d = 0 and omega_t = 0 (feedforward only). Switch when
 //! the image error rose on two consecutive new measurements received at t > tau, or at
-//! t > switch_timeout_factor tau; never at t <= tau.
+//! t > switch_timeout_factor tau (`SwitchTiming::Paper`) or once the distance driven exceeds
+//! switch_timeout_factor s_i (`SwitchTiming::TaughtDistance`); never at t <= tau.
 //!
 //! v follows a smoothstep from its current value to each new segment's v (16) over
 //! `v_transition_s` (from 0 at a start); in FF+RT omega_bar = c(t) v(t), with the feedforward
-//! curvature c = k_m m_ki / d_min blended the same way, so omega_bar has no step either.
+//! curvature c blended the same way from its value at the switch, so omega_bar has no step
+//! either. With the paper's (17) c's target is k_m m_ki / d_min. With the taught forms
+//! (`TaughtArc`, `KeyRotation`) c follows the distance driven instead ([`crate::feedforward`]).
 
 use vpf_protocol::{
-    ControlParams, ControllerState, FaultCode, Measurement, MeasurementKind, Segment,
+    ControlParams, ControllerState, FaultCode, Measurement, MeasurementKind, Segment, SwitchTiming,
 };
 
 use crate::config::{validate, ConfigError};
 use crate::drive::{DiffDrive, WheelSpeeds};
+use crate::feedforward::TaughtFeedforward;
 use crate::law::{self, SegmentPlan};
 use crate::plan::{PlanError, PlanWindow};
-use crate::smooth::{rt_fade_weight, smoothstep, us_to_seconds, Transition};
+use crate::smooth::{rt_fade_in_weight, rt_fade_weight, smoothstep, us_to_seconds, Transition};
 
 /// Number of consecutive image-error increases (after tau) that trigger a switch (Section 5.2).
 pub const IMAGE_ERROR_RISES_TO_SWITCH: u8 = 2;
@@ -133,7 +138,7 @@ impl ActiveSegment {
         Self {
             index: segment.index,
             last: segment.last,
-            plan: SegmentPlan::new(params, segment.m_ki, segment.taught_distance_m),
+            plan: SegmentPlan::new(params, segment),
             t_us: 0,
             reference: None,
             held: None,
@@ -148,11 +153,16 @@ impl ActiveSegment {
     }
 
     /// Algorithm 1's exit of the segment loop: never at t <= tau.
-    fn should_switch(&self, switch_timeout_factor: f32) -> bool {
+    fn should_switch(&self, params: &ControlParams) -> bool {
         let t_s = self.t_s();
-        t_s > self.plan.tau_s
-            && (self.rises >= IMAGE_ERROR_RISES_TO_SWITCH
-                || t_s > switch_timeout_factor * self.plan.tau_s)
+        let factor = params.switch_timeout_factor;
+        let timed_out = match params.switch_timing {
+            SwitchTiming::TaughtDistance if self.plan.taught_distance_m > 0.0 => {
+                self.driven_m > factor * self.plan.taught_distance_m
+            }
+            _ => t_s > factor * self.plan.tau_s,
+        };
+        t_s > self.plan.tau_s && (self.rises >= IMAGE_ERROR_RISES_TO_SWITCH || timed_out)
     }
 
     /// (13), (11), (14) with the guard and fade weights: (omega_t, m_d).
@@ -169,7 +179,9 @@ impl ActiveSegment {
             _ => return (0.0, reference.m_d),
         };
         let guard = smoothstep(params.f2_guard, 2.0 * params.f2_guard, held.f2.abs());
-        let weight = guard * rt_fade_weight(t_s, tau_s, params.rt_fade_fraction);
+        let weight = guard
+            * rt_fade_in_weight(t_s, start.t0_s, tau_s, params.rt_fade_in_fraction)
+            * rt_fade_weight(t_s, tau_s, params.rt_fade_fraction);
         if weight <= 0.0 {
             return (0.0, reference.m_d);
         }
@@ -208,7 +220,14 @@ pub struct Controller {
     segment: Option<ActiveSegment>,
     drive: DiffDrive,
     v: Transition,
-    curvature: Transition,
+    /// Feedforward curvature at the last switch, blended towards the segment's target [1/m].
+    ff_from_per_m: f32,
+    /// Blend weight 0 -> 1 from the last switch.
+    ff_blend: Transition,
+    /// Feedforward curvature of the last tick [1/m].
+    ff_per_m: f32,
+    /// Distance-indexed feedforward of the taught forms (`None`: the paper's (17)).
+    taught_ff: Option<TaughtFeedforward>,
     last_tick_us: Option<u64>,
     last_link_us: u64,
     last_valid_us: u64,
@@ -236,7 +255,10 @@ impl Controller {
             segment: None,
             drive: DiffDrive::new(params.drive),
             v: Transition::constant(0.0),
-            curvature: Transition::constant(0.0),
+            ff_from_per_m: 0.0,
+            ff_blend: Transition::constant(1.0),
+            ff_per_m: 0.0,
+            taught_ff: None,
             last_tick_us: None,
             last_link_us: 0,
             last_valid_us: 0,
@@ -310,7 +332,9 @@ impl Controller {
                 return false;
             };
             let active = ActiveSegment::new(&self.params, front);
-            self.curvature = Transition::constant(active.plan.curvature_ff_per_m);
+            self.taught_ff = TaughtFeedforward::start(&self.params, front);
+            self.ff_from_per_m = active.plan.curvature_ff_per_m;
+            self.ff_blend = Transition::constant(1.0);
             self.segment = Some(active);
         }
         let Some(target_v_mps) = self.segment.map(|s| s.plan.v_mps) else {
@@ -442,14 +466,18 @@ impl Controller {
     /// The running part of a tick.
     fn run(&mut self, now_us: u64, dt_us: u64, fresh: bool, switched: &mut bool) -> LawOutput {
         let driven_v_mps = self.drive.body().v_mps;
-        let switch_timeout_factor = self.params.switch_timeout_factor;
+        let params = self.params;
         let Some(seg) = self.segment.as_mut() else {
             self.begin_stop(ControllerState::Stopped);
             return LawOutput::default();
         };
         seg.t_us = seg.t_us.saturating_add(dt_us);
-        seg.driven_m += driven_v_mps * us_to_seconds(dt_us);
-        if seg.should_switch(switch_timeout_factor) {
+        let ds_m = driven_v_mps * us_to_seconds(dt_us);
+        seg.driven_m += ds_m;
+        if let Some(ff) = self.taught_ff.as_mut() {
+            ff.advance(ds_m, &params, &self.plan);
+        }
+        if seg.should_switch(&params) {
             *switched = true;
             self.switch(now_us);
         }
@@ -460,7 +488,18 @@ impl Controller {
             return LawOutput::default();
         };
         let v_mps = self.v.value(now_us);
-        let omega_bar_radps = self.curvature.value(now_us) * v_mps;
+        self.ff_per_m = match self.taught_ff {
+            Some(ff) => {
+                let blend_m = self.params.v_transition_s * self.params.v_max_mps;
+                ff.curvature_per_m(&self.params, &self.plan, blend_m)
+            }
+            None => {
+                let w = self.ff_blend.value(now_us);
+                let target_per_m = seg.plan.curvature_ff_per_m;
+                self.ff_from_per_m + (target_per_m - self.ff_from_per_m) * w
+            }
+        };
+        let omega_bar_radps = self.ff_per_m * v_mps;
         let (omega_t_radps, m_d) = seg.rt_term(&self.params, v_mps, fresh);
         let omega_radps = law::omega_radps(
             self.params.mode,
@@ -494,12 +533,8 @@ impl Controller {
         let next = ActiveSegment::new(&self.params, next);
         let blend_s = self.params.v_transition_s;
         self.v = Transition::new(self.v.value(now_us), next.plan.v_mps, now_us, blend_s);
-        self.curvature = Transition::new(
-            self.curvature.value(now_us),
-            next.plan.curvature_ff_per_m,
-            now_us,
-            blend_s,
-        );
+        self.ff_from_per_m = self.ff_per_m;
+        self.ff_blend = Transition::new(0.0, 1.0, now_us, blend_s);
         self.segment = Some(next);
     }
 

@@ -3,7 +3,7 @@
 use core::f32::consts::{FRAC_PI_2, PI};
 
 use libm::{atanf, cosf, fabsf, sinf, tanhf};
-use vpf_protocol::{ControlMode, ControlParams, Feedforward};
+use vpf_protocol::{ControlMode, ControlParams, Feedforward, Segment};
 
 /// (16): translational speed of a segment from its key-image curvature `m_ki`.
 /// v = (v_max + v_min)/2 + (v_max - v_min)/2 tanh(pi/2 - |m_ki / d_min| / sigma).
@@ -21,12 +21,28 @@ pub fn omega_bar_radps(k_m: f32, v_mps: f32, m_ki: f32, d_min_m: f32) -> f32 {
 /// Feedforward curvature omega_bar / v [1/m] of a segment.
 /// `PaperKm`: k_m m_ki / d_min (17). `TaughtArc`: an arc through keys i-1 and i turns by
 /// 2 atan(m_ki) (the chord's bearing is half the turn, SPEC 3.3) over the taught distance s_i,
-/// so the curvature is -2 atan(m_ki) / s_i (left turns have m_ki < 0). Falls back to (17)
-/// when s_i is not a positive number.
-pub fn curvature_ff_per_m(params: &ControlParams, m_ki: f32, taught_distance_m: f32) -> f32 {
+/// so the curvature is -2 atan(m_ki) / s_i (left turns have m_ki < 0). `KeyRotation`: the
+/// estimated key-to-key heading change over s_i, dphi_i / s_i. Both fall back to (17) when s_i
+/// is not a positive number.
+pub fn curvature_ff_per_m(params: &ControlParams, segment: &Segment) -> f32 {
+    match ff_rotation_rad(params, segment) {
+        Some(rotation_rad) => rotation_rad / segment.taught_distance_m,
+        None => params.k_m * segment.m_ki / params.d_min_m,
+    }
+}
+
+/// The heading change the feedforward turns over a segment [rad] in the two taught forms
+/// (`TaughtArc`: 2 atan(-m_ki); `KeyRotation`: the estimated dphi_i); `None` for the paper's
+/// (17) or when the taught distance is unknown. The controller spends this rotation over the
+/// taught distance (see `controller`), so blending at switches does not change the total turn.
+pub fn ff_rotation_rad(params: &ControlParams, segment: &Segment) -> Option<f32> {
+    if segment.taught_distance_m <= 0.0 {
+        return None;
+    }
     match params.feedforward {
-        Feedforward::TaughtArc if taught_distance_m > 0.0 => -2.0 * atanf(m_ki) / taught_distance_m,
-        _ => params.k_m * m_ki / params.d_min_m,
+        Feedforward::PaperKm => None,
+        Feedforward::TaughtArc => Some(-2.0 * atanf(segment.m_ki)),
+        Feedforward::KeyRotation => Some(segment.rotation_rad),
     }
 }
 
@@ -65,15 +81,17 @@ pub struct SegmentPlan {
     pub omega_bar_radps: f32,
     /// Taught key-to-key distance s_i [m] (0 when unknown).
     pub taught_distance_m: f32,
+    /// Heading change the feedforward turns over the segment ([`ff_rotation_rad`]) [rad].
+    pub ff_rotation_rad: Option<f32>,
     /// Feedforward curvature omega_bar / v [1/m] ([`curvature_ff_per_m`]): the controller blends this
     /// between segments and multiplies it by the current v, so omega_bar follows v's transition.
     pub curvature_ff_per_m: f32,
 }
 
 impl SegmentPlan {
-    /// The plan of the segment with key-image curvature `m_ki` and taught length
-    /// `taught_distance_m` ((16), (17), (18), k = gain_k_tau / tau).
-    pub fn new(params: &ControlParams, m_ki: f32, taught_distance_m: f32) -> Self {
+    /// The plan of `segment` ((16), (17), (18), k = gain_k_tau / tau).
+    pub fn new(params: &ControlParams, segment: &Segment) -> Self {
+        let m_ki = segment.m_ki;
         let v_mps = speed_mps(
             params.v_min_mps,
             params.v_max_mps,
@@ -82,13 +100,14 @@ impl SegmentPlan {
             m_ki,
         );
         let tau_s = tau_s(params.d_min_m, v_mps);
-        let curvature = curvature_ff_per_m(params, m_ki, taught_distance_m);
+        let curvature = curvature_ff_per_m(params, segment);
         Self {
             v_mps,
             tau_s,
             k: params.gain_k_tau / tau_s,
             omega_bar_radps: curvature * v_mps,
-            taught_distance_m,
+            taught_distance_m: segment.taught_distance_m,
+            ff_rotation_rad: ff_rotation_rad(params, segment),
             curvature_ff_per_m: curvature,
         }
     }
@@ -142,10 +161,20 @@ pub fn omega_radps(mode: ControlMode, k_t: f32, omega_t_radps: f32, omega_bar_ra
 mod tests {
     use super::*;
 
+    fn segment(m_ki: f32, taught_distance_m: f32, rotation_rad: f32) -> Segment {
+        Segment {
+            index: 1,
+            m_ki,
+            taught_distance_m,
+            rotation_rad,
+            last: false,
+        }
+    }
+
     #[test]
     fn straight_segment_drives_near_v_max() {
         let p = ControlParams::default();
-        let plan = SegmentPlan::new(&p, 0.0, 0.0);
+        let plan = SegmentPlan::new(&p, &segment(0.0, 0.0, 0.0));
         // tanh(pi/2) = 0.917: v = 0.3 + 0.1 * 0.917.
         assert!((plan.v_mps - 0.391_715_2).abs() < 1e-6);
         assert_eq!(plan.omega_bar_radps, 0.0);
@@ -163,11 +192,19 @@ mod tests {
             feedforward: Feedforward::TaughtArc,
             ..ControlParams::default()
         };
-        let plan = SegmentPlan::new(&p, m_ki, arc_m);
+        let plan = SegmentPlan::new(&p, &segment(m_ki, arc_m, 0.0));
         assert!((plan.curvature_ff_per_m - 1.0 / radius_m).abs() < 1e-6);
         assert!((plan.omega_bar_radps - plan.v_mps / radius_m).abs() < 1e-6);
+        // The key rotation form gives the same on an arc.
+        let p_rot = ControlParams {
+            feedforward: Feedforward::KeyRotation,
+            ..p
+        };
+        let turn_rad = arc_m / radius_m;
+        let rot = SegmentPlan::new(&p_rot, &segment(m_ki, arc_m, turn_rad));
+        assert!((rot.curvature_ff_per_m - 1.0 / radius_m).abs() < 1e-6);
         // Unknown taught distance: the paper's (17).
-        let fallback = SegmentPlan::new(&p, m_ki, 0.0);
+        let fallback = SegmentPlan::new(&p, &segment(m_ki, 0.0, turn_rad));
         assert!((fallback.curvature_ff_per_m - p.k_m * m_ki / p.d_min_m).abs() < 1e-7);
     }
 

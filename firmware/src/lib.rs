@@ -8,6 +8,7 @@
 //! * [`smooth`]: smooth weights and transitions (guard, RT fade-out, v blending).
 //! * [`config`]: validation of `Configure`.
 //! * [`plan`]: the streamed plan window.
+//! * [`feedforward`]: the taught, distance-indexed feedforward of FF+RT.
 //! * [`controller`]: the segment state machine, switching and failsafes.
 //! * [`drive`]: differential-drive kinematics and wheel limits.
 //! * [`motor`], [`encoder`], [`speed_loop`]: the wheel hardware side (embedded-hal).
@@ -21,6 +22,7 @@ pub mod config;
 pub mod controller;
 pub mod drive;
 pub mod encoder;
+pub mod feedforward;
 pub mod law;
 pub mod motor;
 pub mod node;

@@ -63,6 +63,7 @@ impl PlanWindow {
     pub fn push(&mut self, segment: Segment) -> Result<(), PlanError> {
         if !segment.m_ki.is_finite()
             || !segment.taught_distance_m.is_finite()
+            || !segment.rotation_rad.is_finite()
             || segment.taught_distance_m < 0.0
         {
             return Err(PlanError::BadValue);
@@ -91,6 +92,11 @@ impl PlanWindow {
     /// The segment at the front (the one being followed while running).
     pub fn front(&self) -> Option<&Segment> {
         self.ring.front()
+    }
+
+    /// The held segment with this index, if any.
+    pub fn find(&self, index: u16) -> Option<&Segment> {
+        self.ring.iter().find(|s| s.index == index)
     }
 
     /// Removes the front segment (at a switch).
@@ -144,6 +150,7 @@ mod tests {
             index,
             m_ki: 0.01 * f32::from(index),
             taught_distance_m: 1.5,
+            rotation_rad: 0.0,
             last,
         }
     }
@@ -176,6 +183,7 @@ mod tests {
             index: 20,
             m_ki: f32::NAN,
             taught_distance_m: 1.5,
+            rotation_rad: 0.0,
             last: false,
         };
         assert_eq!(plan.push(bad), Err(PlanError::BadValue));

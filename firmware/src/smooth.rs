@@ -30,6 +30,15 @@ pub fn rt_fade_weight(t_s: f32, tau_s: f32, fade_fraction: f32) -> f32 {
     }
 }
 
+/// Weight of the RT term at the start of a segment: a smoothstep from 0 at the reference start
+/// `t0_s` up to 1 at `t0_s + fade_fraction tau`. `fade_fraction = 0` gives 1 at once.
+pub fn rt_fade_in_weight(t_s: f32, t0_s: f32, tau_s: f32, fade_fraction: f32) -> f32 {
+    if fade_fraction <= 0.0 {
+        return 1.0;
+    }
+    smoothstep(t0_s, t0_s + fade_fraction * tau_s, t_s)
+}
+
 /// A sigmoid (smoothstep) transition of one value from `from` to `to`, started at `start_us`
 /// and lasting `duration_us`.
 #[derive(Clone, Copy, Debug, PartialEq)]

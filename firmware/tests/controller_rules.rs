@@ -7,6 +7,7 @@ use vpf_firmware::config::ConfigError;
 use vpf_firmware::{Controller, MeasurementUse, WheelCommand};
 use vpf_protocol::{
     ControlMode, ControlParams, ControllerState, FaultCode, Measurement, MeasurementFlags, Segment,
+    SwitchTiming,
 };
 
 const TICK_US: u64 = 10_000; // 100 Hz (the default tick_hz)
@@ -17,6 +18,7 @@ fn segment(index: u16, m_ki: f32, last: bool) -> Segment {
         index,
         m_ki,
         taught_distance_m: 0.0,
+        rotation_rad: 0.0,
         last,
     }
 }
@@ -135,6 +137,82 @@ fn decreasing_image_error_switches_at_1_1_tau() {
         t_switch > 1.1 * tau && t_switch <= 1.1 * tau + 0.011,
         "{t_switch}"
     );
+}
+
+#[test]
+fn taught_distance_timing_waits_for_the_taught_spacing() {
+    // Spacing 1.8 m > 1.1 d_min = 1.54 m: the paper's timer ends the segment before the key;
+    // TaughtDistance waits until 1.1 * 1.8 m have been driven.
+    let long = |last| Segment {
+        taught_distance_m: 1.8,
+        rotation_rad: 0.0,
+        ..segment(if last { 2 } else { 1 }, 0.0, last)
+    };
+    let segments = [long(false), long(true)];
+    let falling = |t: f32| Some((0.0, 500.0 - 10.0 * t));
+    let paper = ControlParams::default();
+    let (t_paper, tau) = Bench::new(paper, &segments).time_of_first_switch(&mut { falling });
+    assert!(t_paper <= 1.1 * tau + 0.011, "paper timer at {t_paper}");
+    let taught = ControlParams {
+        switch_timing: SwitchTiming::TaughtDistance,
+        ..paper
+    };
+    let mut b = Bench::new(taught, &segments);
+    let driven_before_m = 1.1 * 1.8;
+    let (t_taught, _) = b.time_of_first_switch(&mut { falling });
+    // v ramps up from 0 over v_transition_s, so the distance takes longer than 1.98 m / v.
+    let v = b.c.segment_plan().unwrap().v_mps;
+    eprintln!("paper timer {t_paper:.3} s, taught distance {t_taught:.3} s (v {v:.3})");
+    assert!(t_taught > driven_before_m / v, "{t_taught}");
+    assert!(
+        t_taught < driven_before_m / v + paper.v_transition_s,
+        "{t_taught}"
+    );
+    // The image-error rule still acts first, and never before tau.
+    let mut b = Bench::new(taught, &segments);
+    let (t_rise, tau) = b.time_of_first_switch(&mut |t| Some((0.0, 100.0 + 10.0 * t)));
+    assert!(t_rise > tau && t_rise < tau + 0.1, "{t_rise}");
+}
+
+#[test]
+fn rt_fade_in_starts_omega_t_at_zero_with_zero_slope() {
+    // A constant offset m = 0.05 against a reference started at m(0) = 0: zeta = 0.05 from the
+    // second frame on. Without a fade-in omega_t jumps; with it, it rises smoothly from 0.
+    let seg = [segment(1, 0.0, false), segment(2, 0.0, true)];
+    let run = |fade_in: f32| {
+        let mut first = true;
+        let mut camera = |_t: f32| {
+            let m = if first { 0.0 } else { 0.05 };
+            first = false;
+            Some((m, 100.0))
+        };
+        let params = ControlParams {
+            rt_fade_in_fraction: fade_in,
+            ..ControlParams::default()
+        };
+        let mut b = Bench::new(params, &seg);
+        let mut omega_t = Vec::new();
+        for _ in 0..30 {
+            b.tick_with(&mut camera);
+            omega_t.push(b.c.status().omega_t_radps);
+        }
+        omega_t
+    };
+    let hard = run(0.0);
+    let faded = run(0.2);
+    let step = |w: &[f32]| {
+        w.windows(2)
+            .map(|p| (p[1] - p[0]).abs())
+            .fold(0.0, f32::max)
+    };
+    eprintln!(
+        "largest omega_t step: {:.4} without fade-in, {:.4} with",
+        step(&hard),
+        step(&faded)
+    );
+    assert!(step(&hard) > 0.2, "{:?}", &hard[..6]);
+    assert!(step(&faded) < 0.25 * step(&hard));
+    assert!(faded[3].abs() < 0.05 * hard[3].abs().max(1e-6) + 1e-3);
 }
 
 #[test]

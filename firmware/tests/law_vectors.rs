@@ -3,7 +3,7 @@
 
 use serde_json::Value;
 use vpf_firmware::law::{reference, SegmentPlan};
-use vpf_protocol::ControlParams;
+use vpf_protocol::{ControlParams, Segment};
 
 const TOL: f64 = 1e-5;
 
@@ -47,7 +47,16 @@ fn segment_plan_and_reference_match_vectors() {
     let mut samples = 0;
     for s in segments {
         let m_ki = num(s, "m_ki") as f32;
-        let plan = SegmentPlan::new(&params, m_ki, 0.0);
+        let plan = SegmentPlan::new(
+            &params,
+            &Segment {
+                index: 1,
+                m_ki,
+                taught_distance_m: 0.0,
+                rotation_rad: 0.0,
+                last: false,
+            },
+        );
         close(&format!("v(m_ki={m_ki})"), plan.v_mps, num(s, "v"));
         close(&format!("tau(m_ki={m_ki})"), plan.tau_s, num(s, "tau"));
         close(&format!("k(m_ki={m_ki})"), plan.k, num(s, "k"));

@@ -173,6 +173,7 @@ fn session_streams_segments_sends_telemetry_and_faults_on_link_loss() {
                 index,
                 m_ki: 0.01,
                 taught_distance_m: 1.5,
+                rotation_rad: 0.0,
                 last: index == total_segments,
             };
             node.receive(&frame(&HostToMcu::Segment(s)), now);
@@ -313,7 +314,7 @@ proptest! {
         for (kind, index, x, seq) in ops {
             let msg = match kind {
                 0 => HostToMcu::Configure(ControlParams { d_min_m: x.abs().min(5.0), ..ControlParams::default() }),
-                1 => HostToMcu::Segment(Segment { index: index % 8, m_ki: x, taught_distance_m: 0.0, last: seq % 5 == 0 }),
+                1 => HostToMcu::Segment(Segment { index: index % 8, m_ki: x, taught_distance_m: 0.0, rotation_rad: 0.0, last: seq % 5 == 0 }),
                 2 => HostToMcu::Start,
                 3 => HostToMcu::Stop,
                 4 => HostToMcu::Heartbeat,

@@ -37,6 +37,22 @@ pub enum Feedforward {
     /// taught key-to-key distance s_i (teach odometry, `Segment::taught_distance_m`), so
     /// omega_bar = -2 atan(m_ki) v / s_i. Falls back to `PaperKm` where s_i is unknown (0).
     TaughtArc,
+    /// The key-to-key rotation: omega_bar = dphi_i v / s_i with dphi_i the heading change from key
+    /// i-1 to key i estimated from the two key images (`Segment::rotation_rad`) and s_i the taught
+    /// distance. Exact on any path shape, not only on arcs. `PaperKm` where s_i is unknown (0).
+    KeyRotation,
+}
+
+/// What bounds a segment's duration (the timeout of Algorithm 1's switching rule).
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwitchTiming {
+    /// The paper's: switch at the latest when t > switch_timeout_factor * tau, tau = d_min / v (18).
+    Paper,
+    /// Switch at the latest when the distance driven since the switch exceeds
+    /// switch_timeout_factor * s_i, the taught key spacing (`Segment::taught_distance_m`), so a
+    /// spacing longer than 1.1 d_min does not end the segment before the key. Never before tau;
+    /// the paper's rule where s_i is unknown (0).
+    TaughtDistance,
 }
 
 /// Differential-drive geometry and limits.
@@ -91,8 +107,13 @@ pub struct ControlParams {
     pub f2_guard: f32,
     /// omega_t fades out over the last `rt_fade_fraction * tau` of each segment [-].
     pub rt_fade_fraction: f32,
+    /// omega_t fades in over the first `rt_fade_in_fraction * tau` after the reference starts [-]
+    /// (0: no fade-in). With it omega_t starts each segment at 0 with zero slope.
+    pub rt_fade_in_fraction: f32,
     /// Switch at the latest when t > switch_timeout_factor * tau (paper: 1.1) [-].
     pub switch_timeout_factor: f32,
+    /// What the timeout of the switching rule measures.
+    pub switch_timing: SwitchTiming,
     /// Duration of the sigmoid transition of v at a switch [s].
     pub v_transition_s: f32,
     /// Controller rate [Hz] (20 to 1000).
@@ -107,7 +128,8 @@ pub struct ControlParams {
 
 impl Default for ControlParams {
     /// The paper's 6.2 set (TT, RT, d_min 1.4 m, v in [0.2, 0.4] m/s, sigma 0.1, k_m -2, k = 12.5/tau),
-    /// 100 Hz, 250 ms measurement timeout, 200 ms link timeout.
+    /// omega_t faded in over 0.1 tau and out over 0.2 tau, 100 Hz, 250 ms measurement timeout,
+    /// 200 ms link timeout.
     fn default() -> Self {
         Self {
             mode: ControlMode::Rt,
@@ -122,7 +144,9 @@ impl Default for ControlParams {
             gain_k_tau: 12.5,
             f2_guard: 0.05,
             rt_fade_fraction: 0.2,
+            rt_fade_in_fraction: 0.1,
             switch_timeout_factor: 1.1,
+            switch_timing: SwitchTiming::Paper,
             v_transition_s: 1.0,
             tick_hz: 100,
             drive: DriveParams::default(),
@@ -195,6 +219,9 @@ pub struct Segment {
     /// Distance from key i-1 to key i measured by odometry while teaching [m]; 0 when unknown.
     /// Used by [`Feedforward::TaughtArc`] and as the EG distance estimate.
     pub taught_distance_m: f32,
+    /// Heading change from key i-1 to key i estimated from the key images [rad] (positive = left);
+    /// used by [`Feedforward::KeyRotation`].
+    pub rotation_rad: f32,
     /// True for the last segment of the route: after it the robot stops.
     pub last: bool,
 }

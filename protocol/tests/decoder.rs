@@ -72,7 +72,7 @@ fn every_single_bit_flip_is_rejected() {
     for msg in mcu_samples() {
         flips += check_bit_flips::<McuToHost, MCU_TO_HOST_MAX_FRAME>(&msg);
     }
-    // 10 + 14 sample frames of 7 to 83 bytes: 4584 distinct corruptions.
+    // 10 + 14 sample frames of 7 to 88 bytes: 4584 distinct corruptions.
     assert!(flips > 4_000, "{flips}");
 }
 
@@ -113,7 +113,7 @@ fn a_frame_longer_than_n_is_counted_oversize_and_the_next_frame_decodes() {
     let mut dec = McuToHostDecoder::new();
     let mut stream = vec![0x33u8; MCU_TO_HOST_MAX_FRAME + 50];
     stream.push(0x00);
-    // A real frame that is too long for this decoder: a host -> MCU Configure (83 > 47 bytes).
+    // A real frame that is too long for this decoder: a host -> MCU Configure (88 > 47 bytes).
     stream.extend(frame_of(&host_samples()[1]));
     let next = mcu_samples()[1];
     stream.extend(frame_of(&next));
@@ -132,6 +132,7 @@ fn empty_frames_are_skipped_without_counting() {
         index: 4,
         m_ki: 0.25,
         taught_distance_m: 1.5,
+        rotation_rad: 0.0,
         last: false,
     });
     let mut stream = vec![0u8; 5];

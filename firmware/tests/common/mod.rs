@@ -157,6 +157,7 @@ impl RouteSim {
                 index: i as u16,
                 m_ki: m_ki(&keys[i - 1], &keys[i]) as f32,
                 taught_distance_m: 1.5,
+                rotation_rad: 0.0,
                 last: i + 1 == keys.len(),
             };
             controller.push_segment(segment).expect("plan has room");

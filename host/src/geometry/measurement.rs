@@ -207,6 +207,18 @@ pub fn key_curvature_m_ki(
     }
 }
 
+/// Heading change from key image I_(i-1) to I_i [rad] (positive = left turn), from the essential
+/// matrix of the pair (current = I_(i-1), target = I_i): the key-to-key rotation the feedforward
+/// of FF+RT may use (SPEC 4). Only meaningful for planar motion.
+pub fn key_rotation_rad(
+    key_im1_rays: &[Ray],
+    key_i_rays: &[Ray],
+    opts: &MeasurementOptions,
+) -> Result<f64, GeometryError> {
+    let eg = eg_measurement(key_im1_rays, key_i_rays, opts)?;
+    super::planar_rotation::heading_change_rad(&eg.essential)
+}
+
 /// The image error (19): mean over the matched points of |p_j - p_ij| (pixels), current vs target.
 pub fn image_error_px(
     current_px: &[[f64; 2]],

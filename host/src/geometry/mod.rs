@@ -14,6 +14,7 @@
 //! * [`trifocal_linear`], [`trifocal_planar`]: linear estimators from the incidence relation (7).
 //! * [`ransac`]: a seeded, adaptive RANSAC shared by all estimators.
 //! * [`measurement`]: the front the simulator and the `vpf` command call.
+//! * [`planar_rotation`]: the heading change between two views from a planar E (key-to-key feedforward).
 //! * [`null_space`]: the stacked-system solver (null vector and conditioning) under all of them.
 
 pub mod epipolar;
@@ -23,6 +24,7 @@ pub mod essential_8pt;
 pub mod essential_planar;
 pub mod measurement;
 pub mod null_space;
+pub mod planar_rotation;
 pub mod ransac;
 pub mod sphere;
 pub mod trifocal;

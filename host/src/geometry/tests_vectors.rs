@@ -64,6 +64,13 @@ fn epipolar_vectors() {
                     "{:?}",
                     eg.conditioning
                 );
+                // The heading change current -> target (target phi = 0).
+                let turn = super::measurement::key_rotation_rad(&cur, &tgt, &opts).unwrap();
+                assert!(
+                    (turn + v.current_pose[2]).abs() < 1e-9,
+                    "{kind:?}: rotation {turn} vs {}",
+                    -v.current_pose[2]
+                );
                 // The pose in the vectors gives the same e_tx and phi - psi (4), (6).
                 let [x, y, phi] = v.current_pose;
                 assert!((eg.e_tx - x / y).abs() < tol);

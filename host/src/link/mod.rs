@@ -141,14 +141,18 @@ mod tests {
         let mut link = SimLink::new(SimLinkConfig::default()).unwrap();
         let msg = HostToMcu::Configure(ControlParams::default());
         let n = write_frame(&mut link.host(), &msg).unwrap();
-        assert_eq!(n, 1 + 74); // lead 0x00 + the default Configure's 74-byte frame
-                               // 75 bytes x 86.806 us = 6510.4 us on the wire, then 1 ms latency.
+        // Lead 0x00 + the frame; 10 bits a byte at 115200 baud, then 1 ms latency.
+        assert_eq!(
+            n,
+            1 + vpf_protocol::frame::encode(&msg, &mut [0u8; 128]).unwrap()
+        );
+        let arrival_us = (n as u64 * 10 * 1_000_000).div_ceil(115_200) + 1_000;
         let mut dec = HostToMcuDecoder::new();
         let mut got = Vec::new();
-        link.advance(7_510);
+        link.advance(arrival_us - 1);
         pump(&mut link.mcu(), &mut dec, |m| got.push(m)).unwrap();
         assert!(got.is_empty());
-        link.advance(7_511);
+        link.advance(arrival_us);
         pump(&mut link.mcu(), &mut dec, |m| got.push(m)).unwrap();
         assert_eq!(got, vec![msg]);
         assert_eq!(dec.dropped(), 0);

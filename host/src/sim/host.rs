@@ -246,6 +246,7 @@ mod tests {
                 index,
                 m_ki: 0.0,
                 taught_distance_m: 1.5,
+                rotation_rad: 0.0,
                 last: index == n,
             })
             .collect()

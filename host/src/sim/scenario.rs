@@ -9,7 +9,9 @@ use super::scene::{Rectangle, Scene};
 use crate::camera::{Camera, CameraConfig, CameraIntrinsics, Mounting};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
-use vpf_protocol::{ControlMode, ControlParams, DriveParams, Feedforward, MeasurementKind};
+use vpf_protocol::{
+    ControlMode, ControlParams, DriveParams, Feedforward, MeasurementKind, SwitchTiming,
+};
 
 /// The built-in scenarios: (name, TOML text).
 pub const BUILTINS: &[(&str, &str)] = &[
@@ -28,6 +30,10 @@ pub const BUILTINS: &[(&str, &str)] = &[
     (
         "paper-6.2-ffrtw",
         include_str!("../../../scenarios/paper-6.2-ffrtw.toml"),
+    ),
+    (
+        "paper-6.2-ffrtw-km",
+        include_str!("../../../scenarios/paper-6.2-ffrtw-km.toml"),
     ),
     (
         "paper-6.3-ffrts",
@@ -369,6 +375,20 @@ pub enum FeedforwardChoice {
     /// The arc through keys i-1 and i over the taught key spacing: -2 atan(m_ki) v / s_i.
     #[serde(rename = "taught-arc")]
     TaughtArc,
+    /// The key-to-key rotation from the key images over the taught spacing: dphi_i v / s_i.
+    #[serde(rename = "key-rotation")]
+    KeyRotation,
+}
+
+/// What bounds a segment's duration: "paper" (t > factor tau) or "taught-distance".
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SwitchTimingChoice {
+    /// The paper's timeout: t > switch_timeout_factor tau.
+    #[serde(rename = "paper")]
+    Paper,
+    /// Distance driven since the switch > switch_timeout_factor s_i (taught key spacing).
+    #[serde(rename = "taught-distance")]
+    TaughtDistance,
 }
 
 /// Controller parameters (SPEC 4); unset fields take the firmware defaults
@@ -400,6 +420,10 @@ pub struct ControllerSection {
     pub f2_guard: Option<f32>,
     /// Fraction of tau over which omega_t fades out.
     pub rt_fade_fraction: Option<f32>,
+    /// Fraction of tau over which omega_t fades in after the reference starts.
+    pub rt_fade_in_fraction: Option<f32>,
+    /// What the switching timeout measures (default "paper").
+    pub switch_timing: Option<SwitchTimingChoice>,
     /// Switch at the latest at this multiple of tau (paper 1.1).
     pub switch_timeout_factor: Option<f32>,
     /// Duration of the v transition at a switch [s].
@@ -728,6 +752,7 @@ impl Scenario {
                 None => d.feedforward,
                 Some(FeedforwardChoice::PaperKm) => Feedforward::PaperKm,
                 Some(FeedforwardChoice::TaughtArc) => Feedforward::TaughtArc,
+                Some(FeedforwardChoice::KeyRotation) => Feedforward::KeyRotation,
             },
             k_t: match c.mode {
                 ControllerMode::Rt => 1.0,
@@ -736,6 +761,12 @@ impl Scenario {
             gain_k_tau: c.gain_k_tau.unwrap_or(d.gain_k_tau),
             f2_guard: c.f2_guard.unwrap_or(d.f2_guard),
             rt_fade_fraction: c.rt_fade_fraction.unwrap_or(d.rt_fade_fraction),
+            rt_fade_in_fraction: c.rt_fade_in_fraction.unwrap_or(d.rt_fade_in_fraction),
+            switch_timing: match c.switch_timing {
+                None => d.switch_timing,
+                Some(SwitchTimingChoice::Paper) => SwitchTiming::Paper,
+                Some(SwitchTimingChoice::TaughtDistance) => SwitchTiming::TaughtDistance,
+            },
             switch_timeout_factor: c.switch_timeout_factor.unwrap_or(d.switch_timeout_factor),
             v_transition_s: c.v_transition_s.unwrap_or(d.v_transition_s),
             tick_hz: self.rates.controller_hz,

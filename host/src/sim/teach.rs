@@ -8,6 +8,7 @@ use super::pose::Pose;
 use super::render::{render, Frame};
 use super::scene::Scene;
 use crate::camera::Camera;
+use crate::geometry::measurement::key_rotation_rad;
 use crate::geometry::{key_curvature_m_ki, MeasurementOptions, Ray};
 use rand::Rng;
 use vpf_protocol::Segment;
@@ -106,6 +107,9 @@ pub fn teach<R: Rng>(
             key_curvature_m_ki(&r[0], &r[1], None, eg_options)
         }
         .map_err(|e| SimError::Plan(format!("m_ki of segment {i}: {e}")))?;
+        // Heading change I_(i-1) -> I_i from the pair's essential matrix (KeyRotation feedforward).
+        let rotation_rad = key_rotation_rad(&r[1], &r[0], eg_options)
+            .map_err(|e| SimError::Plan(format!("key rotation of segment {i}: {e}")))?;
         let index = u16::try_from(i)
             .map_err(|_| SimError::Plan(format!("too many key images ({})", keys.len())))?;
         segments.push(Segment {
@@ -113,6 +117,7 @@ pub fn teach<R: Rng>(
             m_ki: m_ki as f32,
             // Teach odometry along the taught path.
             taught_distance_m: (keys[i].s_m - keys[i - 1].s_m) as f32,
+            rotation_rad: rotation_rad as f32,
             last: i == last,
         });
     }

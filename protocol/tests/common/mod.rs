@@ -27,7 +27,9 @@ pub fn host_samples() -> Vec<HostToMcu> {
         gain_k_tau: 11.0,
         f2_guard: 0.07,
         rt_fade_fraction: 0.25,
+        rt_fade_in_fraction: 0.1,
         switch_timeout_factor: 1.2,
+        switch_timing: SwitchTiming::TaughtDistance,
         v_transition_s: 0.75,
         tick_hz: 250,
         drive: DriveParams {
@@ -49,12 +51,14 @@ pub fn host_samples() -> Vec<HostToMcu> {
             index: 17,
             m_ki: -0.0421,
             taught_distance_m: 1.5,
+            rotation_rad: 0.0,
             last: false,
         }),
         HostToMcu::Segment(Segment {
             index: 300,
             m_ki: 0.5,
             taught_distance_m: 1.5,
+            rotation_rad: 0.0,
             last: true,
         }),
         HostToMcu::Measurement(Measurement {
@@ -192,7 +196,13 @@ fn any_params() -> impl Strategy<Value = ControlParams> {
                 gain_k_tau: f[6],
                 f2_guard: f[7],
                 rt_fade_fraction: f[8],
+                rt_fade_in_fraction: f[8],
                 switch_timeout_factor: f[9],
+                switch_timing: if eg {
+                    SwitchTiming::Paper
+                } else {
+                    SwitchTiming::TaughtDistance
+                },
                 v_transition_s: f[10],
                 tick_hz,
                 drive,
@@ -214,6 +224,7 @@ pub fn any_host_msg() -> impl Strategy<Value = HostToMcu> {
                 index,
                 m_ki,
                 taught_distance_m: 0.0,
+                rotation_rad: 0.0,
                 last,
             })
         }),

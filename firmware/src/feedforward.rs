@@ -1,0 +1,186 @@
+//! The taught feedforward of FF+RT, indexed by distance driven (SPEC 4 invites a feedforward from
+//! the key-to-key rotation computed offline).
+//!
+//! Segment i of the route covers the taught distance s_i from key i-1 to key i and turns by
+//! dphi_i (`law::ff_rotation_rad`: the key-image rotation, or 2 atan(-m_ki) for an arc), so its
+//! feedforward curvature is c_i = dphi_i / s_i over the distance interval [B_(i-1), B_i) of the
+//! route, B_i = s_1 + ... + s_i. The curvature follows the odometric distance s driven since the
+//! start, not the visual switches: a switch before or after the key (the 1.1 tau timeout, the
+//! image-error trigger) then does not move where the robot turns. Across each boundary B the
+//! curvature blends by a smoothstep centred on B over `blend_m`; the smoothstep is antisymmetric
+//! about its midpoint, so the blend does not change the total turn of the route.
+//!
+//! The paper's (17) (`Feedforward::PaperKm`) is not handled here: it stays tied to the segments.
+
+use vpf_protocol::{ControlParams, Segment};
+
+use crate::law;
+use crate::plan::PlanWindow;
+use crate::smooth::smoothstep;
+
+/// One segment of the route seen by the feedforward.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Span {
+    index: u16,
+    /// B_(i-1): route distance where the segment starts [m].
+    start_m: f32,
+    /// s_i [m].
+    length_m: f32,
+    /// c_i = dphi_i / s_i [1/m].
+    per_m: f32,
+}
+
+impl Span {
+    fn end_m(&self) -> f32 {
+        self.start_m + self.length_m
+    }
+}
+
+/// Distance-indexed feedforward curvature of the taught forms.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TaughtFeedforward {
+    /// Route distance driven since the start [m].
+    route_m: f32,
+    span: Option<Span>,
+    /// Curvature of the span before the current one [1/m].
+    previous_per_m: f32,
+}
+
+impl TaughtFeedforward {
+    /// Starts at the beginning of `first` (route distance 0). `None` when `first` carries no
+    /// taught rotation (paper form, or no taught distance): the caller falls back to (17).
+    pub fn start(params: &ControlParams, first: &Segment) -> Option<Self> {
+        let span = span(params, first, 0.0)?;
+        Some(Self {
+            route_m: 0.0,
+            span: Some(span),
+            previous_per_m: span.per_m,
+        })
+    }
+
+    /// Adds `ds_m` driven and moves to the next span(s) of `plan` when their start is passed.
+    /// When the next span is not in the window the current one goes on.
+    pub fn advance(&mut self, ds_m: f32, params: &ControlParams, plan: &PlanWindow) {
+        self.route_m += ds_m;
+        // Bounded: one span per call at most (spans are much longer than a tick's distance).
+        if let Some(cur) = self.span {
+            if self.route_m >= cur.end_m() {
+                let next = cur
+                    .index
+                    .checked_add(1)
+                    .and_then(|i| plan.find(i))
+                    .and_then(|s| span(params, s, cur.end_m()));
+                if let Some(next) = next {
+                    self.previous_per_m = cur.per_m;
+                    self.span = Some(next);
+                }
+            }
+        }
+    }
+
+    /// Feedforward curvature at the current route distance [1/m], blended over `blend_m` across
+    /// the span boundaries (the next span is looked up in `plan`).
+    pub fn curvature_per_m(&self, params: &ControlParams, plan: &PlanWindow, blend_m: f32) -> f32 {
+        let Some(cur) = self.span else {
+            return 0.0;
+        };
+        let half_m = 0.5 * blend_m;
+        let s = self.route_m;
+        if s < cur.start_m + half_m {
+            // Second half of the blend across the start boundary.
+            let w = smoothstep(cur.start_m - half_m, cur.start_m + half_m, s);
+            return self.previous_per_m + (cur.per_m - self.previous_per_m) * w;
+        }
+        if s > cur.end_m() - half_m {
+            let next_per_m = cur
+                .index
+                .checked_add(1)
+                .and_then(|i| plan.find(i))
+                .and_then(|seg| span(params, seg, cur.end_m()))
+                .map_or(cur.per_m, |n| n.per_m);
+            let w = smoothstep(cur.end_m() - half_m, cur.end_m() + half_m, s);
+            return cur.per_m + (next_per_m - cur.per_m) * w;
+        }
+        cur.per_m
+    }
+
+    /// Route distance driven since the start [m].
+    pub fn route_m(&self) -> f32 {
+        self.route_m
+    }
+}
+
+fn span(params: &ControlParams, segment: &Segment, start_m: f32) -> Option<Span> {
+    let rotation_rad = law::ff_rotation_rad(params, segment)?;
+    Some(Span {
+        index: segment.index,
+        start_m,
+        length_m: segment.taught_distance_m,
+        per_m: rotation_rad / segment.taught_distance_m,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use vpf_protocol::Feedforward;
+
+    fn seg(index: u16, length_m: f32, rotation_rad: f32) -> Segment {
+        Segment {
+            index,
+            m_ki: 0.0,
+            taught_distance_m: length_m,
+            rotation_rad,
+            last: false,
+        }
+    }
+
+    #[test]
+    fn curvature_follows_distance_and_blending_keeps_the_total_turn() {
+        let params = ControlParams {
+            feedforward: Feedforward::KeyRotation,
+            ..ControlParams::default()
+        };
+        let segs = [seg(1, 1.5, 0.3), seg(2, 1.6, 0.0), seg(3, 1.4, -0.2)];
+        let mut plan = PlanWindow::new();
+        for s in segs {
+            plan.push(s).unwrap();
+        }
+        let mut ff = TaughtFeedforward::start(&params, &segs[0]).unwrap();
+        let (ds_m, blend_m) = (0.001, 0.4);
+        let mut turned_rad = 0.0;
+        let mut previous = ff.curvature_per_m(&params, &plan, blend_m);
+        let mut largest_change = 0.0_f32;
+        while ff.route_m() < 4.5 - 0.5 * blend_m {
+            let c = ff.curvature_per_m(&params, &plan, blend_m);
+            largest_change = largest_change.max((c - previous).abs());
+            previous = c;
+            turned_rad += c * ds_m;
+            ff.advance(ds_m, &params, &plan);
+        }
+        // Up to 4.3 m: spans 1 and 2 whole, 1.2 m of span 3 (its end blend starts at 4.3 m).
+        let expected_rad = 0.3 + 0.0 - 0.2 * 1.2 / 1.4;
+        assert!(
+            (turned_rad - expected_rad).abs() < 2e-3,
+            "turned {turned_rad}"
+        );
+        // No step: the largest change per mm is that of the smoothstep.
+        assert!(largest_change < 0.01, "{largest_change}");
+        // Mid-span values are the spans' own.
+        let mut probe = TaughtFeedforward::start(&params, &segs[0]).unwrap();
+        probe.advance(0.75, &params, &plan);
+        assert!((probe.curvature_per_m(&params, &plan, blend_m) - 0.2).abs() < 1e-6);
+    }
+
+    #[test]
+    fn paper_form_has_no_taught_feedforward() {
+        let params = ControlParams::default();
+        assert!(TaughtFeedforward::start(&params, &seg(1, 1.5, 0.3)).is_none());
+        let taught = ControlParams {
+            feedforward: Feedforward::KeyRotation,
+            ..params
+        };
+        assert!(TaughtFeedforward::start(&taught, &seg(1, 0.0, 0.3)).is_none());
+    }
+}
