@@ -1,5 +1,6 @@
 //! Command-line parsing and the sub-commands of `vpf`.
 
+mod bench;
 mod demo;
 mod sim;
 
@@ -26,6 +27,19 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out/demo")]
         out: PathBuf,
+    },
+    /// Speed figures (medians and ratios measured side by side): estimators, controller tick,
+    /// closed-loop runs.
+    Bench {
+        /// Scenario of the closed-loop runs.
+        #[arg(long, default_value = "paper-6.2-rt")]
+        scenario: String,
+        /// Closed-loop runs (seeds 1..=N).
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -64,6 +78,11 @@ pub fn main() -> anyhow::Result<()> {
             Ok(())
         }
         Command::Demo { out } => demo::run(&out),
+        Command::Bench {
+            scenario,
+            runs,
+            json,
+        } => bench::run_bench(&scenario, runs, json),
     }
 }
 
@@ -94,6 +113,12 @@ mod tests {
         }
         assert!(Cli::try_parse_from(["vpf", "sim"]).is_err());
         assert!(Cli::try_parse_from(["vpf", "sim", "--scenario", "x", "--seed", "-1"]).is_err());
+        let bench = Cli::try_parse_from(["vpf", "bench", "--runs", "2"]).unwrap();
+        assert!(matches!(
+            bench.command,
+            Command::Bench { runs: 2, json: false, ref scenario } if scenario == "paper-6.2-rt"
+        ));
+        assert!(bench::run_bench("no-such-scenario", 1, true).is_err());
         let demo = Cli::try_parse_from(["vpf", "demo"]).unwrap();
         assert!(
             matches!(demo.command, Command::Demo { out } if out == std::path::Path::new("out/demo"))
