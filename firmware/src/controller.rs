@@ -10,7 +10,14 @@
 //! omega_t is multiplied by two smooth weights: the singularity guard smoothstep(|f2|) between
 //! `f2_guard` and `2 f2_guard`, the fade-out over the last `rt_fade_fraction` tau, which is
 //! exactly 0 at t = tau, and the optional fade-in over `rt_fade_in_fraction` tau from the
-//! reference start. For t > tau: m_d = 0 and omega_t = 0 (feedforward only). Switch when
+//! reference start. In FF+RT the weight k_t of (15) is the paper's fixed k_t or, with
+//! `k_t_recovery_deviation`, raised towards 1 while the robot is off the path: the deviation is
+//! the larger of |m(0) - m_ki| at the reference start and |zeta| since ([`law::scheduled_k_t`]).
+//! The weight is a continuous function of zeta and omega_t is 0 at both ends of a segment, so
+//! omega stays continuous. `reference_fraction` < 1 makes (13) reach 0 before tau
+//! ([`law::reference_duration_s`]). With `measurement_filter_s` > 0 the held m is predicted
+//! every tick with (12) from the driven body speeds and corrected towards each new measurement
+//! by 1 - exp(-dt / T) ([`law::filter_gain`]); the first measurement of a segment is taken as is. For t > tau: m_d = 0 and omega_t = 0 (feedforward only). Switch when
 //! the image error rose on two consecutive new measurements received at t > tau, or at
 //! t > switch_timeout_factor tau (`SwitchTiming::Paper`) or once the distance driven exceeds
 //! switch_timeout_factor s_i (`SwitchTiming::TaughtDistance`); never at t <= tau.
@@ -106,14 +113,31 @@ struct ReferenceStart {
     m0: f32,
     /// Segment time of that first measurement [s].
     t0_s: f32,
+    /// Path deviation |m(0) - m_ki| at the start ([`law::scheduled_k_t`]).
+    path_deviation: f32,
 }
 
 /// The last valid measurement, held between camera frames.
 #[derive(Clone, Copy, Debug)]
 struct Held {
+    /// m as used by the law: the raw measurement, or the filter's estimate
+    /// ([`law::MeasurementFilter`] with `measurement_filter_s` > 0).
     m: f32,
     f2: f32,
     f1_d: f32,
+    /// When it was received [us].
+    at_us: u64,
+}
+
+/// The RT part of one tick.
+#[derive(Clone, Copy, Debug)]
+struct RtTerm {
+    /// omega_t (14) with the guard and fade weights [rad/s].
+    omega_t_radps: f32,
+    /// m_d (13) [-].
+    m_d: f32,
+    /// Weight of omega_t in (15) [-].
+    k_t: f32,
 }
 
 /// Run-time state of the segment being followed.
@@ -165,37 +189,67 @@ impl ActiveSegment {
         t_s > self.plan.tau_s && (self.rises >= IMAGE_ERROR_RISES_TO_SWITCH || timed_out)
     }
 
-    /// (13), (11), (14) with the guard and fade weights: (omega_t, m_d).
-    fn rt_term(&self, params: &ControlParams, v_mps: f32, fresh: bool) -> (f32, f32) {
-        let Some(start) = self.reference else {
-            return (0.0, 0.0);
-        };
-        let t_s = self.t_s();
-        let tau_s = self.plan.tau_s;
-        let reference = law::reference(start.m0, t_s - start.t0_s, tau_s - start.t0_s);
-        // Feedforward only without a fresh measurement, and for t >= tau.
-        let held = match self.held {
-            Some(held) if fresh && t_s < tau_s => held,
-            _ => return (0.0, reference.m_d),
-        };
-        let guard = smoothstep(params.f2_guard, 2.0 * params.f2_guard, held.f2.abs());
-        let weight = guard
-            * rt_fade_in_weight(t_s, start.t0_s, tau_s, params.rt_fade_in_fraction)
-            * rt_fade_weight(t_s, tau_s, params.rt_fade_fraction);
-        if weight <= 0.0 {
-            return (0.0, reference.m_d);
-        }
-        let f1 = match params.kind {
+    /// f1 of (12): 0 for TT, f1_d / d_hat for EG ([`law::eg_distance_m`]).
+    fn f1(&self, params: &ControlParams, held: &Held) -> f32 {
+        match params.kind {
             MeasurementKind::Tt => 0.0,
             MeasurementKind::Eg => {
                 let d_hat_m =
                     law::eg_distance_m(params.d_min_m, self.plan.taught_distance_m, self.driven_m);
                 held.f1_d / d_hat_m
             }
+        }
+    }
+
+    /// Between measurements the filter predicts m with (12), m' = f1 v + f2 omega, from the
+    /// body speeds driven (`measurement_filter_s` > 0; else m is held as received).
+    fn predict(&mut self, params: &ControlParams, v_mps: f32, omega_radps: f32, dt_s: f32) {
+        if !law::filter_enabled(params.measurement_filter_s) {
+            return;
+        }
+        if let Some(held) = self.held {
+            let f1 = self.f1(params, &held);
+            let m = held.m + law::m_rate(f1, held.f2, v_mps, omega_radps) * dt_s;
+            if m.is_finite() {
+                self.held = Some(Held { m, ..held });
+            }
+        }
+    }
+
+    /// (13), (11), (14) with the guard and fade weights, and the weight k_t of (15).
+    fn rt_term(&self, params: &ControlParams, v_mps: f32, fresh: bool) -> RtTerm {
+        let idle = |m_d| RtTerm {
+            omega_t_radps: 0.0,
+            m_d,
+            k_t: params.k_t,
         };
+        let Some(start) = self.reference else {
+            return idle(0.0);
+        };
+        let t_s = self.t_s();
+        let tau_s = self.plan.tau_s;
+        let reference_s = law::reference_duration_s(params, tau_s - start.t0_s);
+        let reference = law::reference(start.m0, t_s - start.t0_s, reference_s);
+        // Feedforward only without a fresh measurement, and for t >= tau.
+        let held = match self.held {
+            Some(held) if fresh && t_s < tau_s => held,
+            _ => return idle(reference.m_d),
+        };
+        let guard = smoothstep(params.f2_guard, 2.0 * params.f2_guard, held.f2.abs());
+        let weight = guard
+            * rt_fade_in_weight(t_s, start.t0_s, tau_s, params.rt_fade_in_fraction)
+            * rt_fade_weight(t_s, tau_s, params.rt_fade_fraction);
+        if weight <= 0.0 {
+            return idle(reference.m_d);
+        }
+        let f1 = self.f1(params, &held);
         let zeta = held.m - reference.m_d;
         let omega_t = law::omega_t_radps(f1, held.f2, v_mps, zeta, reference.m_d_dot, self.plan.k);
-        (weight * omega_t, reference.m_d)
+        RtTerm {
+            omega_t_radps: weight * omega_t,
+            m_d: reference.m_d,
+            k_t: law::scheduled_k_t(params, start.path_deviation.max(zeta.abs())),
+        }
     }
 }
 
@@ -396,12 +450,26 @@ impl Controller {
         self.last_valid_us = now_us;
         let t_s = seg.t_s();
         if seg.reference.is_none() {
-            seg.reference = Some(ReferenceStart { m0: m.m, t0_s: t_s });
+            seg.reference = Some(ReferenceStart {
+                m0: m.m,
+                t0_s: t_s,
+                path_deviation: (m.m - seg.plan.m_ki).abs(),
+            });
         }
+        // First measurement of the segment: taken as it is; then the filter's correction.
+        let m_used = match seg.held {
+            Some(previous) => {
+                let dt_s = us_to_seconds(now_us.saturating_sub(previous.at_us));
+                let g = law::filter_gain(dt_s, self.params.measurement_filter_s);
+                previous.m + g * (m.m - previous.m)
+            }
+            None => m.m,
+        };
         seg.held = Some(Held {
-            m: m.m,
+            m: m_used,
             f2: m.f2,
             f1_d: m.f1_d,
+            at_us: now_us,
         });
         if let Some(previous_px) = seg.last_image_error_px {
             if m.image_error_px > previous_px && t_s > seg.plan.tau_s {
@@ -465,13 +533,20 @@ impl Controller {
 
     /// The running part of a tick.
     fn run(&mut self, now_us: u64, dt_us: u64, fresh: bool, switched: &mut bool) -> LawOutput {
-        let driven_v_mps = self.drive.body().v_mps;
+        let body = self.drive.body();
+        let driven_v_mps = body.v_mps;
         let params = self.params;
         let Some(seg) = self.segment.as_mut() else {
             self.begin_stop(ControllerState::Stopped);
             return LawOutput::default();
         };
         seg.t_us = seg.t_us.saturating_add(dt_us);
+        seg.predict(
+            &params,
+            driven_v_mps,
+            body.omega_radps,
+            us_to_seconds(dt_us),
+        );
         let ds_m = driven_v_mps * us_to_seconds(dt_us);
         seg.driven_m += ds_m;
         if let Some(ff) = self.taught_ff.as_mut() {
@@ -500,13 +575,12 @@ impl Controller {
             }
         };
         let omega_bar_radps = self.ff_per_m * v_mps;
-        let (omega_t_radps, m_d) = seg.rt_term(&self.params, v_mps, fresh);
-        let omega_radps = law::omega_radps(
-            self.params.mode,
-            self.params.k_t,
+        let RtTerm {
             omega_t_radps,
-            omega_bar_radps,
-        );
+            m_d,
+            k_t,
+        } = seg.rt_term(&self.params, v_mps, fresh);
+        let omega_radps = law::omega_radps(self.params.mode, k_t, omega_t_radps, omega_bar_radps);
         LawOutput {
             v_mps,
             omega_radps,

@@ -4,9 +4,10 @@
 //! Segment i of the route covers the taught distance s_i from key i-1 to key i and turns by
 //! dphi_i (`law::ff_rotation_rad`: the key-image rotation, or 2 atan(-m_ki) for an arc), so its
 //! feedforward curvature is c_i = dphi_i / s_i over the distance interval [B_(i-1), B_i) of the
-//! route, B_i = s_1 + ... + s_i. The curvature follows the odometric distance s driven since the
-//! start, not the visual switches: a switch before or after the key (the 1.1 tau timeout, the
-//! image-error trigger) then does not move where the robot turns. Across each boundary B the
+//! route, B_i = s_1 + ... + s_i (`KeyRotationRamp`: c_i plus a linear ramp over the span with
+//! the same total turn, [`law::ff_ramp_per_m`]). The curvature follows the odometric distance s
+//! driven since the start, not the visual switches: a switch before or after the key (the 1.1 tau
+//! timeout, the image-error trigger) then does not move where the robot turns. Across each boundary B the
 //! curvature blends by a smoothstep centred on B over `blend_m`; the smoothstep is antisymmetric
 //! about its midpoint, so the blend does not change the total turn of the route.
 //!
@@ -26,13 +27,21 @@ struct Span {
     start_m: f32,
     /// s_i [m].
     length_m: f32,
-    /// c_i = dphi_i / s_i [1/m].
+    /// c_i = dphi_i / s_i [1/m]: the mean curvature.
     per_m: f32,
+    /// Change of the curvature from the span's start to its end [1/m] (0: constant).
+    ramp_per_m: f32,
 }
 
 impl Span {
     fn end_m(&self) -> f32 {
         self.start_m + self.length_m
+    }
+
+    /// Curvature at route distance `s_m` (clamped to the span) [1/m].
+    fn at(&self, s_m: f32) -> f32 {
+        let u = ((s_m - self.start_m) / self.length_m).clamp(0.0, 1.0);
+        self.per_m + self.ramp_per_m * (u - 0.5)
     }
 }
 
@@ -42,8 +51,8 @@ pub struct TaughtFeedforward {
     /// Route distance driven since the start [m].
     route_m: f32,
     span: Option<Span>,
-    /// Curvature of the span before the current one [1/m].
-    previous_per_m: f32,
+    /// The span before the current one.
+    previous: Option<Span>,
 }
 
 impl TaughtFeedforward {
@@ -54,7 +63,7 @@ impl TaughtFeedforward {
         Some(Self {
             route_m: 0.0,
             span: Some(span),
-            previous_per_m: span.per_m,
+            previous: None,
         })
     }
 
@@ -71,7 +80,7 @@ impl TaughtFeedforward {
                     .and_then(|i| plan.find(i))
                     .and_then(|s| span(params, s, cur.end_m()));
                 if let Some(next) = next {
-                    self.previous_per_m = cur.per_m;
+                    self.previous = Some(cur);
                     self.span = Some(next);
                 }
             }
@@ -89,7 +98,8 @@ impl TaughtFeedforward {
         if s < cur.start_m + half_m {
             // Second half of the blend across the start boundary.
             let w = smoothstep(cur.start_m - half_m, cur.start_m + half_m, s);
-            return self.previous_per_m + (cur.per_m - self.previous_per_m) * w;
+            let previous_per_m = self.previous.map_or(cur.at(s), |p| p.at(s));
+            return previous_per_m + (cur.at(s) - previous_per_m) * w;
         }
         if s > cur.end_m() - half_m {
             let next_per_m = cur
@@ -97,11 +107,11 @@ impl TaughtFeedforward {
                 .checked_add(1)
                 .and_then(|i| plan.find(i))
                 .and_then(|seg| span(params, seg, cur.end_m()))
-                .map_or(cur.per_m, |n| n.per_m);
+                .map_or(cur.at(s), |n| n.at(s));
             let w = smoothstep(cur.end_m() - half_m, cur.end_m() + half_m, s);
-            return cur.per_m + (next_per_m - cur.per_m) * w;
+            return cur.at(s) + (next_per_m - cur.at(s)) * w;
         }
-        cur.per_m
+        cur.at(s)
     }
 
     /// Route distance driven since the start [m].
@@ -112,11 +122,14 @@ impl TaughtFeedforward {
 
 fn span(params: &ControlParams, segment: &Segment, start_m: f32) -> Option<Span> {
     let rotation_rad = law::ff_rotation_rad(params, segment)?;
+    let length_m = segment.taught_distance_m;
+    let per_m = rotation_rad / length_m;
     Some(Span {
         index: segment.index,
         start_m,
-        length_m: segment.taught_distance_m,
-        per_m: rotation_rad / segment.taught_distance_m,
+        length_m,
+        per_m,
+        ramp_per_m: law::ff_ramp_per_m(params, segment, per_m),
     })
 }
 

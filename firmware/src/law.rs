@@ -2,8 +2,10 @@
 
 use core::f32::consts::{FRAC_PI_2, PI};
 
-use libm::{atanf, cosf, fabsf, sinf, tanhf};
+use libm::{atanf, cosf, expf, fabsf, sinf, tanhf};
 use vpf_protocol::{ControlMode, ControlParams, Feedforward, Segment};
+
+use crate::smooth::smoothstep;
 
 /// (16): translational speed of a segment from its key-image curvature `m_ki`.
 /// v = (v_max + v_min)/2 + (v_max - v_min)/2 tanh(pi/2 - |m_ki / d_min| / sigma).
@@ -42,7 +44,48 @@ pub fn ff_rotation_rad(params: &ControlParams, segment: &Segment) -> Option<f32>
     match params.feedforward {
         Feedforward::PaperKm => None,
         Feedforward::TaughtArc => Some(-2.0 * atanf(segment.m_ki)),
-        Feedforward::KeyRotation => Some(segment.rotation_rad),
+        Feedforward::KeyRotation | Feedforward::KeyRotationRamp => Some(segment.rotation_rad),
+    }
+}
+
+/// The FF+RT weight of the RT term in (15) at a path `deviation` [-] (SPEC 4).
+///
+/// The paper's k_t is fixed: a weak k_t (0.1) scales the whole of omega_t, the reference's own
+/// turn m_d'/f2 as well as the feedback k zeta / f2, so a segment removes only a small part of a
+/// deviation and, as the reference restarts at each switch (zeta = 0), the rest is carried over
+/// as a heading error: the approach to the path is a slowly damped oscillation over segments.
+/// With `k_t_recovery_deviation` = D > 0 the weight rises from k_t to 1 (full RT) as the
+/// deviation goes from D/2 to D (a smoothstep); the controller passes the larger of
+/// |m(0) - m_ki| (on the path m(0) is about m_ki, SPEC 3.3) and |zeta|. 0 (or a non-finite D),
+/// and RT mode, keep k_t.
+pub fn scheduled_k_t(params: &ControlParams, deviation: f32) -> f32 {
+    let full = params.k_t_recovery_deviation;
+    let enabled = full > 0.0 && full.is_finite();
+    if params.mode == ControlMode::Rt || !enabled {
+        return params.k_t;
+    }
+    let w = smoothstep(0.5 * full, full, fabsf(deviation));
+    params.k_t + (1.0 - params.k_t) * w
+}
+
+/// Curvature ramp of a `KeyRotationRamp` span [1/m] (0 for the other forms): the change of a linear curvature profile
+/// c(u) = c_i + r (u - 1/2) (u = distance fraction of s_i) from the span's start to its end.
+/// It keeps the total turn dphi_i and matches the chord bearing b = atan(-m_ki) of key i from key
+/// i-1 (SPEC 3.3): to first order b = mean heading = dphi_i / 2 - r s_i / 12, so
+/// r = 12 (dphi_i / 2 - b) / s_i. A turn that starts late in the span (a straight then an arc) has
+/// b < dphi_i / 2 and ramps up. Limited to |r| <= 2 |c_i| so the profile never turns the other way.
+pub fn ff_ramp_per_m(params: &ControlParams, segment: &Segment, mean_per_m: f32) -> f32 {
+    let known = segment.taught_distance_m > 0.0;
+    if params.feedforward != Feedforward::KeyRotationRamp || !known {
+        return 0.0;
+    }
+    let bearing_rad = atanf(-segment.m_ki);
+    let ramp = 12.0 * (0.5 * segment.rotation_rad - bearing_rad) / segment.taught_distance_m;
+    let limit = 2.0 * fabsf(mean_per_m);
+    if ramp.is_finite() {
+        ramp.clamp(-limit, limit)
+    } else {
+        0.0
     }
 }
 
@@ -71,6 +114,8 @@ pub fn eg_distance_m(d_min_m: f32, taught_distance_m: f32, driven_m: f32) -> f32
 /// What a segment of the plan asks for, from the parameters and its `m_ki` (Algorithm 1, off-line part).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SegmentPlan {
+    /// Key-image curvature m_ki of the segment (SPEC 3.3) [-].
+    pub m_ki: f32,
     /// Translational speed (16) [m/s].
     pub v_mps: f32,
     /// Time to reach d_min (18) [s].
@@ -102,6 +147,7 @@ impl SegmentPlan {
         let tau_s = tau_s(params.d_min_m, v_mps);
         let curvature = curvature_ff_per_m(params, segment);
         Self {
+            m_ki,
             v_mps,
             tau_s,
             k: params.gain_k_tau / tau_s,
@@ -120,6 +166,45 @@ pub struct Reference {
     pub m_d: f32,
     /// m_d'(t) [1/s].
     pub m_d_dot: f32,
+}
+
+/// Duration of the reference (13) over the `span_s` from its start to tau: the paper's full span,
+/// or `reference_fraction` of it (values outside (0, 1] or non-finite give the paper's span).
+pub fn reference_duration_s(params: &ControlParams, span_s: f32) -> f32 {
+    let a = params.reference_fraction;
+    if a > 0.0 && a < 1.0 {
+        a * span_s
+    } else {
+        span_s
+    }
+}
+
+/// (12): the rate of the measurement, m' = f1 v + f2 omega (TT: f1 = 0, (10)).
+pub fn m_rate(f1: f32, f2: f32, v_mps: f32, omega_radps: f32) -> f32 {
+    f1 * v_mps + f2 * omega_radps
+}
+
+/// True when `measurement_filter_s` turns the measurement filter on (a positive finite time).
+pub fn filter_enabled(filter_s: f32) -> bool {
+    filter_s > 0.0 && filter_s.is_finite()
+}
+
+/// Correction gain of the measurement filter for a measurement `dt_s` after the previous one:
+/// 1 - exp(-dt / T), T = `filter_s` (1 when the filter is off: the raw measurement).
+///
+/// The filter predicts m between measurements with (12) and moves the prediction towards each
+/// new measurement by this gain: for white noise and a fixed frame period its error follows the
+/// measurement with time constant T, while the model-driven part of m' has no lag.
+pub fn filter_gain(dt_s: f32, filter_s: f32) -> f32 {
+    if !filter_enabled(filter_s) {
+        return 1.0;
+    }
+    let g = 1.0 - expf(-dt_s.max(0.0) / filter_s);
+    if g.is_finite() {
+        g
+    } else {
+        1.0
+    }
 }
 
 /// (13): m_d(t) = m(0)/2 (1 + cos(pi t / tau)) and m_d'(t) = -(pi m(0) / (2 tau)) sin(pi t / tau)
@@ -223,6 +308,99 @@ mod tests {
         let zeta_dot = f1 * v + f2 * w - m_d_dot;
         assert!((zeta_dot + k * zeta).abs() < 1e-6);
         assert_eq!(omega_t_radps(0.0, 0.0, 0.3, 0.0, 0.0, 1.0), 0.0);
+    }
+
+    #[test]
+    fn k_t_rises_to_one_with_the_path_deviation() {
+        let p = ControlParams {
+            mode: ControlMode::FfRt,
+            k_t: 0.1,
+            k_t_recovery_deviation: 0.2,
+            ..ControlParams::default()
+        };
+        // On the path and below D/2: the paper's k_t.
+        assert_eq!(scheduled_k_t(&p, 0.0), 0.1);
+        assert_eq!(scheduled_k_t(&p, 0.09), 0.1);
+        // At 0.75 D: halfway to 1, either sign.
+        assert!((scheduled_k_t(&p, 0.15) - 0.55).abs() < 1e-6);
+        assert!((scheduled_k_t(&p, -0.15) - 0.55).abs() < 1e-6);
+        // At and beyond D: full RT.
+        assert_eq!(scheduled_k_t(&p, 0.5), 1.0);
+        // Off (0 or NaN), and RT mode: unchanged.
+        for off in [0.0, f32::NAN] {
+            let q = ControlParams {
+                k_t_recovery_deviation: off,
+                ..p
+            };
+            assert_eq!(scheduled_k_t(&q, 0.5), 0.1);
+        }
+        let rt = ControlParams {
+            mode: ControlMode::Rt,
+            k_t: 1.0,
+            ..p
+        };
+        assert_eq!(scheduled_k_t(&rt, 0.5), 1.0);
+    }
+
+    #[test]
+    fn ramp_matches_the_chord_bearing_of_a_late_turn() {
+        let p = ControlParams {
+            feedforward: Feedforward::KeyRotationRamp,
+            ..ControlParams::default()
+        };
+        // An arc (bearing = half the turn): no ramp.
+        let (radius_m, arc_m) = (4.0_f32, 1.5_f32);
+        let turn_rad = arc_m / radius_m;
+        let arc = segment(-libm::tanf(0.5 * turn_rad), arc_m, turn_rad);
+        assert!(ff_ramp_per_m(&p, &arc, turn_rad / arc_m).abs() < 1e-5);
+        // 0.55 m straight then 0.93 m of a 2 m arc (the paper loop's U-turn entry): the chord
+        // bearing is below half the turn, so the curvature ramps up; the exact profile (0 then
+        // 0.5 1/m) has the same mean and a ramp of about 0.7 1/m, within the 2 |c| limit.
+        let (straight_m, arc2_m, r2_m) = (0.55_f32, 0.93_f32, 2.0_f32);
+        let turn2_rad = arc2_m / r2_m;
+        let x_m = straight_m + r2_m * libm::sinf(turn2_rad);
+        let y_m = r2_m * (1.0 - libm::cosf(turn2_rad));
+        let late = segment(-y_m / x_m, straight_m + arc2_m, turn2_rad);
+        let mean = turn2_rad / (straight_m + arc2_m);
+        let ramp = ff_ramp_per_m(&p, &late, mean);
+        assert!(ramp > 0.6 && ramp < 0.8, "{ramp}");
+        assert!(ramp <= 2.0 * mean);
+        // Other forms and an unknown distance: no ramp.
+        let plain = ControlParams {
+            feedforward: Feedforward::KeyRotation,
+            ..p
+        };
+        assert_eq!(ff_ramp_per_m(&plain, &late, mean), 0.0);
+        assert_eq!(ff_ramp_per_m(&p, &segment(-0.1, 0.0, 0.5), mean), 0.0);
+    }
+
+    #[test]
+    fn filter_gain_is_one_minus_exp_and_one_when_off() {
+        assert!((filter_gain(0.1, 0.1) - (1.0 - (-1.0f32).exp())).abs() < 1e-6);
+        assert!((filter_gain(1.0 / 30.0, 0.1) - 0.283_469).abs() < 1e-5);
+        assert_eq!(filter_gain(0.0, 0.1), 0.0);
+        for off in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            assert_eq!(filter_gain(0.03, off), 1.0);
+        }
+        assert!((m_rate(0.5, -0.8, 0.3, 0.2) - (0.15 - 0.16)).abs() < 1e-7);
+    }
+
+    #[test]
+    fn reference_fraction_shortens_the_reference() {
+        let p = ControlParams::default();
+        assert_eq!(reference_duration_s(&p, 4.0), 4.0);
+        let short = ControlParams {
+            reference_fraction: 0.6,
+            ..p
+        };
+        assert!((reference_duration_s(&short, 4.0) - 2.4).abs() < 1e-6);
+        for bad in [0.0, -1.0, 1.5, f32::NAN] {
+            let q = ControlParams {
+                reference_fraction: bad,
+                ..p
+            };
+            assert_eq!(reference_duration_s(&q, 4.0), 4.0);
+        }
     }
 
     #[test]

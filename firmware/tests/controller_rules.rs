@@ -498,3 +498,65 @@ fn rejected_configure_raises_bad_config() {
     assert!(!c.start(0));
     assert_eq!(c.state(), ControllerState::Idle);
 }
+
+#[test]
+fn measurement_filter_smooths_measurement_noise() {
+    // m alternates +-0.02 frame to frame around 0 (noise only): with the filter (T = 0.1 s,
+    // gain 0.26 per 30 ms frame) omega_t swings far less than with the raw held m.
+    let seg = [segment(1, 0.0, false), segment(2, 0.0, true)];
+    let run = |filter_s: f32| {
+        let mut k = 0u32;
+        let mut camera = |_t: f32| {
+            k += 1;
+            Some((if k.is_multiple_of(2) { 0.02 } else { -0.02 }, 100.0))
+        };
+        let params = ControlParams {
+            measurement_filter_s: filter_s,
+            ..ControlParams::default()
+        };
+        let mut b = Bench::new(params, &seg);
+        let mut omega_t = Vec::new();
+        for i in 0..200 {
+            b.tick_with(&mut camera);
+            if i >= 100 {
+                omega_t.push(b.c.status().omega_t_radps);
+            }
+        }
+        let mean = omega_t.iter().sum::<f32>() / omega_t.len() as f32;
+        omega_t.iter().map(|w| (w - mean).abs()).fold(0.0, f32::max)
+    };
+    let raw = run(0.0);
+    let filtered = run(0.1);
+    eprintln!("omega_t swing: raw {raw:.4}, filtered {filtered:.4}");
+    assert!(raw > 0.05, "{raw}");
+    assert!(filtered < 0.4 * raw, "raw {raw}, filtered {filtered}");
+}
+
+#[test]
+fn ff_rt_recovery_gives_the_rt_term_full_weight_far_from_the_path() {
+    // FF+RT with k_t = 0.1 on a straight (m_ki = 0): m(0) = 0.3 is far off the path, so with the
+    // recovery (D = 0.05) omega = 1 * omega_t + omega_bar; without it omega = 0.1 omega_t.
+    let seg = [segment(1, 0.0, false), segment(2, 0.0, true)];
+    let ratio = |deviation: f32| {
+        let mut camera = |_t: f32| Some((0.3, 100.0));
+        let params = ControlParams {
+            mode: ControlMode::FfRt,
+            k_t: 0.1,
+            k_t_recovery_deviation: deviation,
+            ..ControlParams::default()
+        };
+        let mut b = Bench::new(params, &seg);
+        for _ in 0..150 {
+            b.tick_with(&mut camera);
+        }
+        let s = b.c.status();
+        // (17) with m_ki = 0: omega_bar = 0, so omega = k_t omega_t.
+        assert_eq!(b.c.segment_plan().unwrap().omega_bar_radps, 0.0);
+        assert!(s.omega_t_radps.abs() > 1e-3, "{s:?}");
+        s.omega_law_radps / s.omega_t_radps
+    };
+    let paper = ratio(0.0);
+    let recovery = ratio(0.05);
+    assert!((paper - 0.1).abs() < 1e-3, "{paper}");
+    assert!((recovery - 1.0).abs() < 1e-3, "{recovery}");
+}

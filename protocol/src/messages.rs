@@ -41,6 +41,10 @@ pub enum Feedforward {
     /// i-1 to key i estimated from the two key images (`Segment::rotation_rad`) and s_i the taught
     /// distance. Exact on any path shape, not only on arcs. `PaperKm` where s_i is unknown (0).
     KeyRotation,
+    /// `KeyRotation` with a linear curvature profile over each segment: same total turn dphi_i,
+    /// ramped so that the chord bearing atan(-m_ki) of key i from key i-1 is also matched (a turn
+    /// that starts inside a segment is turned late, not spread over the segment).
+    KeyRotationRamp,
 }
 
 /// What bounds a segment's duration (the timeout of Algorithm 1's switching rule).
@@ -101,6 +105,17 @@ pub struct ControlParams {
     pub feedforward: Feedforward,
     /// Weight k_t of the RT term in (15) [-] (ignored in RT mode, where it is 1).
     pub k_t: f32,
+    /// FF+RT recovery: the RT weight of a segment rises from `k_t` to 1 (a smoothstep) as the
+    /// path deviation |m(0) - m_ki| at the reference start goes from half this value to this
+    /// value [-]; 0 is off (the paper's fixed k_t). On the path m(0) is about m_ki (SPEC 3.3).
+    pub k_t_recovery_deviation: f32,
+    /// The reference (13) runs from m(0) to 0 over this fraction of the time from its start to
+    /// tau, then stays 0 [-] (1: the paper, m_d reaches 0 at tau).
+    pub reference_fraction: f32,
+    /// Time constant of the firmware's measurement filter [s] (0: off, m held as received):
+    /// m is predicted between frames with (12) from the body speeds and corrected towards each
+    /// new measurement by 1 - exp(-dt / this).
+    pub measurement_filter_s: f32,
     /// k * tau: the RT gain is k = gain_k_tau / tau (paper 6.1: 12.5) [-].
     pub gain_k_tau: f32,
     /// TT singularity guard: omega_t fades to 0 as |f2| drops from 2x this to this value [-].
@@ -127,7 +142,8 @@ pub struct ControlParams {
 }
 
 impl Default for ControlParams {
-    /// The paper's 6.2 set (TT, RT, d_min 1.4 m, v in [0.2, 0.4] m/s, sigma 0.1, k_m -2, k = 12.5/tau),
+    /// The paper's 6.2 set (TT, RT, d_min 1.4 m, v in [0.2, 0.4] m/s, sigma 0.1, k_m -2, k = 12.5/tau,
+    /// fixed k_t),
     /// omega_t faded in over 0.1 tau and out over 0.2 tau, 100 Hz, 250 ms measurement timeout,
     /// 200 ms link timeout.
     fn default() -> Self {
@@ -141,6 +157,9 @@ impl Default for ControlParams {
             k_m: -2.0,
             feedforward: Feedforward::PaperKm,
             k_t: 1.0,
+            k_t_recovery_deviation: 0.0,
+            reference_fraction: 1.0,
+            measurement_filter_s: 0.0,
             gain_k_tau: 12.5,
             f2_guard: 0.05,
             rt_fade_fraction: 0.2,

@@ -21,7 +21,7 @@ fn paper_6_2_rt_and_ffrtw_reach_half_the_paper_errors_or_better() {
     );
     let ffrtw = run_builtin("paper-6.2-ffrtw", ALL_KEYS, 1).metrics;
     assert_completed(&ffrtw);
-    // Paper: 10.6 cm (measured here about 9 cm: the half-goal is not reached).
+    // Paper: 10.6 cm; measured here 2.8 cm with the ramped key-rotation feedforward.
     assert!(
         ffrtw.mean_position_error_m <= 0.106,
         "FF+RTw mean {}",
@@ -82,14 +82,42 @@ fn every_tt_run_keeps_omega_continuous_at_switches() {
 
 #[test]
 fn paper_6_3_ffrts_converges_from_far_off_the_path() {
-    let out = run_builtin("paper-6.3-ffrts", ALL_KEYS, 1);
-    let m = &out.metrics;
-    assert_completed(m);
-    assert!(out.records[0].position_error_m > 0.75);
-    // From the 6th key image on. The issue asks for < 0.1 m throughout; measured here: mean
-    // 0.05 m, max 0.22 m (slow convergence to key 8 and the 2 m U-turn), so only these hold.
-    assert!(m.settled_mean_position_error_m < 0.07, "{m:?}");
-    assert!(m.settled_max_position_error_m < 0.3, "{m:?}");
+    for seed in 1..=3 {
+        let out = run_builtin("paper-6.3-ffrts", ALL_KEYS, seed);
+        let m = &out.metrics;
+        assert_completed(m);
+        assert!(out.records[0].position_error_m > 0.75);
+        // From the 6th key image on: < 0.1 m (the issue's goal), with the k_t recovery, the
+        // shortened reference, the ramped key-rotation feedforward and the measurement filter
+        // of the scenario. Measured: max 0.067, 0.09996, 0.085 m for seeds 1..3 (seed 2 has no
+        // margin: its max is on the last curve); with the paper's fixed k_t: about 0.2 m.
+        assert!(m.settled_max_position_error_m < 0.1, "seed {seed}: {m:?}");
+        assert!(m.settled_mean_position_error_m < 0.03, "seed {seed}: {m:?}");
+    }
+}
+
+#[test]
+fn paper_6_3_with_the_paper_fixed_k_t_converges_slowly() {
+    // The same run with the paper's fixed k_t and full-length reference (13): the approach is a
+    // slowly damped oscillation over segments, far above the recovery's 0.1 m.
+    let mut world = builtin_world("paper-6.3-ffrts");
+    world.scenario.controller.k_t_recovery_deviation = Some(0.0);
+    world.scenario.controller.reference_fraction = Some(1.0);
+    let out = run(
+        &world,
+        &RunOptions {
+            seed: Some(1),
+            max_keys: None,
+            pixel_sigma_px: None,
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_completed(&out.metrics);
+    assert!(
+        out.metrics.settled_max_position_error_m > 0.15,
+        "{:?}",
+        out.metrics
+    );
 }
 
 #[test]

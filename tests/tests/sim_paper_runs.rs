@@ -61,8 +61,8 @@ fn paper_6_3_ffrts_converges_from_far_off_the_path() {
     let m = &out.metrics;
     assert_completed(m);
     assert!(out.records[0].position_error_m > 0.75);
-    // From the 6th key image on the robot stays near the path. (The goal is < 0.1 m
-    // throughout; measured on the full route: settled max 0.22 m, see sim_paper_full.rs.)
+    // From the 6th key image on the robot stays near the path (full route, seeds 1..3: settled
+    // max < 0.1 m, see sim_paper_full.rs).
     assert_eq!(m.settled_from_key, 6);
     assert!(
         m.settled_mean_position_error_m < 0.15,

@@ -366,7 +366,8 @@ impl MeasurementChoice {
     }
 }
 
-/// Source of the feedforward omega_bar: "paper-km" (17) or "taught-arc".
+/// Source of the feedforward omega_bar: "paper-km" (17), "taught-arc", "key-rotation" or
+/// "key-rotation-ramp".
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FeedforwardChoice {
     /// The paper's (17): omega_bar = k_m v m_ki / d_min.
@@ -378,6 +379,9 @@ pub enum FeedforwardChoice {
     /// The key-to-key rotation from the key images over the taught spacing: dphi_i v / s_i.
     #[serde(rename = "key-rotation")]
     KeyRotation,
+    /// The key-to-key rotation with a linear curvature ramp that also matches the chord bearing.
+    #[serde(rename = "key-rotation-ramp")]
+    KeyRotationRamp,
 }
 
 /// What bounds a segment's duration: "paper" (t > factor tau) or "taught-distance".
@@ -414,6 +418,12 @@ pub struct ControllerSection {
     pub feedforward: Option<FeedforwardChoice>,
     /// k_t of (15) (FF+RT only).
     pub k_t: Option<f32>,
+    /// FF+RT recovery: |m(0) - m_ki| at which the RT weight reaches 1 (0: off, the paper).
+    pub k_t_recovery_deviation: Option<f32>,
+    /// Fraction of the time to tau over which the reference (13) reaches 0 (1: the paper).
+    pub reference_fraction: Option<f32>,
+    /// Time constant of the firmware's measurement filter [s] (0: off).
+    pub measurement_filter_s: Option<f32>,
     /// k * tau (paper: 12.5).
     pub gain_k_tau: Option<f32>,
     /// TT singularity guard on |f2|.
@@ -753,11 +763,15 @@ impl Scenario {
                 Some(FeedforwardChoice::PaperKm) => Feedforward::PaperKm,
                 Some(FeedforwardChoice::TaughtArc) => Feedforward::TaughtArc,
                 Some(FeedforwardChoice::KeyRotation) => Feedforward::KeyRotation,
+                Some(FeedforwardChoice::KeyRotationRamp) => Feedforward::KeyRotationRamp,
             },
             k_t: match c.mode {
                 ControllerMode::Rt => 1.0,
                 ControllerMode::FfRt => c.k_t.unwrap_or(d.k_t),
             },
+            k_t_recovery_deviation: c.k_t_recovery_deviation.unwrap_or(d.k_t_recovery_deviation),
+            reference_fraction: c.reference_fraction.unwrap_or(d.reference_fraction),
+            measurement_filter_s: c.measurement_filter_s.unwrap_or(d.measurement_filter_s),
             gain_k_tau: c.gain_k_tau.unwrap_or(d.gain_k_tau),
             f2_guard: c.f2_guard.unwrap_or(d.f2_guard),
             rt_fade_fraction: c.rt_fade_fraction.unwrap_or(d.rt_fade_fraction),
