@@ -30,6 +30,9 @@ pub enum ConfigError {
     SwitchTimeout,
     /// Needs v_transition_s > 0 (v never steps).
     Transition,
+    /// Needs k_t_recovery_deviation >= 0, 0 < reference_fraction <= 1 and
+    /// measurement_filter_s >= 0.
+    Recovery,
     /// Needs positive wheel radius, track width, wheel speed and acceleration limits.
     Drive,
     /// Needs positive measurement and link timeouts.
@@ -47,6 +50,9 @@ pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
         p.sigma,
         p.k_m,
         p.k_t,
+        p.k_t_recovery_deviation,
+        p.reference_fraction,
+        p.measurement_filter_s,
         p.gain_k_tau,
         p.f2_guard,
         p.rt_fade_fraction,
@@ -76,6 +82,13 @@ pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
             && p.rt_fade_in_fraction >= 0.0
             && p.rt_fade_fraction + p.rt_fade_in_fraction <= 1.0,
         ConfigError::Fade,
+    )?;
+    check(
+        p.k_t_recovery_deviation >= 0.0
+            && p.reference_fraction > 0.0
+            && p.reference_fraction <= 1.0
+            && p.measurement_filter_s >= 0.0,
+        ConfigError::Recovery,
     )?;
     check(p.switch_timeout_factor >= 1.0, ConfigError::SwitchTimeout)?;
     check(p.v_transition_s > 0.0, ConfigError::Transition)?;
@@ -110,7 +123,7 @@ mod tests {
         let ok = ControlParams::default();
         assert_eq!(validate(&ok), Ok(()));
         type Edit = fn(&mut ControlParams);
-        let cases: [(Edit, ConfigError); 15] = [
+        let cases: [(Edit, ConfigError); 19] = [
             (|p| p.tick_hz = 19, ConfigError::TickRate),
             (|p| p.tick_hz = 1001, ConfigError::TickRate),
             (|p| p.v_min_mps = 0.5, ConfigError::Speeds),
@@ -133,6 +146,13 @@ mod tests {
                 ConfigError::SwitchTimeout,
             ),
             (|p| p.v_transition_s = 0.0, ConfigError::Transition),
+            (|p| p.k_t_recovery_deviation = -0.1, ConfigError::Recovery),
+            (|p| p.reference_fraction = 0.0, ConfigError::Recovery),
+            (|p| p.measurement_filter_s = -1.0, ConfigError::Recovery),
+            (
+                |p| p.measurement_filter_s = f32::INFINITY,
+                ConfigError::NotFinite,
+            ),
             (|p| p.drive.track_width_m = 0.0, ConfigError::Drive),
             (|p| p.link_timeout_ms = 0, ConfigError::Timeouts),
         ];

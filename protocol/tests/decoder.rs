@@ -72,7 +72,7 @@ fn every_single_bit_flip_is_rejected() {
     for msg in mcu_samples() {
         flips += check_bit_flips::<McuToHost, MCU_TO_HOST_MAX_FRAME>(&msg);
     }
-    // 10 + 14 sample frames of 7 to 88 bytes: 4584 distinct corruptions.
+    // 10 + 14 sample frames of 7 to 100 bytes: several thousand distinct corruptions.
     assert!(flips > 4_000, "{flips}");
 }
 
@@ -113,7 +113,7 @@ fn a_frame_longer_than_n_is_counted_oversize_and_the_next_frame_decodes() {
     let mut dec = McuToHostDecoder::new();
     let mut stream = vec![0x33u8; MCU_TO_HOST_MAX_FRAME + 50];
     stream.push(0x00);
-    // A real frame that is too long for this decoder: a host -> MCU Configure (88 > 47 bytes).
+    // A real frame that is too long for this decoder: a host -> MCU Configure (100 > 47 bytes).
     stream.extend(frame_of(&host_samples()[1]));
     let next = mcu_samples()[1];
     stream.extend(frame_of(&next));
