@@ -17,7 +17,8 @@
 //! omega stays continuous. `reference_fraction` < 1 makes (13) reach 0 before tau
 //! ([`law::reference_duration_s`]). With `measurement_filter_s` > 0 the held m is predicted
 //! every tick with (12) from the driven body speeds and corrected towards each new measurement
-//! by 1 - exp(-dt / T) ([`law::filter_gain`]); the first measurement of a segment is taken as is. For t > tau: m_d = 0 and omega_t = 0 (feedforward only). Switch when
+//! by 1 - exp(-dt / T) ([`law::filter_gain`]); the first measurement of a segment is taken
+//! as is. For t > tau: m_d = 0 and omega_t = 0 (feedforward only). Switch when
 //! the image error rose on two consecutive new measurements received at t > tau, or at
 //! t > switch_timeout_factor tau (`SwitchTiming::Paper`) or once the distance driven exceeds
 //! switch_timeout_factor s_i (`SwitchTiming::TaughtDistance`); never at t <= tau.
