@@ -127,22 +127,30 @@ pub fn run_bench(scenario_name: &str, runs: usize, json: bool) -> anyhow::Result
         let _ = eg_measurement(&current, &target, &opts(EstimatorKind::Full));
     });
     // One controller tick with a fresh measurement every third tick (30 Hz camera, 100 Hz).
-    let mut c = Controller::new();
+    // An endless route of gentle segments, streamed as the plan window makes room (as the host
+    // does), so every tick runs the full law.
     let params = ControlParams::default();
+    let segment = |index| Segment {
+        index,
+        m_ki: 0.02,
+        taught_distance_m: 1.5,
+        rotation_rad: 0.03,
+        last: false,
+    };
+    let refill = |c: &mut Controller| {
+        while let Some(from) = c.need_segments() {
+            if c.push_segment(segment(from.max(1))).is_err() {
+                break;
+            }
+        }
+    };
+    let mut c = Controller::new();
     c.configure(params)
         .map_err(|e| anyhow!("bench: configure: {e:?}"))?;
-    for index in 1..=16 {
-        let segment = Segment {
-            index,
-            m_ki: 0.02,
-            taught_distance_m: 1.5,
-            rotation_rad: 0.03,
-            last: false,
-        };
-        c.push_segment(segment)
-            .map_err(|e| anyhow!("bench: segment: {e:?}"))?;
+    refill(&mut c);
+    if !c.start(0) {
+        return Err(anyhow!("bench: the controller did not start"));
     }
-    c.start(0);
     let (mut now_us, mut seq) = (0u64, 0u32);
     bench("controller tick", 1000, &mut || {
         now_us += 10_000;
@@ -163,22 +171,11 @@ pub fn run_bench(scenario_name: &str, runs: usize, json: bool) -> anyhow::Result
         }
         c.link_activity(now_us);
         c.tick(now_us);
-        // Keep the state machine in a segment: restart the route before it ends.
-        if c.target_index() > 12 {
-            let _ = c.configure(params);
-            for index in 1..=16 {
-                let segment = Segment {
-                    index,
-                    m_ki: 0.02,
-                    taught_distance_m: 1.5,
-                    rotation_rad: 0.03,
-                    last: false,
-                };
-                let _ = c.push_segment(segment);
-            }
-            c.start(now_us);
-        }
+        refill(&mut c);
     });
+    if c.state() != vpf_protocol::ControllerState::Running {
+        return Err(anyhow!("bench: the controller stopped ({:?})", c.state()));
+    }
     // Whole closed-loop runs.
     let loop_world = world_of(scenario_name)?;
     let mut walls_s = Vec::new();

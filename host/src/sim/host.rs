@@ -81,15 +81,20 @@ impl HostSession {
     /// Opens the session (sends Hello) at `now_us`.
     pub fn open<L: ByteLink + ?Sized>(&mut self, link: &mut L, now_us: u64) -> io::Result<()> {
         self.now_us = now_us;
-        self.phase_sent_us = now_us;
+        self.send_hello(link)?;
+        self.phase = Phase::Greeting;
+        Ok(())
+    }
+
+    /// Sends Hello and restarts the retry timer.
+    fn send_hello<L: ByteLink + ?Sized>(&mut self, link: &mut L) -> io::Result<()> {
+        self.phase_sent_us = self.now_us;
         self.send(
             link,
             &HostToMcu::Hello {
                 protocol_version: PROTOCOL_VERSION,
             },
-        )?;
-        self.phase = Phase::Greeting;
-        Ok(())
+        )
     }
 
     /// Reads what arrived at `now_us` and answers it; repeats a Hello or Configure left
@@ -103,15 +108,7 @@ impl HostSession {
         }
         if now_us.saturating_sub(self.phase_sent_us) >= RETRY_US {
             match self.phase {
-                Phase::Greeting => {
-                    self.phase_sent_us = now_us;
-                    self.send(
-                        link,
-                        &HostToMcu::Hello {
-                            protocol_version: PROTOCOL_VERSION,
-                        },
-                    )?;
-                }
+                Phase::Greeting => self.send_hello(link)?,
                 Phase::Configuring => {
                     self.phase_sent_us = now_us;
                     self.send(link, &HostToMcu::Configure(self.params))?;

@@ -182,20 +182,15 @@ pub struct SceneSection {
 impl SceneSection {
     /// Builds the scene; relative files are looked up in `base_dir`.
     pub fn build(&self, base_dir: &std::path::Path) -> Result<Scene, SimError> {
-        let given = [
-            self.preset.is_some(),
-            self.points.is_some(),
-            self.rectangles.is_some(),
-            self.csv.is_some(),
-        ]
-        .iter()
-        .filter(|b| **b)
-        .count();
-        if given > 1 {
-            return Err(SimError::Scenario(
-                "scene: give only one of `preset`, `points`, `rectangles`, `csv`".into(),
-            ));
-        }
+        at_most_one(
+            "scene",
+            &[
+                ("preset", self.preset.is_some()),
+                ("points", self.points.is_some()),
+                ("rectangles", self.rectangles.is_some()),
+                ("csv", self.csv.is_some()),
+            ],
+        )?;
         if let Some(p) = &self.points {
             return Scene::from_points(p.clone());
         }
@@ -212,6 +207,18 @@ impl SceneSection {
             ))),
         }
     }
+}
+
+/// Fails naming the keys when more than one of the alternatives of `section` is given.
+fn at_most_one(section: &str, alternatives: &[(&str, bool)]) -> Result<(), SimError> {
+    if alternatives.iter().filter(|(_, given)| *given).count() > 1 {
+        let names: Vec<String> = alternatives.iter().map(|(n, _)| format!("`{n}`")).collect();
+        return Err(SimError::Scenario(format!(
+            "{section}: give only one of {}",
+            names.join(", ")
+        )));
+    }
+    Ok(())
 }
 
 /// The path: exactly one of `preset`, `primitives` (with `start`), `csv`.
@@ -235,19 +242,14 @@ pub struct PathSection {
 impl PathSection {
     /// Builds the path; relative files are looked up in `base_dir`.
     pub fn build(&self, base_dir: &std::path::Path) -> Result<Path, SimError> {
-        let given = [
-            self.preset.is_some(),
-            self.primitives.is_some(),
-            self.csv.is_some(),
-        ]
-        .iter()
-        .filter(|b| **b)
-        .count();
-        if given > 1 {
-            return Err(SimError::Scenario(
-                "path: give only one of `preset`, `primitives`, `csv`".into(),
-            ));
-        }
+        at_most_one(
+            "path",
+            &[
+                ("preset", self.preset.is_some()),
+                ("primitives", self.primitives.is_some()),
+                ("csv", self.csv.is_some()),
+            ],
+        )?;
         let step = self.step_m.unwrap_or(Path::DEFAULT_STEP_M);
         if let Some(p) = &self.primitives {
             return Path::from_primitives(self.start.unwrap_or_default(), p, step);
