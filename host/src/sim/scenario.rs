@@ -798,6 +798,33 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_section_with_two_alternatives_is_refused_by_name() {
+        let scene = SceneSection {
+            preset: Some("paper".into()),
+            points: Some(vec![[0.0, 0.0, 3.0]]),
+            ..SceneSection::default()
+        };
+        let err = scene
+            .build(std::path::Path::new("."))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("scene: give only one of `preset`, `points`"),
+            "{err}"
+        );
+        let path = PathSection {
+            preset: Some("paper-loop".into()),
+            csv: Some("p.csv".into()),
+            ..PathSection::default()
+        };
+        let err = path
+            .build(std::path::Path::new("."))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("path: give only one of"), "{err}");
+    }
+
+    #[test]
     fn every_builtin_parses_and_builds() {
         for (name, _) in BUILTINS {
             let s = Scenario::builtin(name).unwrap().unwrap();
