@@ -122,7 +122,6 @@ mod tests {
     use super::*;
     use crate::camera::Camera;
     use crate::sim::path::Path;
-    use crate::sim::pose::Pose;
     use crate::sim::render::render;
     use crate::sim::scene::Scene;
     use rand::SeedableRng;
@@ -135,14 +134,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let keys = [10.0, 11.5]
             .iter()
-            .map(|&s| {
-                let pose = path.pose_at(s);
-                KeyImage {
-                    s_m: s,
-                    pose,
-                    frame: render(&cam, &scene, &pose, 0.0, 0.0, &mut rng),
-                }
-            })
+            .map(|&s| KeyImage::take(&path, &scene, &cam, 0.0, s, 0.0, &mut rng))
             .collect();
         (cam, scene, keys)
     }
@@ -154,14 +146,6 @@ mod tests {
             eg: MeasurementOptions::default(),
             min_conditioning: 1e-9,
         }
-    }
-
-    /// Target camera centre in the current camera's frame (lateral, forward) (SPEC 3.2).
-    fn t_in(current: &Pose, target: &Pose) -> (f64, f64) {
-        let d = [target.x_m - current.x_m, target.y_m - current.y_m];
-        let r = current.right();
-        let f = current.forward();
-        (d[0] * r[0] + d[1] * r[1], d[0] * f[0] + d[1] * f[1])
     }
 
     #[test]
@@ -181,8 +165,8 @@ mod tests {
         assert!(m.flags.is_valid());
         // m = t_x2 / (-t_y1), f2 = t_y2 / (-t_y1) (SPEC 3.2), t_i the target centre in camera i:
         // t_y1 > 0 is the previous key's forward distance to the target.
-        let (tx2, ty2) = t_in(&pose, &keys[1].pose);
-        let (_, ty1) = t_in(&keys[0].pose, &keys[1].pose);
+        let (tx2, ty2) = pose.local_of(&keys[1].pose);
+        let (_, ty1) = keys[0].pose.local_of(&keys[1].pose);
         assert!(ty1 > 1.4);
         assert!(
             (f64::from(m.m) - tx2 / -ty1).abs() < 1e-4,
@@ -217,7 +201,7 @@ mod tests {
         let m = measure(&cfg(MeasurementKind::Eg), &keys, 1, &f);
         assert!(m.flags.is_valid(), "{m:?}");
         // e_cx = tan(bearing of the target in the current frame) = t_x / t_y for phi - psi.
-        let (tx, ty) = t_in(&pose, &keys[1].pose);
+        let (tx, ty) = pose.local_of(&keys[1].pose);
         assert!(
             (f64::from(m.m) - tx / ty).abs() < 1e-4,
             "{} vs {}",

@@ -30,6 +30,14 @@ impl Pose {
         [self.phi_rad.cos(), self.phi_rad.sin()]
     }
 
+    /// Where `other` lies in this pose's frame: (lateral to the right, forward) [m]. For camera
+    /// centres this is t = (t_x, t_y) of SPEC 3.2.
+    pub fn local_of(&self, other: &Pose) -> (f64, f64) {
+        let d = [other.x_m - self.x_m, other.y_m - self.y_m];
+        let (r, f) = (self.right(), self.forward());
+        (d[0] * r[0] + d[1] * r[1], d[0] * f[0] + d[1] * f[1])
+    }
+
     /// This pose moved by `lateral_m` to the right and `forward_m` ahead, heading turned by `dphi_rad`.
     pub fn offset(&self, lateral_m: f64, forward_m: f64, dphi_rad: f64) -> Self {
         let r = self.right();

@@ -24,6 +24,27 @@ pub struct KeyImage {
     pub frame: Frame,
 }
 
+impl KeyImage {
+    /// The key image taken at arc length `s_m` of `path` (camera at `camera_height_m`, pixel
+    /// noise `sigma_px`).
+    pub fn take<R: Rng>(
+        path: &Path,
+        scene: &Scene,
+        camera: &Camera,
+        camera_height_m: f64,
+        s_m: f64,
+        sigma_px: f64,
+        rng: &mut R,
+    ) -> Self {
+        let pose = path.pose_at(s_m);
+        Self {
+            s_m,
+            pose,
+            frame: render(camera, scene, &pose, camera_height_m, sigma_px, rng),
+        }
+    }
+}
+
 /// The visual memory and the plan built from it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Memory {
@@ -77,14 +98,7 @@ pub fn teach<R: Rng>(
     }
     let keys: Vec<KeyImage> = key_s_m
         .iter()
-        .map(|&s| {
-            let pose = path.pose_at(s);
-            KeyImage {
-                s_m: s,
-                pose,
-                frame: render(camera, scene, &pose, camera_height_m, sigma_px, rng),
-            }
-        })
+        .map(|&s| KeyImage::take(path, scene, camera, camera_height_m, s, sigma_px, rng))
         .collect();
     let last = keys.len() - 1;
     let mut segments = Vec::with_capacity(last);
@@ -127,10 +141,8 @@ pub fn teach<R: Rng>(
 /// True m_ki of the segment ending at key i (for checks): tan of the bearing of key i seen from
 /// key i-1 in key i-1's frame, t_x / t_y (SPEC 3.3).
 pub fn true_m_ki(from: &Pose, to: &Pose) -> f64 {
-    let d = [to.x_m - from.x_m, to.y_m - from.y_m];
-    let r = from.right();
-    let f = from.forward();
-    (d[0] * r[0] + d[1] * r[1]) / (d[0] * f[0] + d[1] * f[1])
+    let (t_x, t_y) = from.local_of(to);
+    t_x / t_y
 }
 
 #[cfg(test)]
