@@ -12,7 +12,7 @@ use vpf_protocol::{
     DecodeStats, FaultCode, HostToMcu, HostToMcuDecoder, McuToHost, Telemetry, PROTOCOL_VERSION,
 };
 
-use crate::controller::{Controller, WheelCommand};
+use crate::controller::{Controller, MeasurementUse, WheelCommand};
 use crate::plan::PLAN_CAPACITY;
 
 /// Messages the TX queue holds (at most one `Telemetry` and one `NeedSegments` among them).
@@ -28,15 +28,42 @@ const CONDITION_FAULTS: u16 = FaultCode::LinkTimeout.bit()
     | FaultCode::PlanStarved.bit()
     | FaultCode::BadFrames.bit();
 
-/// Every fault code, to turn bits back into codes.
-const ALL_FAULTS: [FaultCode; 6] = [
-    FaultCode::LinkTimeout,
-    FaultCode::MeasurementTimeout,
-    FaultCode::PlanStarved,
-    FaultCode::BadConfig,
-    FaultCode::VersionMismatch,
-    FaultCode::BadFrames,
-];
+/// What became of the measurements the node decoded, by [`MeasurementUse`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MeasurementStats {
+    /// Held by the controller as its current measurement.
+    pub used: u32,
+    /// Arrived while the controller was not running.
+    pub not_running: u32,
+    /// Taken against another key image than the target.
+    pub other_target: u32,
+    /// Not newer than the newest one seen.
+    pub old: u32,
+    /// Flagged invalid, or carrying a non-finite value.
+    pub invalid: u32,
+}
+
+impl MeasurementStats {
+    /// Every measurement decoded.
+    pub fn total(&self) -> u32 {
+        self.used
+            .saturating_add(self.not_running)
+            .saturating_add(self.other_target)
+            .saturating_add(self.old)
+            .saturating_add(self.invalid)
+    }
+
+    fn count(&mut self, used: MeasurementUse) {
+        let n = match used {
+            MeasurementUse::Used => &mut self.used,
+            MeasurementUse::NotRunning => &mut self.not_running,
+            MeasurementUse::OtherTarget => &mut self.other_target,
+            MeasurementUse::Old => &mut self.old,
+            MeasurementUse::Invalid => &mut self.invalid,
+        };
+        *n = n.saturating_add(1);
+    }
+}
 
 /// The MCU side of the link.
 pub struct Node {
@@ -52,6 +79,7 @@ pub struct Node {
     /// Condition faults active on the previous tick.
     conditions_seen: u16,
     tx_dropped: u32,
+    measurements: MeasurementStats,
 }
 
 impl Default for Node {
@@ -73,6 +101,7 @@ impl Node {
             dropped_reported: 0,
             conditions_seen: 0,
             tx_dropped: 0,
+            measurements: MeasurementStats::default(),
         }
     }
 
@@ -111,7 +140,8 @@ impl Node {
                 let _ = self.controller.push_segment(segment);
             }
             HostToMcu::Measurement(m) => {
-                let _ = self.controller.measurement(&m, now_us);
+                let used = self.controller.measurement(&m, now_us);
+                self.measurements.count(used);
             }
             HostToMcu::Start => {
                 let _ = self.controller.start(now_us);
@@ -131,7 +161,7 @@ impl Node {
         let conditions = self.faults() & CONDITION_FAULTS;
         let appeared = conditions & !self.conditions_seen;
         self.conditions_seen = conditions;
-        for code in ALL_FAULTS {
+        for code in FaultCode::ALL {
             if appeared & code.bit() != 0 {
                 self.queue_fault(code);
             }
@@ -193,6 +223,8 @@ impl Node {
             t_segment_s: s.t_segment_s,
             v_mps: s.v_mps,
             omega_radps: s.omega_radps,
+            v_law_mps: s.v_law_mps,
+            omega_law_radps: s.omega_law_radps,
             omega_t_radps: s.omega_t_radps,
             m_d: s.m_d,
             wheel_left_radps: s.wheels.left_radps,
@@ -220,6 +252,11 @@ impl Node {
     /// The decoder's counters (frames decoded and dropped).
     pub fn decode_stats(&self) -> DecodeStats {
         self.decoder.stats()
+    }
+
+    /// What became of the measurements decoded so far.
+    pub fn measurement_stats(&self) -> MeasurementStats {
+        self.measurements
     }
 
     /// Messages dropped because the TX queue was full.

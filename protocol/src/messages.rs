@@ -14,8 +14,10 @@ pub const PROTOCOL_VERSION: u16 = 1;
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControlMode {
     /// Reference tracking alone: omega = omega_t (14).
+    #[serde(rename = "rt")]
     Rt,
     /// Feedforward plus reference tracking: omega = k_t omega_t + omega_bar (15).
+    #[serde(rename = "ff+rt")]
     FfRt,
 }
 
@@ -23,8 +25,10 @@ pub enum ControlMode {
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MeasurementKind {
     /// Trifocal tensor: m = T221/T232, f2 = T223/T232, f1 = 0 (SPEC 3.2).
+    #[serde(rename = "tt")]
     Tt,
     /// Epipolar geometry: m = e_cx, f1 = f1_d / d, f2 = 1/cos^2(phi - psi) (SPEC 3.1).
+    #[serde(rename = "eg")]
     Eg,
 }
 
@@ -32,18 +36,22 @@ pub enum MeasurementKind {
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Feedforward {
     /// The paper's (17): omega_bar = k_m v m_ki / d_min.
+    #[serde(rename = "paper-km")]
     PaperKm,
     /// The taught arc: a circular arc through keys i-1 and i turns by 2 atan(m_ki) over the
     /// taught key-to-key distance s_i (teach odometry, `Segment::taught_distance_m`), so
     /// omega_bar = -2 atan(m_ki) v / s_i. Falls back to `PaperKm` where s_i is unknown (0).
+    #[serde(rename = "taught-arc")]
     TaughtArc,
     /// The key-to-key rotation: omega_bar = dphi_i v / s_i with dphi_i the heading change from key
     /// i-1 to key i estimated from the two key images (`Segment::rotation_rad`) and s_i the taught
     /// distance. Exact on any path shape, not only on arcs. `PaperKm` where s_i is unknown (0).
+    #[serde(rename = "key-rotation")]
     KeyRotation,
     /// `KeyRotation` with a linear curvature profile over each segment: same total turn dphi_i,
     /// ramped so that the chord bearing atan(-m_ki) of key i from key i-1 is also matched (a turn
     /// that starts inside a segment is turned late, not spread over the segment).
+    #[serde(rename = "key-rotation-ramp")]
     KeyRotationRamp,
 }
 
@@ -51,11 +59,13 @@ pub enum Feedforward {
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SwitchTiming {
     /// The paper's: switch at the latest when t > switch_timeout_factor * tau, tau = d_min / v (18).
+    #[serde(rename = "paper")]
     Paper,
     /// Switch at the latest when the distance driven since the switch exceeds
     /// switch_timeout_factor * s_i, the taught key spacing (`Segment::taught_distance_m`), so a
     /// spacing longer than 1.1 d_min does not end the segment before the key. Never before tau;
     /// the paper's rule where s_i is unknown (0).
+    #[serde(rename = "taught-distance")]
     TaughtDistance,
 }
 
@@ -103,6 +113,10 @@ pub struct ControlParams {
     pub k_m: f32,
     /// Source of omega_bar in FF+RT.
     pub feedforward: Feedforward,
+    /// Blend the feedforward curvature from its value at a switch to the new segment's over
+    /// `v_transition_s` (an extension; false: the paper, omega_bar of (17) follows the segment's
+    /// m_ki and steps at a switch, only v is smoothed).
+    pub feedforward_blend: bool,
     /// Weight k_t of the RT term in (15) [-] (ignored in RT mode, where it is 1).
     pub k_t: f32,
     /// FF+RT recovery: the RT weight of a segment rises from `k_t` to 1 (a smoothstep) as the
@@ -142,10 +156,13 @@ pub struct ControlParams {
 }
 
 impl Default for ControlParams {
-    /// The paper's 6.2 set (TT, RT, d_min 1.4 m, v in [0.2, 0.4] m/s, sigma 0.1, k_m -2, k = 12.5/tau,
-    /// fixed k_t),
-    /// omega_t faded in over 0.1 tau and out over 0.2 tau, 100 Hz, 250 ms measurement timeout,
-    /// 200 ms link timeout.
+    /// The paper's form with its 6.2 set (TT, RT, d_min 1.4 m, v in [0.2, 0.4] m/s, sigma 0.1,
+    /// k = 12.5/tau, fixed k_t, feedforward (17), switching at two image-error rises or 1.1 tau)
+    /// plus only what the method adds to the paper (SPEC 4): the smooth TT singularity guard and
+    /// the fade-out of omega_t over the last 0.2 tau. k_m = -2 is SPEC 3.3's rule
+    /// -2 d_min / s for a key spacing s = d_min (the simulator applies the rule to the taught
+    /// spacing). No extension is on: no fade-in, no measurement filter, no k_t recovery, full
+    /// reference, no feedforward blend. 100 Hz, 250 ms measurement timeout, 200 ms link timeout.
     fn default() -> Self {
         Self {
             mode: ControlMode::Rt,
@@ -156,6 +173,7 @@ impl Default for ControlParams {
             sigma: 0.1,
             k_m: -2.0,
             feedforward: Feedforward::PaperKm,
+            feedforward_blend: false,
             k_t: 1.0,
             k_t_recovery_deviation: 0.0,
             reference_fraction: 1.0,
@@ -163,7 +181,7 @@ impl Default for ControlParams {
             gain_k_tau: 12.5,
             f2_guard: 0.05,
             rt_fade_fraction: 0.2,
-            rt_fade_in_fraction: 0.1,
+            rt_fade_in_fraction: 0.0,
             switch_timeout_factor: 1.1,
             switch_timing: SwitchTiming::Paper,
             v_transition_s: 1.0,
@@ -302,6 +320,16 @@ pub enum FaultCode {
 }
 
 impl FaultCode {
+    /// Every fault code, in bit order.
+    pub const ALL: [FaultCode; 6] = [
+        FaultCode::LinkTimeout,
+        FaultCode::MeasurementTimeout,
+        FaultCode::PlanStarved,
+        FaultCode::BadConfig,
+        FaultCode::VersionMismatch,
+        FaultCode::BadFrames,
+    ];
+
     /// The bit of this fault in `Telemetry::faults`.
     pub const fn bit(self) -> u16 {
         match self {
@@ -330,6 +358,10 @@ pub struct Telemetry {
     pub v_mps: f32,
     /// Commanded rotational speed [rad/s].
     pub omega_radps: f32,
+    /// v of the control law (16) with its transition, before the drive limits [m/s].
+    pub v_law_mps: f32,
+    /// omega of the control law (15), omega_bar + k_t omega_t, before the drive limits [rad/s].
+    pub omega_law_radps: f32,
     /// RT term omega_t (14) [rad/s].
     pub omega_t_radps: f32,
     /// Reference m_d(t) (13) [-].

@@ -23,10 +23,10 @@ impl Serialize for Raw<'_> {
 
 #[test]
 fn max_frame_sizes_are_the_documented_numbers() {
-    assert_eq!(HostToMcu::POSTCARD_MAX_SIZE, 94);
-    assert_eq!(McuToHost::POSTCARD_MAX_SIZE, 41);
-    assert_eq!(HOST_TO_MCU_MAX_FRAME, 100);
-    assert_eq!(MCU_TO_HOST_MAX_FRAME, 47);
+    assert_eq!(HostToMcu::POSTCARD_MAX_SIZE, 95);
+    assert_eq!(McuToHost::POSTCARD_MAX_SIZE, 49);
+    assert_eq!(HOST_TO_MCU_MAX_FRAME, 101);
+    assert_eq!(MCU_TO_HOST_MAX_FRAME, 55);
 }
 
 #[test]
@@ -49,6 +49,8 @@ fn the_largest_messages_fill_the_max_frame_exactly() {
         t_segment_s: 1.0,
         v_mps: 1.0,
         omega_radps: 1.0,
+        v_law_mps: 1.0,
+        omega_law_radps: 1.0,
         omega_t_radps: 1.0,
         m_d: 1.0,
         wheel_left_radps: 1.0,

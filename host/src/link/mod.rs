@@ -114,6 +114,8 @@ mod tests {
             t_segment_s: (tick % 1000) as f32 * 0.01,
             v_mps: 0.3,
             omega_radps: 0.001 * (tick % 97) as f32,
+            v_law_mps: 0.33,
+            omega_law_radps: 0.07,
             omega_t_radps: -0.01,
             m_d: 0.25,
             wheel_left_radps: 3.2,
@@ -228,9 +230,9 @@ mod tests {
             "{lost} {:?}",
             host_dec.stats()
         );
-        // ~40 vulnerable bytes a frame (the lead 0x00 is not): P(hit) = 1 - exp(-40 * 9e-4) =
-        // 3.5%, ~1060 of 30000 (sd 32; this seed: 1098).
-        assert!((900..1_250).contains(&lost), "lost {lost} of {tel_sent}");
+        // ~48 vulnerable bytes a frame (the lead 0x00 is not): P(hit) = 1 - exp(-48 * 9e-4) =
+        // 4.2%, ~1270 of 30000 (sd 35).
+        assert!((1_100..1_450).contains(&lost), "lost {lost} of {tel_sent}");
         eprintln!(
             "5 min sim: {tel_sent} telemetry ({lost} lost, {:?}), {meas_sent} measurements \
              ({} lost), {:?}",

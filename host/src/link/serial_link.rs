@@ -175,6 +175,8 @@ mod tests {
             t_segment_s: tick as f32 * 0.01,
             v_mps: 0.3,
             omega_radps: -0.02 * tick as f32,
+            v_law_mps: 0.33,
+            omega_law_radps: 0.07,
             omega_t_radps: 0.01,
             m_d: 0.5,
             wheel_left_radps: 3.0,

@@ -418,6 +418,9 @@ pub struct ControllerSection {
     pub k_m: Option<f32>,
     /// Source of omega_bar in FF+RT (default "paper-km").
     pub feedforward: Option<FeedforwardChoice>,
+    /// Blend the feedforward curvature at switches over `v_transition_s` (default false: the
+    /// paper, omega_bar steps with m_ki).
+    pub feedforward_blend: Option<bool>,
     /// k_t of (15) (FF+RT only).
     pub k_t: Option<f32>,
     /// FF+RT recovery: |m(0) - m_ki| at which the RT weight reaches 1 (0: off, the paper).
@@ -582,6 +585,9 @@ pub struct MetricsSection {
     pub switch_window_s: f64,
     /// Settled errors are taken once the target key image is at least this one.
     pub settled_from_key: u16,
+    /// A key image is reached when the robot passes within this distance of its taught
+    /// position [m].
+    pub reach_radius_m: f64,
 }
 
 impl Default for MetricsSection {
@@ -589,6 +595,7 @@ impl Default for MetricsSection {
         Self {
             switch_window_s: 0.1,
             settled_from_key: 6,
+            reach_radius_m: 0.3,
         }
     }
 }
@@ -767,6 +774,7 @@ impl Scenario {
                 Some(FeedforwardChoice::KeyRotation) => Feedforward::KeyRotation,
                 Some(FeedforwardChoice::KeyRotationRamp) => Feedforward::KeyRotationRamp,
             },
+            feedforward_blend: c.feedforward_blend.unwrap_or(d.feedforward_blend),
             k_t: match c.mode {
                 ControllerMode::Rt => 1.0,
                 ControllerMode::FfRt => c.k_t.unwrap_or(d.k_t),
