@@ -36,6 +36,8 @@ mod test_support;
 #[cfg(test)]
 mod tests_noise;
 #[cfg(test)]
+mod tests_outliers;
+#[cfg(test)]
 mod tests_vectors;
 
 pub use error::GeometryError;

@@ -1,8 +1,8 @@
-//! Noise, outlier and timing tests of the estimators (pixel noise through a real camera model).
+//! Noise tests of the estimators: pixel noise through a real camera model, error growth with
+//! the noise, planar against full estimators, conditioning at short baselines.
 
-use super::ransac::{ransac, RansacOptions};
 use super::test_support::{canonical_ray, eg_vectors, rays, tt_vectors};
-use super::trifocal::{Trifocal, TrifocalProblem};
+
 use super::{eg_measurement, tt_measurement, EstimatorKind, MeasurementOptions, Ray};
 use crate::camera::{Camera, CameraIntrinsics};
 use rand::SeedableRng;
@@ -13,12 +13,12 @@ const SIGMAS_PX: [f64; 4] = [0.25, 0.5, 1.0, 2.0];
 const SEEDS: u64 = 150;
 
 /// Projects a ray to a pixel, or `None` if the camera does not see it.
-type Project<'a> = &'a dyn Fn(&Ray) -> Option<[f64; 2]>;
+pub(super) type Project<'a> = &'a dyn Fn(&Ray) -> Option<[f64; 2]>;
 /// Lifts a pixel back to a ray.
-type Lift<'a> = &'a dyn Fn([f64; 2]) -> Option<Ray>;
+pub(super) type Lift<'a> = &'a dyn Fn([f64; 2]) -> Option<Ray>;
 
 /// Projects exact rays, adds Gaussian pixel noise, lifts back.
-fn noisy(
+pub(super) fn noisy(
     rays: &[Ray],
     project: Project,
     lift: Lift,
@@ -143,7 +143,7 @@ fn ceiling_scene() -> Vec<[f64; 3]> {
 }
 
 /// The trifocal poses of the vectors with the ceiling scene instead of their points.
-fn tt_scene_ceiling(cam: &Camera) -> Vec<([Vec<Ray>; 3], f64)> {
+pub(super) fn tt_scene_ceiling(cam: &Camera) -> Vec<([Vec<Ray>; 3], f64)> {
     let world = ceiling_scene();
     tt_vectors()
         .iter()
@@ -164,11 +164,11 @@ fn tt_scene_ceiling(cam: &Camera) -> Vec<([Vec<Ray>; 3], f64)> {
 /// The 6.2 intrinsics with the sensor frame = canonical frame and no image bounds: sees the vectors'
 /// forward-looking scene (their points are below and ahead of the camera, which an upward 1024x768
 /// paracatadioptric image would not contain).
-fn forward_62() -> CameraIntrinsics {
+pub(super) fn forward_62() -> CameraIntrinsics {
     *Camera::paper_paracatadioptric_6_2().intrinsics()
 }
 
-fn direct(kind: EstimatorKind) -> MeasurementOptions {
+pub(super) fn direct(kind: EstimatorKind) -> MeasurementOptions {
     MeasurementOptions {
         estimator: kind,
         ransac: None,
@@ -194,64 +194,60 @@ fn assert_smooth_growth(name: &str, levels: &[Stats]) {
     }
 }
 
-#[test]
-fn tt_noise_on_the_vectors_scene() {
+/// The noise levels of one estimator on the vectors' scene through the forward 6.2 intrinsics:
+/// no failures, smooth growth with sigma, no blow-up (worst error under 10x the RMS).
+fn levels_on_the_vectors_scene(
+    name: &str,
+    noise: impl Fn(Project, Lift, f64) -> Stats,
+) -> Vec<Stats> {
     let intr = forward_62();
     let (project, lift) = (|r: &Ray| intr.project(r), |p: [f64; 2]| intr.lift(p));
+    let levels: Vec<Stats> = SIGMAS_PX
+        .iter()
+        .map(|&s| noise(&project, &lift, s))
+        .collect();
+    println!(
+        "{name}, vectors scene, 6.2 intrinsics forward: {:?}",
+        SIGMAS_PX.iter().zip(&levels).collect::<Vec<_>>()
+    );
+    assert!(levels.iter().all(|l| l.failures == 0), "{name}: {levels:?}");
+    assert_smooth_growth(name, &levels);
+    assert!(
+        levels.iter().all(|l| l.max_abs < 10.0 * l.rms),
+        "{name} blow-up: {levels:?}"
+    );
+    levels
+}
+
+#[test]
+fn tt_noise_on_the_vectors_scene() {
     let scene = tt_scene_from_vectors();
     for kind in [EstimatorKind::Planar, EstimatorKind::Full] {
-        let levels: Vec<Stats> = SIGMAS_PX
-            .iter()
-            .map(|&s| tt_noise(&scene, &project, &lift, s, &direct(kind)))
-            .collect();
-        println!(
-            "TT {kind:?}, vectors scene, 6.2 intrinsics forward: {:?}",
-            SIGMAS_PX.iter().zip(&levels).collect::<Vec<_>>()
-        );
-        assert!(levels.iter().all(|l| l.failures == 0));
-        assert_smooth_growth(&format!("TT {kind:?}"), &levels);
+        let levels = levels_on_the_vectors_scene(&format!("TT {kind:?}"), |p, l, s| {
+            tt_noise(&scene, p, l, s, &direct(kind))
+        });
         // Measured at 1 px (150 seeds x 8 configurations): RMS 0.037 planar, 0.041 full, worst single
         // error 6.4 x the RMS. Most of it is configuration 6, whose exact system is the worst
         // conditioned (next_over_largest 0.0034 against 0.009-0.02 for the others): a forward camera sees
         // small vertical ray components, and T221 is weighted by them in (7).
         assert!(levels[2].rms < 0.06, "{levels:?}");
-        assert!(
-            levels.iter().all(|l| l.max_abs < 10.0 * l.rms),
-            "TT {kind:?} blow-up: {levels:?}"
-        );
     }
 }
 
 #[test]
 fn eg_noise_on_the_vectors_scene() {
-    let intr = forward_62();
-    let (project, lift) = (|r: &Ray| intr.project(r), |p: [f64; 2]| intr.lift(p));
     let scene = eg_scene_from_vectors();
     for kind in [EstimatorKind::Planar, EstimatorKind::Full] {
-        let levels: Vec<Stats> = SIGMAS_PX
-            .iter()
-            .map(|&s| eg_noise(&scene, &project, &lift, s, &direct(kind)))
-            .collect();
-        println!(
-            "EG {kind:?}, vectors scene, 6.2 intrinsics forward: {:?}",
-            SIGMAS_PX.iter().zip(&levels).collect::<Vec<_>>()
-        );
-        assert!(levels.iter().all(|l| l.failures == 0));
+        let levels = levels_on_the_vectors_scene(&format!("EG {kind:?}"), |p, l, s| {
+            eg_noise(&scene, p, l, s, &direct(kind))
+        });
         // Measured at 1 px: RMS 0.015 planar, 0.033 8-point; worst single errors 4.8 and 6.4 x the RMS.
-        assert_smooth_growth(&format!("EG {kind:?}"), &levels);
-        assert!(
-            levels[2].rms
-                < if kind == EstimatorKind::Planar {
-                    0.025
-                } else {
-                    0.05
-                },
-            "{levels:?}"
-        );
-        assert!(
-            levels.iter().all(|l| l.max_abs < 10.0 * l.rms),
-            "EG {kind:?} blow-up: {levels:?}"
-        );
+        let bound = if kind == EstimatorKind::Planar {
+            0.025
+        } else {
+            0.05
+        };
+        assert!(levels[2].rms < bound, "{levels:?}");
     }
 }
 
@@ -278,125 +274,6 @@ fn planar_tt_beats_full_in_the_62_setup() {
         "planar {:?} vs full {full:?}",
         planar[2]
     );
-}
-
-/// The 12 exact triplets of a vector entry plus 3 wrong correspondences (true rays in views 1 and 2,
-/// the ray of another point in view 3), shuffled in at fixed places.
-fn with_outliers_tt(v: &super::test_support::TtVector) -> ([Vec<Ray>; 3], Vec<usize>) {
-    let mut views = [
-        rays(v.points.iter().map(|p| p.ray_target)),
-        rays(v.points.iter().map(|p| p.ray_previous)),
-        rays(v.points.iter().map(|p| p.ray_current)),
-    ];
-    let extra = [[0.4, 3.0, 0.9], [-1.2, 2.5, -0.6], [2.0, 4.4, 0.2]];
-    let wrong = [[-2.0, 5.0, 1.0], [1.5, 1.8, -1.0], [0.0, 6.0, 0.0]];
-    let at = vec![2, 7, 13];
-    for ((&pos, w), x) in at.iter().zip(wrong).zip(extra) {
-        views[0].insert(pos, canonical_ray(v.target_pose, x));
-        views[1].insert(pos, canonical_ray(v.previous_key_pose, x));
-        views[2].insert(pos, canonical_ray(v.current_pose, w));
-    }
-    (views, at)
-}
-
-#[test]
-fn ransac_rejects_wrong_triplets_exactly() {
-    for kind in [EstimatorKind::Planar, EstimatorKind::Full] {
-        for (n, v) in tt_vectors().iter().enumerate() {
-            let ([a, b, c], outliers) = with_outliers_tt(v);
-            assert_eq!(a.len(), 15);
-            let opts = MeasurementOptions {
-                estimator: kind,
-                ransac: Some(RansacOptions {
-                    threshold_rad: 1e-4,
-                    seed: n as u64,
-                    ..Default::default()
-                }),
-            };
-            let tt = tt_measurement(&a, &b, &c, &opts).unwrap();
-            let expected = Trifocal::from_array(&v.tensor_normalised_by_t232);
-            for (x, y) in tt.tensor.elements().iter().zip(expected.elements()) {
-                assert!((x - y).abs() < 1e-6, "{kind:?} entry {n}");
-            }
-            assert_eq!(tt.inliers, 12);
-            // The outliers are the ones left out, and a direct fit on all 15 is visibly wrong.
-            let problem = TrifocalProblem::new(kind, &a, &b, &c).unwrap();
-            let out = ransac(&problem, opts.ransac.as_ref().unwrap()).unwrap();
-            assert!(outliers.iter().all(|o| !out.inliers.contains(o)));
-            let plain = tt_measurement(&a, &b, &c, &direct(kind)).unwrap();
-            assert!(
-                (plain.m - v.m_t221).abs() > 1e-3,
-                "{kind:?} entry {n}: outliers had no effect"
-            );
-        }
-    }
-}
-
-#[test]
-fn ransac_rejects_wrong_pairs_exactly() {
-    for kind in [EstimatorKind::Planar, EstimatorKind::Full] {
-        for (n, v) in eg_vectors().iter().enumerate() {
-            let mut cur = rays(v.points.iter().map(|p| p.ray_current));
-            let mut tgt = rays(v.points.iter().map(|p| p.ray_target));
-            for (pos, (x, w)) in [
-                (1, ([0.4, 3.0, 0.9], [-2.0, 5.0, 1.0])),
-                (6, ([-1.2, 2.5, -0.6], [1.5, 1.8, -1.0])),
-                (14, ([2.0, 4.4, 0.2], [0.0, 6.0, 0.0])),
-            ] {
-                cur.insert(pos, canonical_ray(v.current_pose, w));
-                tgt.insert(pos, canonical_ray(v.target_pose, x));
-            }
-            let opts = MeasurementOptions {
-                estimator: kind,
-                ransac: Some(RansacOptions {
-                    threshold_rad: 1e-4,
-                    seed: 100 + n as u64,
-                    ..Default::default()
-                }),
-            };
-            let eg = eg_measurement(&cur, &tgt, &opts).unwrap();
-            assert!(
-                (eg.m - v.e_cx).abs() < 1e-6,
-                "{kind:?} entry {n}: {} vs {}",
-                eg.m,
-                v.e_cx
-            );
-            assert!((eg.f2 - v.f2).abs() < 1e-6 && (eg.f1_d / v.d - v.f1).abs() < 1e-6);
-            assert_eq!(eg.inliers, 12);
-            let plain = eg_measurement(&cur, &tgt, &direct(kind)).unwrap();
-            assert!(
-                (plain.m - v.e_cx).abs() > 1e-3,
-                "{kind:?} entry {n}: outliers had no effect"
-            );
-        }
-    }
-}
-
-#[test]
-fn ransac_is_deterministic_for_a_seed() {
-    let intr = forward_62();
-    let (project, lift) = (|r: &Ray| intr.project(r), |p: [f64; 2]| intr.lift(p));
-    let v = &tt_vectors()[1];
-    let ([a, b, c], _) = with_outliers_tt(v);
-    let mut rng = ChaCha8Rng::seed_from_u64(77);
-    let [a, b, c] = [a, b, c].map(|r| noisy(&r, &project, &lift, 1.0, &mut rng));
-    for kind in [EstimatorKind::Planar, EstimatorKind::Full] {
-        let opts = RansacOptions {
-            threshold_rad: 0.01,
-            seed: 42,
-            ..Default::default()
-        };
-        let problem = TrifocalProblem::new(kind, &a, &b, &c).unwrap();
-        let first = ransac(&problem, &opts).unwrap();
-        assert_eq!(first, ransac(&problem, &opts).unwrap());
-        // Noise at 1 px: the three wrong triplets are still rejected.
-        assert!(
-            [2, 7, 13].iter().all(|o| !first.inliers.contains(o)),
-            "{kind:?} {:?}",
-            first.inliers
-        );
-        assert!(first.inliers.len() >= 10, "{kind:?} {:?}", first.inliers);
-    }
 }
 
 #[test]
@@ -443,94 +320,4 @@ fn short_baseline_shows_in_the_eg_conditioning() {
         );
         assert!((tt.m - tt.tensor.t221()).abs() < 1e-12);
     }
-}
-
-/// Median of a sample (sorts it).
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-#[test]
-fn timing_per_estimate() {
-    // Not an assertion on time: prints the median cost of one estimate with 12 points and 1 px noise
-    // (`cargo test -p vpf-host --lib timing -- --nocapture`).
-    let cam = Camera::paper_paracatadioptric_6_2();
-    let (project, lift) = (|r: &Ray| cam.project(r), |p: [f64; 2]| cam.lift(p));
-    let scene = tt_scene_ceiling(&cam);
-    let mut rng = ChaCha8Rng::seed_from_u64(9);
-    let samples: Vec<[Vec<Ray>; 3]> = (0..64)
-        .map(|n| {
-            scene[n % scene.len()]
-                .0
-                .clone()
-                .map(|v| noisy(&v, &project, &lift, 1.0, &mut rng))
-        })
-        .collect();
-    let calls = 1500;
-    for kind in [EstimatorKind::Planar, EstimatorKind::Full] {
-        for robust in [false, true] {
-            let opts = MeasurementOptions {
-                estimator: kind,
-                ransac: robust.then(RansacOptions::default),
-            };
-            let (mut tt_us, mut eg_us) = (Vec::with_capacity(calls), Vec::with_capacity(calls));
-            let mut sink = 0.0;
-            for n in 0..calls {
-                let [a, b, c] = &samples[n % samples.len()];
-                let t0 = std::time::Instant::now();
-                sink += tt_measurement(a, b, c, &opts).map_or(0.0, |t| t.m);
-                tt_us.push(t0.elapsed().as_secs_f64() * 1e6);
-                let t0 = std::time::Instant::now();
-                sink += eg_measurement(c, a, &opts).map_or(0.0, |e| e.m);
-                eg_us.push(t0.elapsed().as_secs_f64() * 1e6);
-            }
-            assert!(sink.is_finite());
-            println!(
-                "timing {kind:?} ransac={robust}: TT {:.1} us, EG {:.1} us (median of {calls}, 12 points)",
-                median(tt_us),
-                median(eg_us)
-            );
-        }
-    }
-}
-
-#[test]
-fn default_threshold_fits_one_pixel_on_the_62_camera() {
-    // The default RANSAC threshold against the spread of the residuals of the true model at 1 px.
-    use super::essential::epipolar_residual_rad;
-    let cam = Camera::paper_paracatadioptric_6_2();
-    let (project, lift) = (|r: &Ray| cam.project(r), |p: [f64; 2]| cam.lift(p));
-    let scene = tt_scene_ceiling(&cam);
-    let mut rng = ChaCha8Rng::seed_from_u64(21);
-    let (mut tt_sq, mut eg_sq, mut count) = (0.0, 0.0, 0);
-    for ([v1, v2, v3], _) in &scene {
-        let truth = TrifocalProblem::new(EstimatorKind::Planar, v1, v2, v3)
-            .unwrap()
-            .fit_all()
-            .unwrap()
-            .model;
-        let e_true = super::essential::estimate_essential(EstimatorKind::Planar, v3, v1)
-            .unwrap()
-            .model;
-        for _ in 0..50 {
-            let [a, b, c] = [v1, v2, v3].map(|v| noisy(v, &project, &lift, 1.0, &mut rng));
-            for n in 0..a.len() {
-                tt_sq += truth.transfer_residual_rad(&a[n], &b[n], &c[n]).powi(2);
-                eg_sq += epipolar_residual_rad(&e_true, &c[n], &a[n]).powi(2);
-                count += 1;
-            }
-        }
-    }
-    let (tt_rms, eg_rms) = ((tt_sq / count as f64).sqrt(), (eg_sq / count as f64).sqrt());
-    println!("residual RMS at 1 px, 6.2 camera: TT transfer {tt_rms:.5} rad, EG {eg_rms:.5} rad");
-    let t = RansacOptions::default().threshold_rad;
-    assert!(
-        t > 2.5 * tt_rms && t > 2.5 * eg_rms,
-        "threshold {t} vs TT {tt_rms}, EG {eg_rms}"
-    );
-    assert!(
-        t < 10.0 * tt_rms,
-        "threshold {t} far above the noise ({tt_rms}): outliers would pass"
-    );
 }
