@@ -1,4 +1,4 @@
-//! The formulas (13), (16), (17), (18) against `shared/vectors/control.json`, computed in f32.
+//! The formulas (13), (16), (17), (18) against `tests/data/vectors/control.json`, computed in f32.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use serde_json::Value;
@@ -10,9 +10,9 @@ const TOL: f64 = 1e-5;
 fn vectors() -> Value {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/vectors/control.json"
+        "/../tests/data/vectors/control.json"
     );
-    let text = std::fs::read_to_string(path).expect("shared/vectors/control.json is readable");
+    let text = std::fs::read_to_string(path).expect("tests/data/vectors/control.json is readable");
     serde_json::from_str(&text).expect("control.json is JSON")
 }
 

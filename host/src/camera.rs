@@ -538,7 +538,7 @@ mod tests {
     fn camera_vectors() -> Vec<CameraVector> {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../../shared/vectors/unified_camera.json"
+            "/../tests/data/vectors/unified_camera.json"
         );
         let text = std::fs::read_to_string(path).expect("vectors/unified_camera.json is readable");
         serde_json::from_str(&text).expect("unified_camera.json parses")

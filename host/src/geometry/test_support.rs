@@ -3,9 +3,12 @@
 use super::Ray;
 use serde::Deserialize;
 
-/// Reads `shared/vectors/<name>`.
+/// Reads `tests/data/vectors/<name>` (the reference vectors kept in the repository).
 pub fn vectors<T: for<'de> Deserialize<'de>>(name: &str) -> T {
-    let path = format!("{}/../../shared/vectors/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../tests/data/vectors/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
