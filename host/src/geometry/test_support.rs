@@ -88,7 +88,8 @@ pub fn rays(v: impl IntoIterator<Item = [f64; 3]>) -> Vec<Ray> {
 }
 
 /// The canonical-frame unit ray (X lateral right, Y down, Z forward) from a camera at pose
-/// (x, y, phi) (world plane, camera at height 0) to a world point (SPEC 1; `tests/data/vectors/README.md`).
+/// (x, y, phi) (world plane, camera at height 0) to a world point (SPEC 1;
+/// `tests/data/vectors/README.md`).
 pub fn canonical_ray(pose: [f64; 3], world: [f64; 3]) -> Ray {
     let [x, y, phi] = pose;
     let (dx, dy, dz) = (world[0] - x, world[1] - y, world[2]);
