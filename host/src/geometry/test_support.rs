@@ -3,9 +3,12 @@
 use super::Ray;
 use serde::Deserialize;
 
-/// Reads `shared/vectors/<name>`.
+/// Reads `tests/data/vectors/<name>` (the reference vectors kept in the repository).
 pub fn vectors<T: for<'de> Deserialize<'de>>(name: &str) -> T {
-    let path = format!("{}/../../shared/vectors/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../tests/data/vectors/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
@@ -85,7 +88,8 @@ pub fn rays(v: impl IntoIterator<Item = [f64; 3]>) -> Vec<Ray> {
 }
 
 /// The canonical-frame unit ray (X lateral right, Y down, Z forward) from a camera at pose
-/// (x, y, phi) (world plane, camera at height 0) to a world point (SPEC 1, 7).
+/// (x, y, phi) (world plane, camera at height 0) to a world point (SPEC 1;
+/// `tests/data/vectors/README.md`).
 pub fn canonical_ray(pose: [f64; 3], world: [f64; 3]) -> Ray {
     let [x, y, phi] = pose;
     let (dx, dy, dz) = (world[0] - x, world[1] - y, world[2]);
