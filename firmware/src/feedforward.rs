@@ -11,7 +11,9 @@
 //! curvature blends by a smoothstep centred on B over `blend_m`; the smoothstep is antisymmetric
 //! about its midpoint, so the blend does not change the total turn of the route.
 //!
-//! The paper's (17) (`Feedforward::PaperKm`) is not handled here: it stays tied to the segments.
+//! This distance-indexed blending is part of the taught forms, which are extensions of the paper
+//! themselves, so it applies whatever `feedforward_blend` says. The paper's (17)
+//! (`Feedforward::PaperKm`) is not handled here: it stays tied to the segments (`omega_bar`).
 
 use vpf_protocol::{ControlParams, Segment};
 

@@ -35,8 +35,8 @@ pub fn curvature_ff_per_m(params: &ControlParams, segment: &Segment) -> f32 {
 
 /// The heading change the feedforward turns over a segment [rad] in the two taught forms
 /// (`TaughtArc`: 2 atan(-m_ki); `KeyRotation`: the estimated dphi_i); `None` for the paper's
-/// (17) or when the taught distance is unknown. The controller spends this rotation over the
-/// taught distance (see `controller`), so blending at switches does not change the total turn.
+/// (17) or when the taught distance is unknown. The taught feedforward spends this rotation over
+/// the taught distance ([`crate::feedforward`]), so its blending does not change the total turn.
 pub fn ff_rotation_rad(params: &ControlParams, segment: &Segment) -> Option<f32> {
     if segment.taught_distance_m <= 0.0 {
         return None;
@@ -122,14 +122,17 @@ pub struct SegmentPlan {
     pub tau_s: f32,
     /// RT gain k = gain_k_tau / tau [1/s].
     pub k: f32,
-    /// Feedforward rotational speed (17) [rad/s] (used in FF+RT only).
+    /// Feedforward rotational speed at the segment's v [rad/s]: (17) for `PaperKm`, the
+    /// taught curvature times v for the taught forms (used in FF+RT only; the controller
+    /// evaluates it every tick at the smoothed v).
     pub omega_bar_radps: f32,
     /// Taught key-to-key distance s_i [m] (0 when unknown).
     pub taught_distance_m: f32,
     /// Heading change the feedforward turns over the segment ([`ff_rotation_rad`]) [rad].
     pub ff_rotation_rad: Option<f32>,
-    /// Feedforward curvature omega_bar / v [1/m] ([`curvature_ff_per_m`]): the controller blends this
-    /// between segments and multiplies it by the current v, so omega_bar follows v's transition.
+    /// Feedforward curvature omega_bar / v [1/m] ([`curvature_ff_per_m`]): for the taught forms
+    /// the controller multiplies it by the current v (and, with `feedforward_blend`, blends it
+    /// between segments).
     pub curvature_ff_per_m: f32,
 }
 
@@ -146,14 +149,19 @@ impl SegmentPlan {
         );
         let tau_s = tau_s(params.d_min_m, v_mps);
         let curvature = curvature_ff_per_m(params, segment);
+        let rotation_rad = ff_rotation_rad(params, segment);
+        let omega_bar_radps = match rotation_rad {
+            Some(_) => curvature * v_mps,
+            None => omega_bar_radps(params.k_m, v_mps, m_ki, params.d_min_m),
+        };
         Self {
             m_ki,
             v_mps,
             tau_s,
             k: params.gain_k_tau / tau_s,
-            omega_bar_radps: curvature * v_mps,
+            omega_bar_radps,
             taught_distance_m: segment.taught_distance_m,
-            ff_rotation_rad: ff_rotation_rad(params, segment),
+            ff_rotation_rad: rotation_rad,
             curvature_ff_per_m: curvature,
         }
     }
@@ -221,6 +229,11 @@ pub fn reference(m0: f32, t_s: f32, tau_s: f32) -> Reference {
         m_d: 0.5 * m0 * (1.0 + cosf(phase)),
         m_d_dot: -(PI * m0 / (2.0 * tau_s)) * sinf(phase),
     }
+}
+
+/// (11): the tracking error zeta = m - m_d.
+pub fn zeta(m: f32, m_d: f32) -> f32 {
+    m - m_d
 }
 
 /// (14): omega_t = -(f1/f2) v + (m_d' - k zeta)/f2, with zeta = m - m_d (11).

@@ -9,7 +9,12 @@
 //! * [`config`]: validation of `Configure`.
 //! * [`plan`]: the streamed plan window.
 //! * [`feedforward`]: the taught, distance-indexed feedforward of FF+RT.
-//! * [`controller`]: the segment state machine, switching and failsafes.
+//! * [`controller`]: the controller (its module doc maps Algorithm 1 to the code).
+//! * `segment`: run-time state of the segment being followed (reference, held measurement, RT).
+//! * [`status`]: what the controller reports (wheel command, status, measurement use).
+//! * [`switching`]: the switching rule and the image-error rise count.
+//! * [`failsafe`]: the link and measurement timeouts.
+//! * `omega_bar`: the feedforward omega_bar of FF+RT on every tick.
 //! * [`drive`]: differential-drive kinematics and wheel limits.
 //! * [`motor`], [`encoder`], [`speed_loop`]: the wheel hardware side (embedded-hal).
 //! * [`node`]: the protocol-facing layer a board (or the simulator) runs.
@@ -22,13 +27,18 @@ pub mod config;
 pub mod controller;
 pub mod drive;
 pub mod encoder;
+pub mod failsafe;
 pub mod feedforward;
 pub mod law;
 pub mod motor;
 pub mod node;
+mod omega_bar;
 pub mod plan;
+mod segment;
 pub mod smooth;
 pub mod speed_loop;
+pub mod status;
+pub mod switching;
 
 pub use controller::{Controller, MeasurementUse, Status, WheelCommand};
 pub use node::Node;

@@ -19,6 +19,12 @@ pub fn smoothstep(edge0: f32, edge1: f32, x: f32) -> f32 {
     }
 }
 
+/// Weight of the RT term from the TT singularity guard: 0 for |f2| <= `f2_guard`, a smoothstep
+/// up to 1 at |f2| = 2 `f2_guard` (omega_t (14) divides by f2).
+pub fn singularity_guard_weight(f2: f32, f2_guard: f32) -> f32 {
+    smoothstep(f2_guard, 2.0 * f2_guard, f2.abs())
+}
+
 /// Weight of the RT term over the segment: 1 until `(1 - fade_fraction) tau`, then a smoothstep
 /// down to exactly 0 at `t = tau`, 0 after. `fade_fraction = 0` is the paper's hard cut at tau.
 pub fn rt_fade_weight(t_s: f32, tau_s: f32, fade_fraction: f32) -> f32 {

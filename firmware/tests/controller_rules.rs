@@ -3,110 +3,14 @@
 //! route, plan starvation and rejected configurations.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+
+use common::bench::{measurement, segment, Bench, TICK_US};
 use vpf_firmware::config::ConfigError;
-use vpf_firmware::{Controller, MeasurementUse, WheelCommand};
+use vpf_firmware::{Controller, MeasurementUse};
 use vpf_protocol::{
-    ControlMode, ControlParams, ControllerState, FaultCode, Measurement, MeasurementFlags, Segment,
-    SwitchTiming,
+    ControlMode, ControlParams, ControllerState, FaultCode, MeasurementFlags, Segment, SwitchTiming,
 };
-
-const TICK_US: u64 = 10_000; // 100 Hz (the default tick_hz)
-const CAMERA_EVERY: u64 = 3; // a measurement every 30 ms
-
-fn segment(index: u16, m_ki: f32, last: bool) -> Segment {
-    Segment {
-        index,
-        m_ki,
-        taught_distance_m: 0.0,
-        rotation_rad: 0.0,
-        last,
-    }
-}
-
-fn measurement(seq: u32, target_index: u16, m: f32, image_error_px: f32) -> Measurement {
-    Measurement {
-        seq,
-        target_index,
-        m,
-        f2: -0.5,
-        f1_d: 0.0,
-        image_error_px,
-        inliers: 20,
-        age_us: 0,
-        flags: MeasurementFlags::valid(),
-    }
-}
-
-/// A controller driven tick by tick with a scripted camera; the link is kept alive unless
-/// `link_alive` is false.
-struct Bench {
-    c: Controller,
-    now_us: u64,
-    ticks: u64,
-    seq: u32,
-    last_camera_us: u64,
-    link_alive: bool,
-}
-
-impl Bench {
-    fn new(params: ControlParams, segments: &[Segment]) -> Self {
-        let mut c = Controller::new();
-        c.configure(params).unwrap();
-        for s in segments {
-            c.push_segment(*s).unwrap();
-        }
-        assert_eq!(c.state(), ControllerState::Ready);
-        assert!(c.start(0));
-        Self {
-            c,
-            now_us: 0,
-            ticks: 0,
-            seq: 0,
-            last_camera_us: 0,
-            link_alive: true,
-        }
-    }
-
-    fn t_s(&self) -> f32 {
-        self.now_us as f32 * 1e-6
-    }
-
-    /// One tick; `camera(t_segment_s)` gives (m, image error) or None for no frame.
-    fn tick_with(&mut self, camera: &mut dyn FnMut(f32) -> Option<(f32, f32)>) -> WheelCommand {
-        if self.ticks.rem_euclid(CAMERA_EVERY) == 0 {
-            if let Some((m, e)) = camera(self.c.status().t_segment_s) {
-                self.seq += 1;
-                self.last_camera_us = self.now_us;
-                let target = self.c.target_index();
-                self.c
-                    .measurement(&measurement(self.seq, target, m, e), self.now_us);
-            }
-        }
-        if self.link_alive {
-            self.c.link_activity(self.now_us);
-        }
-        let cmd = self.c.tick(self.now_us);
-        self.ticks += 1;
-        self.now_us += TICK_US;
-        cmd
-    }
-
-    /// Ticks until the first switch; returns the segment time of the tick before it and tau.
-    fn time_of_first_switch(
-        &mut self,
-        camera: &mut dyn FnMut(f32) -> Option<(f32, f32)>,
-    ) -> (f32, f32) {
-        let tau_s = self.c.segment_plan().unwrap().tau_s;
-        for _ in 0..2_000 {
-            let t_before_s = self.c.status().t_segment_s;
-            if self.tick_with(camera).switched {
-                // The switching tick first advanced the segment time by one tick.
-                return (t_before_s + TICK_US as f32 * 1e-6, tau_s);
-            }
-        }
-        panic!("no switch");
-    }
-}
 
 fn two_segments() -> [Segment; 2] {
     [segment(1, 0.0, false), segment(2, 0.0, true)]
@@ -488,7 +392,7 @@ fn rejected_configure_raises_bad_config() {
         tick_hz: 5,
         ..ControlParams::default()
     };
-    assert_eq!(c.configure(bad), Err(ConfigError::TickRate));
+    assert_eq!(c.configure(bad), Err(ConfigError::TickRate { tick_hz: 5 }));
     assert_ne!(c.faults() & FaultCode::BadConfig.bit(), 0);
     assert!(!c.is_configured());
     assert!(!c.start(0));

@@ -1,10 +1,11 @@
 //! A 10-segment route on a gentle arc closed around the exact TT model: every key is reached,
-//! switches happen only after tau, and omega is continuous at the switches (SPEC 4).
+//! switches happen only after tau, and omega is continuous at the switches (SPEC 4) in RT and,
+//! with `feedforward_blend`, in FF+RT; the paper's FF+RT steps there by its feedforward (17).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
 
-use common::{arc_keys, RouteSim, Sample};
+use common::{arc_keys, m_ki, RouteSim, Sample};
 use vpf_protocol::{ControlMode, ControlParams, ControllerState};
 
 /// Key spacings (>= d_min = 1.4 m, like the paper's 1.42-1.6 m).
@@ -54,17 +55,33 @@ fn omega_steps(log: &[Sample]) -> Steps {
     steps
 }
 
-fn run_route(mode: ControlMode, m_noise: f64, rt_fade_fraction: f32) -> RouteSim {
-    let mut params = ControlParams {
-        mode,
-        rt_fade_fraction,
-        ..ControlParams::default()
-    };
-    if mode == ControlMode::FfRt {
+fn ff_rt_params(feedforward_blend: bool) -> ControlParams {
+    let d_min_m = ControlParams::default().d_min_m;
+    ControlParams {
+        mode: ControlMode::FfRt,
         // k_m ~ -2 d_min / s (SPEC 3.3) and the strong RT weight of the paper's 6.3.
-        params.k_m = -2.0 * params.d_min_m / 1.5;
-        params.k_t = 0.1;
+        k_m: -2.0 * d_min_m / 1.5,
+        k_t: 0.1,
+        feedforward_blend,
+        ..ControlParams::default()
     }
+}
+
+fn run_route(mode: ControlMode, m_noise: f64, rt_fade_fraction: f32) -> RouteSim {
+    let base = match mode {
+        ControlMode::Rt => ControlParams::default(),
+        ControlMode::FfRt => ff_rt_params(true),
+    };
+    run_route_with(
+        ControlParams {
+            rt_fade_fraction,
+            ..base
+        },
+        m_noise,
+    )
+}
+
+fn run_route_with(params: ControlParams, m_noise: f64) -> RouteSim {
     let keys = arc_keys(RADIUS_M, &SPACINGS_M);
     let start = keys[0];
     let mut sim = RouteSim::new(params, keys, start);
@@ -157,8 +174,35 @@ fn omega_continuous_at_switches_rt() {
 }
 
 #[test]
-fn omega_continuous_at_switches_ff_rt() {
-    assert_continuous_at_switches(ControlMode::FfRt, 0.0, "FF+RT");
+fn omega_continuous_at_switches_ff_rt_with_feedforward_blend() {
+    assert_continuous_at_switches(ControlMode::FfRt, 0.0, "FF+RT blended");
+}
+
+#[test]
+fn paper_ff_rt_steps_at_switches_by_its_feedforward() {
+    // Without the blend omega_bar (17) follows each segment's m_ki: at a switch the law's omega
+    // steps by about k_m v (m_k(i+1) - m_ki) / d_min, more than anything inside a segment.
+    let params = ff_rt_params(false);
+    let sim = run_route_with(params, 0.0);
+    let steps = check_route(&sim, "FF+RT paper");
+    let largest_m_ki_step = (1..sim.keys.len() - 1)
+        .map(|i| {
+            let a = m_ki(&sim.keys[i - 1], &sim.keys[i]);
+            let b = m_ki(&sim.keys[i], &sim.keys[i + 1]);
+            (b - a).abs() as f32
+        })
+        .fold(0.0, f32::max);
+    let bound = params.k_m.abs() * params.v_max_mps * largest_m_ki_step / params.d_min_m;
+    eprintln!("paper FF+RT: (17) steps by at most {bound:.5} rad/s at a switch");
+    assert!(
+        steps.at_switch_law > steps.inside_law,
+        "no step at switches"
+    );
+    assert!(
+        steps.at_switch_law <= bound + steps.inside_law,
+        "step {} > (17) bound {bound}",
+        steps.at_switch_law
+    );
 }
 
 #[test]

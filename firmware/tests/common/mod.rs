@@ -2,6 +2,8 @@
 //! closing the loop around the firmware's `Controller`.
 #![allow(dead_code)]
 
+pub mod bench;
+
 use vpf_firmware::{Controller, WheelCommand};
 use vpf_protocol::{ControlParams, ControllerState, Measurement, MeasurementFlags, Segment};
 

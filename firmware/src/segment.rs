@@ -1,0 +1,245 @@
+//! Run-time state of the segment being followed (SPEC 4, Algorithm 1's segment loop): segment
+//! time, the reference start, the held measurement and its filter, the RT term with its weights,
+//! and the inputs of the switching rule.
+//!
+//! Segment time t counts running time since the switch (it pauses while stopped). The reference
+//! starts on the first valid measurement for the target, at segment time t0, with m(0) = that
+//! measurement, and runs (13) with time t - t0 over tau - t0 ([`law::reference_duration_s`]), so
+//! it reaches 0 at t = tau as (13) does. Until then omega_t = 0.
+//!
+//! The held measurement: in the paper's form (`measurement_filter_s` = 0) m is held as received
+//! between camera frames. With the filter (an extension) m is predicted with (12) every tick from
+//! the body speeds driven, each new measurement is first predicted forward by its age
+//! (`age_us`, capture to send) with (12), and the estimate moves towards it by the filter gain
+//! ([`law::filter_gain`]); a segment's first measurement is taken as it is (after the age
+//! prediction).
+
+use vpf_protocol::{ControlParams, Measurement, MeasurementKind, Segment};
+
+use crate::drive::BodySpeeds;
+use crate::failsafe::ms_to_us;
+use crate::law::{self, SegmentPlan};
+use crate::smooth::{rt_fade_in_weight, rt_fade_weight, singularity_guard_weight, us_to_seconds};
+use crate::switching::{segment_ended, ImageErrorRises};
+
+/// Start of the reference of a segment.
+#[derive(Clone, Copy, Debug)]
+struct ReferenceStart {
+    /// m(0) of (13).
+    m0: f32,
+    /// Segment time of that first measurement [s].
+    t0_s: f32,
+    /// Path deviation |m(0) - m_ki| at the start ([`law::scheduled_k_t`]).
+    path_deviation: f32,
+}
+
+/// The measurement the law uses, held between camera frames.
+#[derive(Clone, Copy, Debug)]
+struct HeldMeasurement {
+    /// m as used by the law: the received m, or the filter's estimate.
+    m: f32,
+    /// f2 of (12) as received [-].
+    f2: f32,
+    /// f1 d (EG) as received [-].
+    f1_d: f32,
+    /// When it was received [us].
+    received_us: u64,
+}
+
+/// The RT part of one tick.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RtTerm {
+    /// omega_t (14) with the guard and fade weights [rad/s].
+    pub omega_t_radps: f32,
+    /// m_d (13) [-].
+    pub m_d: f32,
+    /// Weight of omega_t in (15) [-].
+    pub k_t: f32,
+}
+
+/// Run-time state of the segment being followed.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SegmentRuntime {
+    /// Key image the segment ends at.
+    pub index: u16,
+    /// The route ends with this segment.
+    pub is_last: bool,
+    /// (16), (17), (18) and k of the segment.
+    pub plan: SegmentPlan,
+    /// Running time since the switch [us].
+    t_us: u64,
+    reference: Option<ReferenceStart>,
+    held: Option<HeldMeasurement>,
+    /// Distance driven since the switch, from the driven v [m].
+    driven_m: f32,
+    image_error_rises: ImageErrorRises,
+}
+
+impl SegmentRuntime {
+    /// Segment `segment` at its switch (t = 0, no measurement yet).
+    pub fn new(params: &ControlParams, segment: &Segment) -> Self {
+        Self {
+            index: segment.index,
+            is_last: segment.last,
+            plan: SegmentPlan::new(params, segment),
+            t_us: 0,
+            reference: None,
+            held: None,
+            driven_m: 0.0,
+            image_error_rises: ImageErrorRises::new(),
+        }
+    }
+
+    /// Segment time t [s].
+    pub fn t_s(&self) -> f32 {
+        us_to_seconds(self.t_us)
+    }
+
+    /// m the law uses (held or filtered), `None` before the segment's first valid measurement.
+    pub fn m(&self) -> Option<f32> {
+        self.held.map(|held| held.m)
+    }
+
+    /// Advances the segment by `dt_us` of running with the body speeds `driven` (the filter's
+    /// prediction, the distance driven); returns the distance driven on this step [m].
+    pub fn advance(&mut self, params: &ControlParams, dt_us: u64, driven: BodySpeeds) -> f32 {
+        let dt_s = us_to_seconds(dt_us);
+        self.t_us = self.t_us.saturating_add(dt_us);
+        if law::filter_enabled(params.measurement_filter_s) {
+            if let Some(held) = self.held {
+                let m = self.predict(params, held.m, held.f1_d, held.f2, driven, dt_s);
+                self.held = Some(HeldMeasurement { m, ..held });
+            }
+        }
+        let ds_m = driven.v_mps * dt_s;
+        self.driven_m += ds_m;
+        ds_m
+    }
+
+    /// Algorithm 1's exit of the segment loop ([`segment_ended`]).
+    pub fn ended(&self, params: &ControlParams) -> bool {
+        segment_ended(
+            params,
+            &self.plan,
+            self.t_s(),
+            self.driven_m,
+            &self.image_error_rises,
+        )
+    }
+
+    /// A valid measurement `m` for this segment's target, received at `now_us` while driving
+    /// `driven`: starts the reference on the first one, updates the held measurement and counts
+    /// image-error rises after tau.
+    pub fn take_measurement(
+        &mut self,
+        params: &ControlParams,
+        m: &Measurement,
+        now_us: u64,
+        driven: BodySpeeds,
+    ) {
+        let t_s = self.t_s();
+        let m_now = if law::filter_enabled(params.measurement_filter_s) {
+            // The filter extension: m at the capture, predicted to now with (12). The horizon
+            // is bounded by the measurement timeout (an older frame is stale anyway).
+            let age_us = u64::from(m.age_us).min(ms_to_us(params.measurement_timeout_ms));
+            let age_s = us_to_seconds(age_us);
+            self.predict(params, m.m, m.f1_d, m.f2, driven, age_s)
+        } else {
+            // The paper's form holds m as received: the law acts on the newest measurement as
+            // it is, without a model between frames (predicting by the age is the filter's part).
+            m.m
+        };
+        if self.reference.is_none() {
+            self.reference = Some(ReferenceStart {
+                m0: m_now,
+                t0_s: t_s,
+                path_deviation: (m_now - self.plan.m_ki).abs(),
+            });
+        }
+        let m_used = match self.held {
+            Some(previous) => {
+                let dt_s = us_to_seconds(now_us.saturating_sub(previous.received_us));
+                let g = law::filter_gain(dt_s, params.measurement_filter_s);
+                previous.m + g * (m_now - previous.m)
+            }
+            None => m_now,
+        };
+        self.held = Some(HeldMeasurement {
+            m: m_used,
+            f2: m.f2,
+            f1_d: m.f1_d,
+            received_us: now_us,
+        });
+        self.image_error_rises
+            .observe(m.image_error_px, t_s > self.plan.tau_s);
+    }
+
+    /// f1 of (12): 0 for TT, f1_d / d_hat for EG ([`law::eg_distance_m`]).
+    fn f1(&self, params: &ControlParams, f1_d: f32) -> f32 {
+        match params.kind {
+            MeasurementKind::Tt => 0.0,
+            MeasurementKind::Eg => {
+                let d_hat_m =
+                    law::eg_distance_m(params.d_min_m, self.plan.taught_distance_m, self.driven_m);
+                f1_d / d_hat_m
+            }
+        }
+    }
+
+    /// (12) over `dt_s`: m + (f1 v + f2 omega) dt with the body speeds `driven`; `m` itself when
+    /// the result is not finite.
+    fn predict(
+        &self,
+        params: &ControlParams,
+        m: f32,
+        f1_d: f32,
+        f2: f32,
+        driven: BodySpeeds,
+        dt_s: f32,
+    ) -> f32 {
+        let f1 = self.f1(params, f1_d);
+        let predicted = m + law::m_rate(f1, f2, driven.v_mps, driven.omega_radps) * dt_s;
+        if predicted.is_finite() {
+            predicted
+        } else {
+            m
+        }
+    }
+
+    /// (13), (11), (14) with the guard and fade weights, and the weight k_t of (15), at the law's
+    /// `v_mps`; `fresh`: a valid measurement within the measurement timeout.
+    pub fn rt_term(&self, params: &ControlParams, v_mps: f32, fresh: bool) -> RtTerm {
+        let idle = |m_d| RtTerm {
+            omega_t_radps: 0.0,
+            m_d,
+            k_t: params.k_t,
+        };
+        let Some(start) = self.reference else {
+            return idle(0.0);
+        };
+        let t_s = self.t_s();
+        let tau_s = self.plan.tau_s;
+        let reference_s = law::reference_duration_s(params, tau_s - start.t0_s);
+        let reference = law::reference(start.m0, t_s - start.t0_s, reference_s);
+        // Feedforward only without a fresh measurement, and for t >= tau.
+        let held = match self.held {
+            Some(held) if fresh && t_s < tau_s => held,
+            _ => return idle(reference.m_d),
+        };
+        let guard = singularity_guard_weight(held.f2, params.f2_guard);
+        let weight = guard
+            * rt_fade_in_weight(t_s, start.t0_s, tau_s, params.rt_fade_in_fraction)
+            * rt_fade_weight(t_s, tau_s, params.rt_fade_fraction);
+        if weight <= 0.0 {
+            return idle(reference.m_d);
+        }
+        let f1 = self.f1(params, held.f1_d);
+        let zeta = law::zeta(held.m, reference.m_d);
+        let omega_t = law::omega_t_radps(f1, held.f2, v_mps, zeta, reference.m_d_dot, self.plan.k);
+        RtTerm {
+            omega_t_radps: weight * omega_t,
+            m_d: reference.m_d,
+            k_t: law::scheduled_k_t(params, start.path_deviation.max(zeta.abs())),
+        }
+    }
+}

@@ -1,0 +1,142 @@
+//! Algorithm 1's exit of the segment loop (paper Section 5.2): the switch to the next key image.
+//!
+//! A segment ends when, at t > tau, the image error (19) rose on two consecutive new
+//! measurements received at t > tau ([`ImageErrorRises`]), or when the segment timed out:
+//! t > switch_timeout_factor tau (`SwitchTiming::Paper`), or a distance driven since the switch
+//! above switch_timeout_factor s_i (`SwitchTiming::TaughtDistance`, where s_i is known). Never at
+//! t <= tau ([`segment_ended`]).
+
+use vpf_protocol::{ControlParams, SwitchTiming};
+
+use crate::law::SegmentPlan;
+
+/// Number of consecutive image-error increases (after tau) that trigger a switch (Section 5.2).
+pub const IMAGE_ERROR_RISES_TO_SWITCH: u8 = 2;
+
+/// Counts consecutive increases of the image error over the measurements of a segment.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ImageErrorRises {
+    last_image_error_px: Option<f32>,
+    count: u8,
+}
+
+impl ImageErrorRises {
+    /// No measurement seen yet.
+    pub const fn new() -> Self {
+        Self {
+            last_image_error_px: None,
+            count: 0,
+        }
+    }
+
+    /// A new valid measurement with `image_error_px`, received after tau or not: a rise after
+    /// tau adds one, anything else (a fall, an equal value, a rise before tau) resets the count.
+    pub fn observe(&mut self, image_error_px: f32, after_tau: bool) {
+        if let Some(previous_px) = self.last_image_error_px {
+            if image_error_px > previous_px && after_tau {
+                self.count = self.count.saturating_add(1);
+            } else {
+                self.count = 0;
+            }
+        }
+        self.last_image_error_px = Some(image_error_px);
+    }
+
+    /// Consecutive rises counted so far.
+    pub fn count(&self) -> u8 {
+        self.count
+    }
+}
+
+/// The switching rule: true when the segment planned by `plan` ends at segment time `t_s`,
+/// with `driven_m` driven since its switch and `rises` counted. Never at t <= tau.
+pub fn segment_ended(
+    params: &ControlParams,
+    plan: &SegmentPlan,
+    t_s: f32,
+    driven_m: f32,
+    rises: &ImageErrorRises,
+) -> bool {
+    let factor = params.switch_timeout_factor;
+    let timed_out = match params.switch_timing {
+        SwitchTiming::TaughtDistance if plan.taught_distance_m > 0.0 => {
+            driven_m > factor * plan.taught_distance_m
+        }
+        _ => t_s > factor * plan.tau_s,
+    };
+    t_s > plan.tau_s && (rises.count() >= IMAGE_ERROR_RISES_TO_SWITCH || timed_out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vpf_protocol::Segment;
+
+    fn plan(params: &ControlParams, taught_distance_m: f32) -> SegmentPlan {
+        let segment = Segment {
+            index: 1,
+            m_ki: 0.0,
+            taught_distance_m,
+            rotation_rad: 0.0,
+            last: false,
+        };
+        SegmentPlan::new(params, &segment)
+    }
+
+    #[test]
+    fn rises_count_only_after_tau_and_reset_on_a_fall() {
+        let mut rises = ImageErrorRises::new();
+        rises.observe(10.0, true);
+        assert_eq!(rises.count(), 0, "the first measurement is no rise");
+        rises.observe(11.0, false);
+        assert_eq!(rises.count(), 0, "a rise before tau does not count");
+        rises.observe(12.0, true);
+        rises.observe(13.0, true);
+        assert_eq!(rises.count(), 2);
+        rises.observe(13.0, true);
+        assert_eq!(rises.count(), 0, "an equal value resets");
+        rises.observe(14.0, true);
+        rises.observe(12.0, true);
+        assert_eq!(rises.count(), 0, "a fall resets");
+    }
+
+    #[test]
+    fn never_before_tau_then_rises_or_timeout() {
+        let params = ControlParams::default();
+        let plan = plan(&params, 0.0);
+        let tau = plan.tau_s;
+        let mut two = ImageErrorRises::new();
+        for e in [1.0, 2.0, 3.0] {
+            two.observe(e, true);
+        }
+        let none = ImageErrorRises::new();
+        assert!(!segment_ended(&params, &plan, tau, 0.0, &two));
+        assert!(segment_ended(&params, &plan, tau + 0.01, 0.0, &two));
+        assert!(!segment_ended(&params, &plan, 1.09 * tau, 0.0, &none));
+        assert!(segment_ended(&params, &plan, 1.11 * tau, 0.0, &none));
+    }
+
+    #[test]
+    fn taught_distance_timing_uses_the_taught_spacing() {
+        let params = ControlParams {
+            switch_timing: SwitchTiming::TaughtDistance,
+            ..ControlParams::default()
+        };
+        let none = ImageErrorRises::new();
+        let long = plan(&params, 1.8);
+        let late_s = 2.0 * long.tau_s;
+        assert!(!segment_ended(&params, &long, late_s, 1.97, &none));
+        assert!(segment_ended(&params, &long, late_s, 1.99, &none));
+        // Even far beyond the taught distance: never at t <= tau.
+        assert!(!segment_ended(&params, &long, long.tau_s, 5.0, &none));
+        // Unknown spacing: the paper's timer.
+        let unknown = plan(&params, 0.0);
+        assert!(segment_ended(
+            &params,
+            &unknown,
+            1.11 * unknown.tau_s,
+            0.0,
+            &none
+        ));
+    }
+}
