@@ -74,15 +74,15 @@ impl TaughtFeedforward {
     pub fn advance(&mut self, ds_m: f32, params: &ControlParams, plan: &PlanWindow) {
         self.route_m += ds_m;
         // Bounded: one span per call at most (spans are much longer than a tick's distance).
-        if let Some(cur) = self.span {
-            if self.route_m >= cur.end_m() {
-                let next = cur
+        if let Some(current) = self.span {
+            if self.route_m >= current.end_m() {
+                let next = current
                     .index
                     .checked_add(1)
                     .and_then(|i| plan.find(i))
-                    .and_then(|s| span(params, s, cur.end_m()));
+                    .and_then(|segment| span(params, segment, current.end_m()));
                 if let Some(next) = next {
-                    self.previous = Some(cur);
+                    self.previous = Some(current);
                     self.span = Some(next);
                 }
             }
@@ -92,28 +92,30 @@ impl TaughtFeedforward {
     /// Feedforward curvature at the current route distance [1/m], blended over `blend_m` across
     /// the span boundaries (the next span is looked up in `plan`).
     pub fn curvature_per_m(&self, params: &ControlParams, plan: &PlanWindow, blend_m: f32) -> f32 {
-        let Some(cur) = self.span else {
+        let Some(current) = self.span else {
             return 0.0;
         };
         let half_m = 0.5 * blend_m;
-        let s = self.route_m;
-        if s < cur.start_m + half_m {
+        let route_m = self.route_m;
+        if route_m < current.start_m + half_m {
             // Second half of the blend across the start boundary.
-            let w = smoothstep(cur.start_m - half_m, cur.start_m + half_m, s);
-            let previous_per_m = self.previous.map_or(cur.at(s), |p| p.at(s));
-            return previous_per_m + (cur.at(s) - previous_per_m) * w;
+            let weight = smoothstep(current.start_m - half_m, current.start_m + half_m, route_m);
+            let previous_per_m = self
+                .previous
+                .map_or(current.at(route_m), |previous| previous.at(route_m));
+            return previous_per_m + (current.at(route_m) - previous_per_m) * weight;
         }
-        if s > cur.end_m() - half_m {
-            let next_per_m = cur
+        if route_m > current.end_m() - half_m {
+            let next_per_m = current
                 .index
                 .checked_add(1)
                 .and_then(|i| plan.find(i))
-                .and_then(|seg| span(params, seg, cur.end_m()))
-                .map_or(cur.at(s), |n| n.at(s));
-            let w = smoothstep(cur.end_m() - half_m, cur.end_m() + half_m, s);
-            return cur.at(s) + (next_per_m - cur.at(s)) * w;
+                .and_then(|segment| span(params, segment, current.end_m()))
+                .map_or(current.at(route_m), |next| next.at(route_m));
+            let weight = smoothstep(current.end_m() - half_m, current.end_m() + half_m, route_m);
+            return current.at(route_m) + (next_per_m - current.at(route_m)) * weight;
         }
-        cur.at(s)
+        current.at(route_m)
     }
 
     /// Route distance driven since the start [m].

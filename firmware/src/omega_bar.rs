@@ -96,11 +96,11 @@ impl OmegaBar {
             return taught.curvature_per_m(params, window, blend_m) * v_mps;
         }
         let target = segment_input(params, plan);
-        let w = self.blend.value(now_us);
-        self.input = if w >= 1.0 {
+        let blend_weight = self.blend.value(now_us);
+        self.input = if blend_weight >= 1.0 {
             target
         } else {
-            self.from + (target - self.from) * w
+            self.from + (target - self.from) * blend_weight
         };
         match params.feedforward {
             Feedforward::PaperKm => {

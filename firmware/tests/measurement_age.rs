@@ -11,10 +11,17 @@ use vpf_protocol::{ControlMode, ControlParams, FaultCode};
 
 const AGE_US: u32 = 100_000;
 
+/// What [`turn_then_measure`] saw.
+struct AgedMeasurement {
+    /// m the law holds after the tick following the measurement.
+    m_law: f32,
+    /// Body omega driven when the measurement arrived (and on that tick) [rad/s].
+    omega_radps: f32,
+}
+
 /// FF+RT on a curved segment without camera until the robot turns steadily at omega_bar, then
-/// one measurement m = 0.1, f2 = -0.5 aged 100 ms. Returns (m the law holds after the next
-/// tick, body omega when the measurement arrived, body omega on that tick).
-fn turn_then_measure(measurement_filter_s: f32) -> (f32, f32, f32) {
+/// one measurement m = 0.1, f2 = -0.5 aged 100 ms, then one tick.
+fn turn_then_measure(measurement_filter_s: f32) -> AgedMeasurement {
     let params = ControlParams {
         mode: ControlMode::FfRt,
         k_t: 0.5,
@@ -25,24 +32,30 @@ fn turn_then_measure(measurement_filter_s: f32) -> (f32, f32, f32) {
     while b.t_s() < 2.0 {
         b.tick_with(&mut |_| None);
     }
-    let omega_at_arrival = b.c.status().omega_radps;
-    assert!(omega_at_arrival > 0.08, "not turning: {omega_at_arrival}");
+    let omega_radps = b.c.status().omega_radps;
+    assert!(omega_radps > 0.08, "not turning: {omega_radps}");
     let mut m = measurement(1, 1, 0.1, 100.0);
     m.age_us = AGE_US;
     assert_eq!(b.c.measurement(&m, b.now_us), MeasurementUse::Used);
-    let omega_on_tick = b.c.status().omega_radps;
+    // The tick predicts with the body speeds of the last wheel command, still these.
     b.c.tick(b.now_us);
-    (b.c.status().m_law, omega_at_arrival, omega_on_tick)
+    AgedMeasurement {
+        m_law: b.c.status().m_law,
+        omega_radps,
+    }
 }
 
 #[test]
 fn filter_predicts_the_measurement_forward_by_its_age() {
-    let (m_law, omega, omega_tick) = turn_then_measure(0.1);
+    let AgedMeasurement {
+        m_law,
+        omega_radps: omega,
+    } = turn_then_measure(0.1);
     // (12) for TT: m' = f2 omega, over the age, then over the tick the filter predicts through.
     let f2 = -0.5;
     let age_s = AGE_US as f32 * 1e-6;
     let tick_s = TICK_US as f32 * 1e-6;
-    let expected = 0.1 + f2 * omega * age_s + f2 * omega_tick * tick_s;
+    let expected = 0.1 + f2 * omega * (age_s + tick_s);
     eprintln!(
         "aged measurement: held m {m_law:.6}, (12) predicts {expected:.6} (omega {omega:.4})"
     );
@@ -53,8 +66,7 @@ fn filter_predicts_the_measurement_forward_by_its_age() {
 
 #[test]
 fn paper_form_uses_the_measurement_as_received() {
-    let (m_law, _, _) = turn_then_measure(0.0);
-    assert_eq!(m_law, 0.1);
+    assert_eq!(turn_then_measure(0.0).m_law, 0.1);
 }
 
 #[test]

@@ -29,6 +29,13 @@ fn drain(node: &mut Node, host: &mut McuToHostDecoder) -> Vec<McuToHost> {
     }
 }
 
+/// The bits of every fault code.
+fn all_fault_bits() -> u16 {
+    FaultCode::ALL
+        .iter()
+        .fold(0, |bits, code| bits | code.bit())
+}
+
 #[test]
 fn hello_round_trip_through_frames() {
     let mut node = Node::new();
@@ -335,6 +342,8 @@ proptest! {
             let limit = node.controller().params().drive.max_wheel_radps * 1.0001;
             prop_assert!(cmd.left_radps.is_finite() && cmd.right_radps.is_finite());
             prop_assert!(cmd.left_radps.abs() <= limit && cmd.right_radps.abs() <= limit);
+            // Only bits of known fault codes are ever raised.
+            prop_assert_eq!(node.faults() & !all_fault_bits(), 0);
             let _ = node.poll_tx(&mut out);
             now += 10_000;
         }
