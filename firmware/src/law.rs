@@ -1,4 +1,4 @@
-//! The formulas of the control law (SPEC 4; paper (13)-(18)), in `f32`.
+//! The formulas of the control law (SPEC 4; paper (11)-(18)), in `f32`.
 
 use core::f32::consts::{FRAC_PI_2, PI};
 

@@ -4,7 +4,7 @@
 //! no panics, all `f32` (libm), driven by an explicit clock in microseconds so host tests and the
 //! simulator run exactly what a board runs.
 //!
-//! * [`law`]: the formulas (13)-(18).
+//! * [`law`]: the formulas (11)-(18) and the extensions' weights.
 //! * [`smooth`]: smooth weights and transitions (guard, RT fade-out, v blending).
 //! * [`config`]: validation of `Configure`.
 //! * [`plan`]: the streamed plan window.

@@ -24,9 +24,28 @@ pub enum PlanError {
     },
     /// The route's last segment was already received.
     AfterLast,
-    /// `m_ki` is not finite.
+    /// `m_ki`, `taught_distance_m` or `rotation_rad` is not finite, or `taught_distance_m` < 0.
     BadValue,
 }
+
+impl core::fmt::Display for PlanError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            PlanError::Full => write!(f, "segment refused: the plan window is full"),
+            PlanError::Duplicate => write!(f, "segment refused: index already received"),
+            PlanError::Gap { expected } => {
+                write!(f, "segment refused: index must be {expected} (the next one)")
+            }
+            PlanError::AfterLast => write!(f, "segment refused: the route's last segment was received"),
+            PlanError::BadValue => write!(
+                f,
+                "segment refused: m_ki, taught_distance_m and rotation_rad must be finite, taught_distance_m >= 0"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for PlanError {}
 
 /// A fixed-capacity ring of upcoming segments.
 #[derive(Clone, Debug)]
@@ -187,6 +206,12 @@ mod tests {
             last: false,
         };
         assert_eq!(plan.push(bad), Err(PlanError::BadValue));
+        extern crate std;
+        use std::string::ToString;
+        assert_eq!(
+            PlanError::Gap { expected: 4 }.to_string(),
+            "segment refused: index must be 4 (the next one)"
+        );
         plan.clear();
         assert!(plan.is_empty());
         assert_eq!(plan.need(), Some(0));

@@ -49,7 +49,7 @@ pub struct Status {
     pub v_mps: f32,
     /// Body speeds of the wheel commands: omega [rad/s].
     pub omega_radps: f32,
-    /// Active fault bits ([`FaultCode::bit`]) raised by the controller.
+    /// Active fault bits ([`vpf_protocol::FaultCode::bit`]) raised by the controller.
     pub faults: u16,
     /// Segments ended since `Configure` (key images reached or given up).
     pub switches: u32,
