@@ -127,8 +127,9 @@ pub struct ControlParams {
     /// tau, then stays 0 [-] (1: the paper, m_d reaches 0 at tau).
     pub reference_fraction: f32,
     /// Time constant of the firmware's measurement filter [s] (0: off, m held as received):
-    /// m is predicted between frames with (12) from the body speeds and corrected towards each
-    /// new measurement by 1 - exp(-dt / this).
+    /// m is predicted between frames with (12) from the body speeds, each new measurement is
+    /// predicted forward by its `age_us` with (12), and the estimate is corrected towards it by
+    /// 1 - exp(-dt / this).
     pub measurement_filter_s: f32,
     /// k * tau: the RT gain is k = gain_k_tau / tau (paper 6.1: 12.5) [-].
     pub gain_k_tau: f32,
@@ -240,7 +241,8 @@ pub struct Measurement {
     pub image_error_px: f32,
     /// Inliers of the robust estimate.
     pub inliers: u16,
-    /// Time from image capture to sending [us].
+    /// Time from image capture to sending [us]. The measurement timeout counts from the
+    /// capture; the measurement filter predicts m forward by it.
     pub age_us: u32,
     /// Validity and, if invalid, why.
     pub flags: MeasurementFlags,
