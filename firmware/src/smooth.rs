@@ -110,6 +110,15 @@ mod tests {
     }
 
     #[test]
+    fn guard_is_zero_near_the_singularity_and_one_away_from_it() {
+        assert_eq!(singularity_guard_weight(0.04, 0.05), 0.0);
+        assert_eq!(singularity_guard_weight(-0.05, 0.05), 0.0);
+        assert!((singularity_guard_weight(-0.075, 0.05) - 0.5).abs() < 1e-6);
+        assert_eq!(singularity_guard_weight(0.1, 0.05), 1.0);
+        assert_eq!(singularity_guard_weight(-0.7, 0.05), 1.0);
+    }
+
+    #[test]
     fn fade_is_one_then_reaches_zero_exactly_at_tau() {
         let tau = 4.0;
         assert_eq!(rt_fade_weight(3.2, tau, 0.2), 1.0);
