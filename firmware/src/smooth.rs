@@ -19,6 +19,12 @@ pub fn smoothstep(edge0: f32, edge1: f32, x: f32) -> f32 {
     }
 }
 
+/// Weight of the RT term from the TT singularity guard: 0 for |f2| <= `f2_guard`, a smoothstep
+/// up to 1 at |f2| = 2 `f2_guard` (omega_t (14) divides by f2).
+pub fn singularity_guard_weight(f2: f32, f2_guard: f32) -> f32 {
+    smoothstep(f2_guard, 2.0 * f2_guard, f2.abs())
+}
+
 /// Weight of the RT term over the segment: 1 until `(1 - fade_fraction) tau`, then a smoothstep
 /// down to exactly 0 at `t = tau`, 0 after. `fade_fraction = 0` is the paper's hard cut at tau.
 pub fn rt_fade_weight(t_s: f32, tau_s: f32, fade_fraction: f32) -> f32 {
@@ -101,6 +107,15 @@ mod tests {
         assert_eq!(smoothstep(1.0, 1.0, 1.0), 1.0);
         assert_eq!(smoothstep(1.0, 1.0, 0.99), 0.0);
         assert_eq!(smoothstep(0.0, 1.0, f32::NAN), 0.0);
+    }
+
+    #[test]
+    fn guard_is_zero_near_the_singularity_and_one_away_from_it() {
+        assert_eq!(singularity_guard_weight(0.04, 0.05), 0.0);
+        assert_eq!(singularity_guard_weight(-0.05, 0.05), 0.0);
+        assert!((singularity_guard_weight(-0.075, 0.05) - 0.5).abs() < 1e-6);
+        assert_eq!(singularity_guard_weight(0.1, 0.05), 1.0);
+        assert_eq!(singularity_guard_weight(-0.7, 0.05), 1.0);
     }
 
     #[test]
