@@ -6,10 +6,12 @@
 //! * [`camera`]: the unified (generic) camera model of SPEC 2, calibration and mounting.
 //! * [`geometry`]: estimators on unit rays: essential matrix, trifocal tensor, RANSAC, measurements.
 //! * [`link`]: byte links to the MCU: an in-memory simulated serial line and a real serial port.
+//! * [`session`]: the host side of the protocol session (sim, hardware in the loop, live).
 //! * [`sim`]: the closed-loop simulator (scene, path, plant, metrics, plots, scenarios).
 #![deny(missing_docs)]
 
 pub mod camera;
 pub mod geometry;
 pub mod link;
+pub mod session;
 pub mod sim;

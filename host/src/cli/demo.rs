@@ -42,8 +42,30 @@ pub fn run(out: &std::path::Path) -> anyhow::Result<()> {
         "mean image error", m.mean_image_error_px
     );
     println!(
+        "  {:<34} {:.4} rad/s (at switches {:.4}, rms {:.4})",
+        "max law omega step per tick",
+        m.max_law_omega_step_radps,
+        m.max_law_omega_step_at_switch_radps,
+        m.rms_law_omega_step_radps
+    );
+    println!(
         "  {:<34} {:.4} rad/s (at switches {:.4})",
-        "max omega step per tick", m.max_omega_step_radps, m.max_omega_step_at_switch_radps
+        "max wheel omega step per tick",
+        m.max_wheel_omega_step_radps,
+        m.max_wheel_omega_step_at_switch_radps
+    );
+    println!(
+        "  {:<34} {:.3} m",
+        "final distance to the last key", m.final_distance_to_last_key_m
+    );
+    println!(
+        "  {:<34} {} of {} ({} invalid, {} lost on the link, {} rejected)",
+        "frames dropped",
+        m.frames_dropped,
+        m.frames,
+        m.frames_invalid,
+        m.frames_lost_on_link,
+        m.frames_rejected_by_controller
     );
     println!("  {:<34} {:.2} s", "wall time", wall);
     println!("  outputs:");

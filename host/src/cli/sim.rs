@@ -5,7 +5,7 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use vpf_host::sim::metrics::to_json;
-use vpf_host::sim::montecarlo::{jobs, run_jobs, summarise_runs};
+use vpf_host::sim::montecarlo::{jobs, run_jobs, summarise_runs, FailedStage};
 use vpf_host::sim::output::{write_monte_carlo, write_run};
 use vpf_host::sim::run::{run as run_once, RunOptions, World};
 use vpf_host::sim::scenario::Scenario;
@@ -51,15 +51,20 @@ fn single(world: &World, args: &SimArgs, out_dir: &std::path::Path) -> anyhow::R
     } else {
         let m = &out.metrics;
         eprintln!(
-            "{}: completed {} ({}/{} key images), {:.1} s, mean position error {:.3} m, max {:.3} m",
+            "{}: completed {} ({}/{} key images reached, stopped {:.3} m from the last), {:.1} s, \
+             mean position error {:.3} m, max {:.3} m",
             m.scenario,
             m.completed,
             m.key_images_reached,
             m.key_images_total,
+            m.final_distance_to_last_key_m,
             m.duration_s,
             m.mean_position_error_m,
             m.max_position_error_m
         );
+        if !m.missed_key_images.is_empty() {
+            eprintln!("  missed key images: {:?}", m.missed_key_images);
+        }
         for f in files {
             eprintln!("  wrote {}", f.display());
         }
@@ -83,25 +88,40 @@ fn monte_carlo(
     if args.json {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
-    let metrics = run_jobs(world, &jobs, args.keys, &|| bar.inc(1))?;
+    let metrics = run_jobs(world, &jobs, args.keys, &|| bar.inc(1));
     bar.finish_and_clear();
     let summary = summarise_runs(&world.scenario.name, &metrics)?;
+    // Failed runs are named on the console even with --json (on stderr).
+    for f in &summary.failures {
+        eprintln!(
+            "  run failed: seed {} at {:.2} px, {} failed: {}",
+            f.seed,
+            f.pixel_noise_px,
+            match f.stage {
+                FailedStage::SetUp => "set-up",
+                FailedStage::Loop => "loop",
+            },
+            f.reason
+        );
+    }
     let file = write_monte_carlo(out_dir, &metrics, &summary)
         .with_context(|| format!("writing the outputs into {}", out_dir.display()))?;
     if args.json {
         println!("{}", to_json(&summary)?);
     } else {
         eprintln!(
-            "{}: {} runs, {} completed",
-            summary.scenario, summary.runs, summary.completed_runs
+            "{}: {} runs, {} completed, {} failed",
+            summary.scenario, summary.runs, summary.completed_runs, summary.failed_runs
         );
         for l in &summary.levels {
             let g = |k: &str| l.metrics.get(k).map_or(f64::NAN, |s| s.mean);
             eprintln!(
-                "  noise {:.2} px: {}/{} completed, mean position error {:.4} m, mean angular error {:.4} rad",
+                "  noise {:.2} px: {}/{} completed ({} failed), mean position error {:.4} m, \
+                 mean angular error {:.4} rad",
                 l.pixel_noise_px,
                 l.completed_runs,
                 l.runs,
+                l.failed_runs,
                 g("mean_position_error_m"),
                 g("mean_angular_error_rad")
             );

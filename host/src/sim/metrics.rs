@@ -1,8 +1,10 @@
 //! Ground-truth metrics of one run: per-tick records, the summary written to `metrics.json`
 //! and the rows of `trajectory.csv`.
 
+use super::accounting::{ControllerRejections, FrameAccounting, LinkAccounting};
 use super::error::SimError;
 use super::pose::Pose;
+use super::reach;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -23,10 +25,14 @@ pub struct TickRecord {
     pub angular_error_rad: f64,
     /// Latest image error (19) against the current target [px] (NaN before the first frame).
     pub image_error_px: f64,
-    /// Commanded translational speed [m/s].
+    /// Translational speed of the wheel commands [m/s].
     pub v_mps: f64,
-    /// Commanded rotational speed [rad/s].
+    /// Rotational speed of the wheel commands [rad/s].
     pub omega_radps: f64,
+    /// v of the control law, before the drive limits [m/s].
+    pub v_law_mps: f64,
+    /// omega of the control law (omega_bar + k_t omega_t), before the drive limits [rad/s].
+    pub omega_law_radps: f64,
     /// RT term omega_t [rad/s].
     pub omega_t_radps: f64,
     /// Latest measurement m sent to the controller (NaN before the first).
@@ -52,29 +58,31 @@ pub struct RunSummaryInput {
     pub pixel_noise_px: f64,
     /// True when the firmware reported Finished.
     pub finished: bool,
-    /// Number of key images, key 0 (the start) included.
-    pub key_images_total: usize,
-    /// Key images reached: key 0, then one per switch, the last when Finished.
-    pub key_images_reached: usize,
+    /// Closest approach of the robot to each key image, key 0 first ([`super::reach`]) [m].
+    pub key_closest_m: Vec<f64>,
+    /// Distance from the robot's final pose to the last key image [m].
+    pub final_distance_to_last_key_m: f64,
+    /// A key image passed within this distance is reached [m].
+    pub reach_radius_m: f64,
     /// Distance from the robot to each key image at the moment the controller left it [m].
     pub switch_distances_m: Vec<f64>,
     /// Tick indices at which the controller switched segment.
     pub switch_ticks: Vec<usize>,
     /// Distance driven [m].
     pub distance_m: f64,
-    /// Camera frames taken.
-    pub frames: u64,
-    /// Frames whose measurement did not reach the controller as valid (invalid or dropped).
-    pub frames_dropped: u64,
+    /// The fate of the camera frames.
+    pub frames: FrameAccounting,
+    /// The serial link, per direction.
+    pub link: LinkAccounting,
     /// Controller tick period [s].
     pub tick_period_s: f64,
-    /// Half width of the window around a switch for the switch omega step [s].
+    /// Half width of the window around a switch for the switch omega steps [s].
     pub switch_window_s: f64,
     /// Key image from which the "settled" errors are taken (after the approach).
     pub settled_from_key: u16,
 }
 
-/// The contents of `metrics.json` (SI units).
+/// The contents of `metrics.json` (SI units); every key is described in `docs/scenarios.md`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// Scenario name.
@@ -83,12 +91,23 @@ pub struct Metrics {
     pub measurement: String,
     /// "rt" or "ff+rt".
     pub controller: String,
-    /// The last key image was reached.
+    /// Finished, every key image from `settled_from_key` on reached, and stopped within
+    /// `reach_radius_m` of the last key image.
     pub completed: bool,
+    /// The controller reported Finished (its own view: the end of its plan).
+    pub controller_finished: bool,
     /// Key images of the route, key 0 (the start) included.
     pub key_images_total: usize,
-    /// Key images reached (key 0 counts as reached at the start).
+    /// Key images the robot passed within `reach_radius_m` of.
     pub key_images_reached: usize,
+    /// Key images not reached.
+    pub key_images_missed: usize,
+    /// Indices of the key images not reached.
+    pub missed_key_images: Vec<u16>,
+    /// Radius within which a key image counts as reached [m].
+    pub reach_radius_m: f64,
+    /// Distance from the robot's final pose to the last key image [m].
+    pub final_distance_to_last_key_m: f64,
     /// Time from Start to Finished (or the time limit) [s].
     pub duration_s: f64,
     /// Distance driven [m].
@@ -103,14 +122,35 @@ pub struct Metrics {
     pub max_angular_error_rad: f64,
     /// Mean image error (19) [px].
     pub mean_image_error_px: f64,
-    /// Largest |omega(n) - omega(n-1)| between controller ticks [rad/s].
-    pub max_omega_step_radps: f64,
-    /// Largest tick-to-tick omega step within `switch_window_s` of a key-image switch [rad/s].
-    pub max_omega_step_at_switch_radps: f64,
-    /// Camera frames taken.
+    /// Largest tick-to-tick step of the control law's omega [rad/s].
+    pub max_law_omega_step_radps: f64,
+    /// The same within `switch_window_s` of a key-image switch [rad/s].
+    pub max_law_omega_step_at_switch_radps: f64,
+    /// Root mean square of the law's tick-to-tick omega steps [rad/s].
+    pub rms_law_omega_step_radps: f64,
+    /// Largest tick-to-tick step of the wheel-level omega (after the drive limits) [rad/s].
+    pub max_wheel_omega_step_radps: f64,
+    /// The same within `switch_window_s` of a key-image switch [rad/s].
+    pub max_wheel_omega_step_at_switch_radps: f64,
+    /// Camera frames taken while the controller had a key image to head for.
     pub frames: u64,
-    /// Frames whose measurement did not reach the controller as valid.
+    /// Frames the controller held as its measurement.
+    pub frames_used: u64,
+    /// Frames that did not reach the controller as a valid measurement, whatever the cause:
+    /// `frames_invalid + frames_not_sent + frames_lost_on_link + frames_rejected_by_controller`.
     pub frames_dropped: u64,
+    /// Frames the host estimator flagged invalid.
+    pub frames_invalid: u64,
+    /// Valid frames still waiting for their processing latency when the run ended.
+    pub frames_not_sent: u64,
+    /// Valid frames sent but never decoded by the controller.
+    pub frames_lost_on_link: u64,
+    /// Valid frames decoded by the controller but not held (sum of `frames_rejected`).
+    pub frames_rejected_by_controller: u64,
+    /// `frames_rejected_by_controller` by reason.
+    pub frames_rejected: ControllerRejections,
+    /// Bytes and frames of the serial link, per direction.
+    pub link: LinkAccounting,
     /// Controller ticks while running.
     pub ticks: u64,
     /// Seed of the run.
@@ -125,7 +165,7 @@ pub struct Metrics {
     pub settled_max_position_error_m: f64,
     /// Largest distance between the robot and a key image when the controller left it [m].
     pub max_switch_distance_m: f64,
-    /// Half width of the switch window of `max_omega_step_at_switch_radps` [s].
+    /// Half width of the switch window of the `*_at_switch_radps` figures [s].
     pub switch_window_s: f64,
 }
 
@@ -144,30 +184,43 @@ fn mean_max(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
 }
 
+/// Tick-to-tick steps of one signal: `steps[n - 1]` is the step into tick n.
+fn steps(records: &[TickRecord], signal: impl Fn(&TickRecord) -> f64) -> Vec<f64> {
+    records
+        .windows(2)
+        .map(|w| (signal(&w[1]) - signal(&w[0])).abs())
+        .collect()
+}
+
+/// Largest step within `half` ticks of a switch tick.
+fn max_step_near(steps: &[f64], switch_ticks: &[usize], half: usize) -> f64 {
+    let mut max = 0.0f64;
+    for &k in switch_ticks {
+        let lo = k.saturating_sub(half).max(1);
+        let hi = (k + half).min(steps.len());
+        for n in lo..=hi {
+            if let Some(s) = steps.get(n - 1).filter(|s| s.is_finite()) {
+                max = max.max(*s);
+            }
+        }
+    }
+    max
+}
+
+/// Root mean square of the finite values (0 when empty).
+fn rms(values: &[f64]) -> f64 {
+    let (mean_sq, _) = mean_max(values.iter().map(|v| v * v));
+    mean_sq.sqrt()
+}
+
 /// Computes the summary from the tick records.
 pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
     let (mean_pos, max_pos) = mean_max(records.iter().map(|r| r.position_error_m));
     let (mean_ang, max_ang) = mean_max(records.iter().map(|r| r.angular_error_rad.abs()));
     let (mean_img, _) = mean_max(records.iter().map(|r| r.image_error_px));
-    let steps: Vec<f64> = records
-        .windows(2)
-        .map(|w| (w[1].omega_radps - w[0].omega_radps).abs())
-        .collect();
-    let (_, max_step) = mean_max(steps.iter().copied());
-    // steps[n - 1] is the step into tick n.
     let half = (info.switch_window_s / info.tick_period_s).round() as usize;
-    let mut max_switch_step = 0.0f64;
-    for &k in &info.switch_ticks {
-        let lo = k.saturating_sub(half).max(1);
-        let hi = (k + half).min(records.len().saturating_sub(1));
-        for n in lo..=hi {
-            if let Some(s) = steps.get(n - 1) {
-                if s.is_finite() {
-                    max_switch_step = max_switch_step.max(*s);
-                }
-            }
-        }
-    }
+    let wheel = steps(records, |r| r.omega_radps);
+    let law = steps(records, |r| r.omega_law_radps);
     let settled = records
         .iter()
         .filter(|r| r.target_index >= info.settled_from_key)
@@ -178,13 +231,31 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         (Some(a), Some(b)) => b.t_s - a.t_s + info.tick_period_s,
         _ => 0.0,
     };
+    let reached = reach::reached(&info.key_closest_m, info.reach_radius_m);
+    let missed: Vec<u16> = (0u16..)
+        .zip(&reached)
+        .filter(|(_, r)| !**r)
+        .map(|(i, _)| i)
+        .collect();
+    let f = &info.frames;
     Metrics {
         scenario: info.scenario.clone(),
         measurement: info.measurement.clone(),
         controller: info.controller.clone(),
-        completed: info.finished && info.key_images_reached >= info.key_images_total,
-        key_images_total: info.key_images_total,
-        key_images_reached: info.key_images_reached,
+        completed: reach::completed(
+            info.finished,
+            &reached,
+            info.settled_from_key,
+            info.final_distance_to_last_key_m,
+            info.reach_radius_m,
+        ),
+        controller_finished: info.finished,
+        key_images_total: reached.len(),
+        key_images_reached: reached.len() - missed.len(),
+        key_images_missed: missed.len(),
+        missed_key_images: missed,
+        reach_radius_m: info.reach_radius_m,
+        final_distance_to_last_key_m: info.final_distance_to_last_key_m,
         duration_s,
         distance_m: info.distance_m,
         mean_position_error_m: mean_pos,
@@ -192,10 +263,20 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         mean_angular_error_rad: mean_ang,
         max_angular_error_rad: max_ang,
         mean_image_error_px: mean_img,
-        max_omega_step_radps: max_step,
-        max_omega_step_at_switch_radps: max_switch_step,
-        frames: info.frames,
-        frames_dropped: info.frames_dropped,
+        max_law_omega_step_radps: mean_max(law.iter().copied()).1,
+        max_law_omega_step_at_switch_radps: max_step_near(&law, &info.switch_ticks, half),
+        rms_law_omega_step_radps: rms(&law),
+        max_wheel_omega_step_radps: mean_max(wheel.iter().copied()).1,
+        max_wheel_omega_step_at_switch_radps: max_step_near(&wheel, &info.switch_ticks, half),
+        frames: f.frames,
+        frames_used: f.used,
+        frames_dropped: f.dropped(),
+        frames_invalid: f.invalid_at_host,
+        frames_not_sent: f.not_sent,
+        frames_lost_on_link: f.lost_on_link(),
+        frames_rejected_by_controller: f.rejected.total(),
+        frames_rejected: f.rejected,
+        link: info.link,
         ticks: records.len() as u64,
         seed: info.seed,
         pixel_noise_px: info.pixel_noise_px,
@@ -209,7 +290,8 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
 
 /// Header of `trajectory.csv`.
 pub const TRAJECTORY_HEADER: &str = "t_s,x_m,y_m,phi_rad,s_m,position_error_m,lateral_error_m,\
-angular_error_rad,image_error_px,v_mps,omega_radps,omega_t_radps,m,m_d,target";
+angular_error_rad,image_error_px,v_mps,omega_radps,v_law_mps,omega_law_radps,omega_t_radps,m,m_d,\
+target";
 
 /// `trajectory.csv`: one line per tick.
 pub fn trajectory_csv(records: &[TickRecord]) -> String {
@@ -220,7 +302,8 @@ pub fn trajectory_csv(records: &[TickRecord]) -> String {
         // Writing to a String cannot fail.
         let _ = writeln!(
             out,
-            "{:.4},{:.5},{:.5},{:.6},{:.4},{:.5},{:.5},{:.6},{:.3},{:.5},{:.6},{:.6},{:.6},{:.6},{}",
+            "{:.4},{:.5},{:.5},{:.6},{:.4},{:.5},{:.5},{:.6},{:.3},{:.5},{:.6},{:.5},{:.6},{:.6},\
+             {:.6},{:.6},{}",
             r.t_s,
             r.pose.x_m,
             r.pose.y_m,
@@ -232,6 +315,8 @@ pub fn trajectory_csv(records: &[TickRecord]) -> String {
             r.image_error_px,
             r.v_mps,
             r.omega_radps,
+            r.v_law_mps,
+            r.omega_law_radps,
             r.omega_t_radps,
             r.m,
             r.m_d,
@@ -261,6 +346,8 @@ mod tests {
             image_error_px: 2.0,
             v_mps: 0.3,
             omega_radps: omega,
+            v_law_mps: 0.3,
+            omega_law_radps: 2.0 * omega,
             omega_t_radps: 0.0,
             m: f64::NAN,
             m_d: 0.0,
@@ -276,13 +363,20 @@ mod tests {
             seed: 1,
             pixel_noise_px: 1.0,
             finished: true,
-            key_images_total: 3,
-            key_images_reached: 3,
+            key_closest_m: vec![0.0, 0.1, 0.2],
+            final_distance_to_last_key_m: 0.05,
+            reach_radius_m: 0.3,
             switch_distances_m: vec![0.1, 0.2],
             switch_ticks,
             distance_m: 1.0,
-            frames: 10,
-            frames_dropped: 1,
+            frames: FrameAccounting {
+                frames: 10,
+                invalid_at_host: 1,
+                used: 9,
+                valid_sent: 9,
+                ..FrameAccounting::default()
+            },
+            link: LinkAccounting::default(),
             tick_period_s: 0.01,
             switch_window_s: 0.02,
             settled_from_key: 2,
@@ -291,7 +385,8 @@ mod tests {
 
     #[test]
     fn summary_means_maxima_and_switch_steps() {
-        // omega: 0, 0, 0.5 (step 0.5 at tick 2), 0.5, ..., 0.6 at tick 8 (step 0.1).
+        // omega: 0, 0, 0.5 (step 0.5 at tick 2), 0.5, ..., 0.6 at tick 8 (step 0.1); the law's
+        // omega is twice that.
         let mut r: Vec<TickRecord> = (0..10)
             .map(|k| {
                 let omega = if k >= 8 {
@@ -314,56 +409,90 @@ mod tests {
         assert!((m.mean_position_error_m - 0.045).abs() < 1e-12);
         assert!((m.max_position_error_m - 0.09).abs() < 1e-12);
         assert!((m.max_angular_error_rad - 0.09).abs() < 1e-12);
-        assert!((m.max_omega_step_radps - 0.5).abs() < 1e-12);
+        assert!((m.max_wheel_omega_step_radps - 0.5).abs() < 1e-12);
+        assert!((m.max_law_omega_step_radps - 1.0).abs() < 1e-12);
         // Only the step at tick 8 is within 2 ticks of the switch.
-        assert!((m.max_omega_step_at_switch_radps - 0.1).abs() < 1e-12);
+        assert!((m.max_wheel_omega_step_at_switch_radps - 0.1).abs() < 1e-12);
+        assert!((m.max_law_omega_step_at_switch_radps - 0.2).abs() < 1e-12);
+        // Steps 1.0 and 0.2 among 9: rms = sqrt(1.04 / 9).
+        assert!((m.rms_law_omega_step_radps - (1.04f64 / 9.0).sqrt()).abs() < 1e-12);
         // Settled: targets >= 2, ticks 5..9.
         assert!((m.settled_mean_position_error_m - 0.07).abs() < 1e-12);
         assert!((m.duration_s - 0.1).abs() < 1e-12);
         assert!(m.completed);
+        assert_eq!((m.key_images_total, m.key_images_reached), (3, 3));
         assert_eq!(m.ticks, 10);
         assert!((m.max_switch_distance_m - 0.2).abs() < 1e-12);
+        assert_eq!((m.frames, m.frames_used, m.frames_dropped), (10, 9, 1));
+        assert_eq!(m.frames_invalid, 1);
         // A switch at tick 2 sees the large step.
         let m2 = summarise(&r, &info(vec![2]));
-        assert!((m2.max_omega_step_at_switch_radps - 0.5).abs() < 1e-12);
+        assert!((m2.max_wheel_omega_step_at_switch_radps - 0.5).abs() < 1e-12);
     }
 
     #[test]
-    fn not_finished_is_not_completed() {
+    fn a_run_is_completed_only_by_the_reach_rule() {
         let r = vec![rec(0.0, 0.0, 0.0, 1)];
         let mut i = info(vec![]);
+        assert!(summarise(&r, &i).completed);
         i.finished = false;
         assert!(!summarise(&r, &i).completed);
+        // Finished, but key 2 (>= settled_from_key) passed 0.5 m away.
         i.finished = true;
-        i.key_images_reached = 2;
+        i.key_closest_m = vec![0.0, 0.1, 0.5];
+        let m = summarise(&r, &i);
+        assert!(!m.completed && m.controller_finished);
+        assert_eq!((m.key_images_reached, m.key_images_missed), (2, 1));
+        assert_eq!(m.missed_key_images, vec![2]);
+        // Key 1 (before settled_from_key) missed: still completed.
+        i.key_closest_m = vec![0.0, 0.9, 0.1];
+        assert!(summarise(&r, &i).completed);
+        // Stopped 0.4 m from the last key image.
+        i.final_distance_to_last_key_m = 0.4;
         assert!(!summarise(&r, &i).completed);
     }
 
     #[test]
-    fn metrics_json_has_every_required_key() {
+    fn metrics_json_has_every_documented_key() {
         let m = summarise(&[rec(0.0, 0.0, 0.0, 1)], &info(vec![]));
         let v: serde_json::Value = serde_json::from_str(&to_json(&m).unwrap()).unwrap();
+        let doc = include_str!("../../../docs/scenarios.md");
+        let obj = v.as_object().unwrap();
+        for (key, value) in obj {
+            assert!(doc.contains(&format!("`{key}`")), "{key} is not documented");
+            if let Some(inner) = value.as_object() {
+                for k in inner.keys() {
+                    assert!(
+                        doc.contains(&format!("`{k}`")),
+                        "{key}.{k} is not documented"
+                    );
+                }
+            }
+        }
         for key in [
-            "scenario",
-            "measurement",
-            "controller",
             "completed",
-            "key_images_total",
             "key_images_reached",
-            "duration_s",
-            "distance_m",
-            "mean_position_error_m",
-            "max_position_error_m",
-            "mean_angular_error_rad",
-            "max_angular_error_rad",
-            "mean_image_error_px",
-            "max_omega_step_radps",
-            "max_omega_step_at_switch_radps",
-            "frames",
+            "missed_key_images",
+            "final_distance_to_last_key_m",
+            "max_law_omega_step_radps",
+            "max_law_omega_step_at_switch_radps",
+            "rms_law_omega_step_radps",
+            "max_wheel_omega_step_radps",
+            "max_wheel_omega_step_at_switch_radps",
             "frames_dropped",
-            "ticks",
+            "frames_lost_on_link",
+            "link",
         ] {
-            assert!(v.get(key).is_some(), "missing {key}");
+            assert!(obj.contains_key(key), "missing {key}");
+        }
+        let dir = &v["link"]["host_to_mcu"];
+        for key in [
+            "bytes_sent",
+            "bytes_bit_flipped",
+            "frames_rejected_crc",
+            "frames_lost",
+        ] {
+            assert!(dir.get(key).is_some(), "missing link.host_to_mcu.{key}");
         }
     }
 
@@ -377,5 +506,12 @@ mod tests {
             lines[1].split(',').count(),
             TRAJECTORY_HEADER.split(',').count()
         );
+        let doc = include_str!("../../../docs/scenarios.md");
+        for column in TRAJECTORY_HEADER.split(',') {
+            assert!(
+                doc.contains(&format!("`{column}`")),
+                "{column} is not documented"
+            );
+        }
     }
 }

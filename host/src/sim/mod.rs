@@ -1,23 +1,29 @@
-//! The closed-loop simulator (issue 3): a taught path and a scene, key images rendered at teach
-//! time, the camera and the host estimator running at their own rate, the real firmware
-//! controller behind a simulated serial link, and a unicycle plant.
+//! The closed-loop simulator: a taught path and a scene, key images rendered at teach time, the
+//! camera and the host estimator running at their own rate, the real firmware controller behind a
+//! simulated serial link, and a unicycle plant.
 //!
 //! * [`path`]: the taught path (primitives or a polyline), closest point, key placement.
 //! * [`scene`]: the 3D points the camera sees.
 //! * [`plant`]: the robot (unicycle (1) driven by wheel speeds).
 //! * [`metrics`]: ground-truth errors, `metrics.json`, `trajectory.csv`.
+//! * [`reach`]: which key images the robot reached, and the completion rule.
+//! * [`accounting`]: bytes and frames of the link per direction, the fate of every camera frame.
 //! * [`plots`]: SVG figures of a run and of a noise sweep.
 //! * [`scenario`]: TOML scenario files and the built-ins.
 //! * [`render`]: synthetic images from a true pose, with pixel noise.
 //! * [`teach`]: key images and the plan (m_ki per segment).
 //! * [`measure`]: the host estimator of one frame -> a protocol measurement.
-//! * [`host`]: the host's protocol session with the controller.
-//! * [`run`]: the closed loop of one run.
+//! * [`mcu`]: the MCU step behind the link (the firmware node, or an emulated board).
+//! * [`closed_loop`]: camera, host, link, MCU and plant advanced by one event clock.
+//! * [`recorder`]: the tick records, switches, key approaches and frame fates of a run.
+//! * [`run`]: the set-up and the closed loop of one run.
 //! * [`montecarlo`]: many seeds and noise levels in parallel, summaries.
 //! * [`output`]: the files a run or a Monte Carlo writes.
 
+pub mod accounting;
+pub mod closed_loop;
 pub mod error;
-pub mod host;
+pub mod mcu;
 pub mod measure;
 pub mod metrics;
 pub mod montecarlo;
@@ -26,6 +32,8 @@ pub mod path;
 pub mod plant;
 pub mod plots;
 pub mod pose;
+pub mod reach;
+pub mod recorder;
 pub mod render;
 pub mod run;
 pub mod scenario;

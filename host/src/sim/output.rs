@@ -2,8 +2,8 @@
 //! Monte Carlo (per-run metrics, `summary.json`, the noise-sweep plot).
 
 use super::error::SimError;
-use super::metrics::{to_json, trajectory_csv, Metrics};
-use super::montecarlo::Summary;
+use super::metrics::{to_json, trajectory_csv};
+use super::montecarlo::{JobResult, Summary};
 use super::plots::{plot_noise_sweep, plot_run};
 use super::run::{RunOutput, World};
 use std::path::{Path, PathBuf};
@@ -44,23 +44,46 @@ pub fn write_run(dir: &Path, world: &World, out: &RunOutput) -> Result<Vec<PathB
         ));
     }
     write(&sw, &text)?;
-    let mut files = vec![metrics, traj, sw];
+    let keys = dir.join("keys.csv");
+    let mut text = String::from("key_index,s_m,x_m,y_m,closest_m,reached\n");
+    for (i, (pose, closest)) in out.key_poses.iter().zip(&out.key_closest_m).enumerate() {
+        text.push_str(&format!(
+            "{i},{:.4},{:.4},{:.4},{:.4},{}\n",
+            out.key_s_m.get(i).copied().unwrap_or(f64::NAN),
+            pose.x_m,
+            pose.y_m,
+            closest,
+            *closest <= out.metrics.reach_radius_m
+        ));
+    }
+    write(&keys, &text)?;
+    let mut files = vec![metrics, traj, sw, keys];
     files.extend(super::plots::RUN_PLOTS.iter().map(|f| dir.join(f)));
     Ok(files)
 }
 
-/// Writes `runs/<level>-<seed>.json` for every run, `summary.json`, and for a sweep with more
-/// than one level `noise_sweep.svg`; returns the summary file.
+/// Writes `runs/noise<level>-seed<seed>.json` for every run (the metrics, or for a failed run
+/// `...-failed.json` with its reason), `summary.json`, and for a sweep with more than one level
+/// `noise_sweep.svg`; returns the summary file.
 pub fn write_monte_carlo(
     dir: &Path,
-    runs: &[Metrics],
+    runs: &[JobResult],
     summary: &Summary,
 ) -> Result<PathBuf, SimError> {
     let run_dir = dir.join("runs");
     ensure_dir(&run_dir)?;
-    for m in runs {
-        let name = format!("noise{:.2}-seed{}.json", m.pixel_noise_px, m.seed);
-        write(&run_dir.join(name), &to_json(m)?)?;
+    for r in runs {
+        let (name, text) = match r {
+            Ok(m) => (
+                format!("noise{:.2}-seed{}.json", m.pixel_noise_px, m.seed),
+                to_json(m)?,
+            ),
+            Err(f) => (
+                format!("noise{:.2}-seed{}-failed.json", f.pixel_noise_px, f.seed),
+                to_json(f)?,
+            ),
+        };
+        write(&run_dir.join(name), &text)?;
     }
     let file = dir.join("summary.json");
     write(&file, &to_json(summary)?)?;

@@ -201,7 +201,8 @@ pub fn plot_errors(file: &std::path::Path, records: &[TickRecord]) -> Result<(),
     )
 }
 
-/// omega (with omega_t) and v vs time (figures 13, 17).
+/// omega and v vs time (figures 13, 17): the control law's (before the drive limits) beside the
+/// wheel commands', and the RT term omega_t.
 pub fn plot_velocities(file: &std::path::Path, records: &[TickRecord]) -> Result<(), SimError> {
     stacked(
         file,
@@ -212,9 +213,14 @@ pub fn plot_velocities(file: &std::path::Path, records: &[TickRecord]) -> Result
                 "[rad/s]",
                 vec![
                     Series {
-                        name: "omega",
+                        name: "omega (wheels)",
                         points: over_time(records, |r| r.omega_radps),
                         color: BLUE,
+                    },
+                    Series {
+                        name: "omega of the law",
+                        points: over_time(records, |r| r.omega_law_radps),
+                        color: GREEN,
                     },
                     Series {
                         name: "omega_t (RT term)",
@@ -227,11 +233,18 @@ pub fn plot_velocities(file: &std::path::Path, records: &[TickRecord]) -> Result
                 "Translational velocity",
                 "t [s]",
                 "[m/s]",
-                vec![Series {
-                    name: "v",
-                    points: over_time(records, |r| r.v_mps),
-                    color: BLUE,
-                }],
+                vec![
+                    Series {
+                        name: "v (wheels)",
+                        points: over_time(records, |r| r.v_mps),
+                        color: BLUE,
+                    },
+                    Series {
+                        name: "v of the law",
+                        points: over_time(records, |r| r.v_law_mps),
+                        color: GREEN,
+                    },
+                ],
             ),
         ],
     )
@@ -334,6 +347,8 @@ mod tests {
                     image_error_px: 3.0,
                     v_mps: 0.3,
                     omega_radps: 0.1,
+                    v_law_mps: 0.3,
+                    omega_law_radps: 0.1,
                     omega_t_radps: 0.0,
                     m: f64::NAN,
                     m_d: 0.0,
@@ -352,6 +367,8 @@ mod tests {
             let text = std::fs::read_to_string(dir.join(f)).unwrap();
             assert!(text.starts_with("<svg") && text.contains("polyline"), "{f}");
         }
+        let velocities = std::fs::read_to_string(dir.join("velocities.svg")).unwrap();
+        assert!(velocities.contains("omega of the law") && velocities.contains("omega (wheels)"));
         std::fs::remove_dir_all(&dir).ok();
     }
 }

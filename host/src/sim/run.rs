@@ -1,31 +1,33 @@
-//! One closed-loop run on a simulated microsecond clock: camera frames at their rate, rendered
-//! from the true pose, the host estimator, measurement frames over the [`SimLink`] to the real
-//! firmware [`Node`] ticking at its own rate, wheel commands into the plant.
+//! One closed-loop run on a simulated microsecond clock: the set-up (key images taught along
+//! the path, the plan) and then the [`ClosedLoop`]: camera frames at their rate, rendered from
+//! the true pose, the host estimator, measurement frames over the [`SimLink`] to the MCU (the
+//! real firmware [`Node`]) ticking at its own rate, wheel commands into the plant.
 //!
 //! Every random choice comes from the run's seed, one ChaCha8 stream per purpose, so a run is
 //! reproducible and changing one source (say the pixel noise) leaves the others (the key spacing)
 //! unchanged.
+//!
+//! [`SimLink`]: crate::link::SimLink
 
+use super::closed_loop::{ClosedLoop, Flow};
 use super::error::SimError;
-use super::host::{HostSession, Phase};
-use super::measure::{measure, EstimatorConfig};
-use super::metrics::{summarise, Metrics, RunSummaryInput, TickRecord};
+use super::mcu::Mcu;
+use super::measure::EstimatorConfig;
+use super::metrics::{Metrics, TickRecord};
 use super::path::Path;
 use super::plant::Plant;
-use super::pose::{wrap_angle, Pose};
-use super::render::render;
+use super::pose::Pose;
 use super::scenario::Scenario;
 use super::scene::Scene;
 use super::teach::{teach, Memory};
 use crate::camera::Camera;
 use crate::geometry::{EstimatorKind, MeasurementOptions};
-use crate::link::{Direction, FaultConfig, LineConfig, SimLink, SimLinkConfig};
+use crate::link::{FaultConfig, LineConfig, SimLinkConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use std::collections::VecDeque;
 use vpf_firmware::law::speed_mps;
 use vpf_firmware::Node;
-use vpf_protocol::{ControlParams, ControllerState, Measurement, Segment};
+use vpf_protocol::{ControlParams, Segment};
 
 /// Seed streams, one per purpose.
 const STREAM_KEYS: u64 = 1;
@@ -33,8 +35,6 @@ const STREAM_KEY_NOISE: u64 = 2;
 const STREAM_FRAME_NOISE: u64 = 3;
 const STREAM_WHEEL_NOISE: u64 = 4;
 
-/// Half width of the closest-point search window around the previous arc length [m].
-const CLOSEST_WINDOW_M: f64 = 2.0;
 /// Simulated time allowed for the session set-up on top of the route's limit [s].
 const SETUP_ALLOWANCE_S: f64 = 5.0;
 /// Conditioning below which an estimate is flagged degenerate (only truly singular fits).
@@ -96,6 +96,10 @@ pub struct SwitchEvent {
 pub struct RunOutput {
     /// The summary.
     pub metrics: Metrics,
+    /// Closest approach of the robot to each key image, key 0 first [m].
+    pub key_closest_m: Vec<f64>,
+    /// Arc length of each key image [m].
+    pub key_s_m: Vec<f64>,
     /// One record per controller tick while running.
     pub records: Vec<TickRecord>,
     /// The key images' poses.
@@ -104,6 +108,51 @@ pub struct RunOutput {
     pub segments: Vec<Segment>,
     /// Every switch, in order.
     pub switches: Vec<SwitchEvent>,
+}
+
+/// Everything a run fixes before the loop starts: the seed, the taught memory and plan, the
+/// controller parameters, the estimator, the noise and the time limit.
+#[derive(Clone, Debug)]
+pub struct RunSetup {
+    /// Seed of the run.
+    pub seed: u64,
+    /// The key images and the plan.
+    pub memory: Memory,
+    /// The controller parameters sent in Configure.
+    pub params: ControlParams,
+    /// The host estimator.
+    pub estimator: EstimatorConfig,
+    /// Pixel noise of the current images [px].
+    pub pixel_sigma_px: f64,
+    /// Camera height above the rotation axis [m].
+    pub camera_height_m: f64,
+    /// The simulated serial link.
+    pub link: SimLinkConfig,
+    /// The run ends at this simulated time at the latest [us].
+    pub limit_us: u64,
+}
+
+impl RunSetup {
+    /// The stream of the current images' pixel noise.
+    pub fn frame_rng(&self) -> ChaCha8Rng {
+        stream(self.seed, STREAM_FRAME_NOISE)
+    }
+
+    /// The robot at the scenario's start pose, with its own wheel-noise stream.
+    pub fn plant(&self, world: &World) -> Plant {
+        let sc = &world.scenario;
+        let start = world.path.pose_at(sc.start.s_m).offset(
+            sc.start.lateral_m,
+            sc.start.forward_m,
+            sc.start.heading_rad,
+        );
+        Plant::new(
+            start,
+            sc.plant.wheels(),
+            sc.plant.config(),
+            stream(self.seed, STREAM_WHEEL_NOISE),
+        )
+    }
 }
 
 fn stream(seed: u64, s: u64) -> ChaCha8Rng {
@@ -132,7 +181,8 @@ pub fn nominal_duration_s(params: &ControlParams, memory: &Memory) -> f64 {
         .sum()
 }
 
-fn estimator_config(scenario: &Scenario, params: &ControlParams) -> EstimatorConfig {
+/// Options of the TT and EG estimators of a scenario.
+fn estimator_options(scenario: &Scenario) -> (MeasurementOptions, MeasurementOptions) {
     let opts = |full: bool| MeasurementOptions {
         estimator: if full {
             EstimatorKind::Full
@@ -145,29 +195,21 @@ fn estimator_config(scenario: &Scenario, params: &ControlParams) -> EstimatorCon
             .then(|| MeasurementOptions::robust().ransac)
             .flatten(),
     };
-    EstimatorConfig {
-        kind: params.kind,
-        tt: opts(scenario.estimator.full_tensor),
-        eg: opts(scenario.estimator.full_essential),
-        min_conditioning: MIN_CONDITIONING,
-    }
+    (
+        opts(scenario.estimator.full_tensor),
+        opts(scenario.estimator.full_essential),
+    )
 }
 
-fn loop_err(what: &str, e: impl std::fmt::Display) -> SimError {
-    SimError::Loop(format!("{what}: {e}"))
-}
-
-/// Runs the scenario of `world` once.
-pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
+/// The set-up of one run of `world`: key images taught along the path and the plan. Fails when
+/// the plan cannot be built (for instance a segment whose key images share too few points).
+pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
     let sc = &world.scenario;
     let seed = opts.seed.unwrap_or(sc.seed);
-    let params = sc.control_params();
-    let est = estimator_config(sc, &params);
     let sigma_px = opts.pixel_sigma_px.unwrap_or(sc.noise.pixel_sigma_px);
     let key_sigma_px = sc.noise.key_pixel_sigma_px.unwrap_or(sigma_px);
-    let cam_h = sc.camera.height_m.unwrap_or(0.0);
-
-    // Teach: key images and the plan.
+    let camera_height_m = sc.camera.height_m.unwrap_or(0.0);
+    let (tt, eg) = estimator_options(sc);
     let count = opts
         .max_keys
         .map_or(sc.keys.count, |k| k.min(sc.keys.count));
@@ -181,35 +223,20 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
         &world.path,
         &world.scene,
         &world.camera,
-        cam_h,
+        camera_height_m,
         &key_s,
         key_sigma_px,
-        &est.tt,
-        &est.eg,
+        &tt,
+        &eg,
         &mut stream(seed, STREAM_KEY_NOISE),
     )?;
-    let n_keys = memory.keys.len();
+    let params = sc.control_params();
     let nominal_s = nominal_duration_s(&params, &memory);
     let limit_s = if sc.time_limit_s > 0.0 {
         sc.time_limit_s
     } else {
         2.0 * nominal_s
     } + SETUP_ALLOWANCE_S;
-    let limit_us = (limit_s * 1e6) as u64;
-
-    // The loop's parts.
-    let start = world.path.pose_at(sc.start.s_m).offset(
-        sc.start.lateral_m,
-        sc.start.forward_m,
-        sc.start.heading_rad,
-    );
-    let mut plant = Plant::new(
-        start,
-        sc.plant.wheels(),
-        sc.plant.config(),
-        stream(seed, STREAM_WHEEL_NOISE),
-    );
-    let mut frame_rng = stream(seed, STREAM_FRAME_NOISE);
     let line = LineConfig {
         baud: sc.link.baud,
         latency_us: sc.link.latency_us,
@@ -219,195 +246,36 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
             bit_flip_probability: sc.link.bit_flip_probability,
         },
     };
-    let mut link =
-        SimLink::new(SimLinkConfig::symmetric(line, seed)).map_err(|e| loop_err("link", e))?;
-    let mut node = Node::new();
-    let mut host = HostSession::new(params, memory.segments.clone());
-    host.open(&mut link.host(), 0)
-        .map_err(|e| loop_err("host", e))?;
-
-    let tick_hz = f64::from(sc.rates.controller_hz.max(1));
-    let tick_at = |k: u64| (k as f64 * 1e6 / tick_hz).round() as u64;
-    let frame_at = |k: u64| (k as f64 * 1e6 / sc.rates.camera_hz).round() as u64;
-    let latency_us = (sc.rates.processing_latency_ms * 1e3).round() as u64;
-    let step_us = sc.rates.plant_step_us;
-
-    let (mut tick_k, mut frame_k) = (0u64, 0u64);
-    let mut t_plant_us = 0u64;
-    let mut next_plant_us = step_us;
-    let mut cmd = (0.0f64, 0.0f64);
-    let mut pending: VecDeque<(u64, Measurement)> = VecDeque::new();
-    let mut rx_buf = [0u8; 1024];
-    let mut tx_buf = [0u8; 1024];
-
-    let mut records: Vec<TickRecord> = Vec::new();
-    let mut start_us: Option<u64> = None;
-    let mut s_hint = sc.start.s_m;
-    let mut last_image_error = f64::NAN;
-    let mut last_m = f64::NAN;
-    let (mut frames, mut frames_dropped) = (0u64, 0u64);
-    let mut switch_ticks = Vec::new();
-    let mut switch_events: Vec<SwitchEvent> = Vec::new();
-    let mut finished = false;
-    let mut distance_m = 0.0;
-
-    loop {
-        let t = tick_at(tick_k)
-            .min(frame_at(frame_k))
-            .min(next_plant_us)
-            .min(pending.front().map_or(u64::MAX, |p| p.0));
-        if t > limit_us {
-            break;
-        }
-        // The plant moves with the wheel command held since the last tick.
-        while t_plant_us < t {
-            let dt_us = (t - t_plant_us).min(step_us);
-            plant.step(cmd.0, cmd.1, dt_us as f64 * 1e-6);
-            t_plant_us += dt_us;
-        }
-        if t >= next_plant_us {
-            next_plant_us += step_us;
-        }
-        link.advance(t);
-
-        // MCU: bytes in, then its tick.
-        loop {
-            let n = link.recv(Direction::HostToMcu, &mut rx_buf);
-            if n == 0 {
-                break;
-            }
-            node.receive(&rx_buf[..n], t);
-        }
-        if t >= tick_at(tick_k) {
-            tick_k += 1;
-            let before = node.controller().target_index();
-            let was_running = node.controller().state() == ControllerState::Running;
-            let wc = node.tick(t);
-            cmd = (f64::from(wc.left_radps), f64::from(wc.right_radps));
-            let n = node.poll_tx(&mut tx_buf);
-            link.send(Direction::McuToHost, &tx_buf[..n]);
-            let state = node.controller().state();
-            if was_running || state == ControllerState::Running {
-                let t0 = *start_us.get_or_insert(t);
-                let pose = plant.pose();
-                let c = world
-                    .path
-                    .closest(pose.x_m, pose.y_m, s_hint, CLOSEST_WINDOW_M);
-                s_hint = c.s_m;
-                let st = node.controller().status();
-                distance_m = plant.distance_m();
-                records.push(TickRecord {
-                    t_s: (t - t0) as f64 * 1e-6,
-                    pose,
-                    s_m: c.s_m,
-                    position_error_m: c.distance_m,
-                    lateral_error_m: c.lateral_m,
-                    angular_error_rad: wrap_angle(pose.phi_rad - c.heading_rad),
-                    image_error_px: last_image_error,
-                    v_mps: f64::from(wc.v_mps),
-                    omega_radps: f64::from(wc.omega_radps),
-                    omega_t_radps: f64::from(st.omega_t_radps),
-                    m: last_m,
-                    m_d: f64::from(st.m_d),
-                    target_index: before,
-                });
-                if wc.switched {
-                    switch_ticks.push(records.len() - 1);
-                    let key = memory.keys.get(usize::from(before));
-                    switch_events.push(SwitchEvent {
-                        t_s: (t - t0) as f64 * 1e-6,
-                        key_index: before,
-                        key_s_m: key.map_or(f64::NAN, |k| k.s_m),
-                        robot_s_m: c.s_m,
-                        distance_m: key.map_or(f64::NAN, |k| {
-                            (pose.x_m - k.pose.x_m).hypot(pose.y_m - k.pose.y_m)
-                        }),
-                    });
-                }
-                if state == ControllerState::Finished {
-                    finished = true;
-                }
-            }
-        }
-
-        // Host: read the MCU's frames and answer them.
-        host.poll(&mut link.host(), t)
-            .map_err(|e| loop_err("host", e))?;
-        match host.controller_state() {
-            Some(ControllerState::Finished) => finished = true,
-            Some(ControllerState::Stopped) if start_us.is_some() => break,
-            _ => {}
-        }
-        if finished {
-            break;
-        }
-
-        // Camera frame: render from the true pose, estimate, queue for sending.
-        if t >= frame_at(frame_k) {
-            frame_k += 1;
-            let target = host.target_index();
-            // Past the last key image (the robot is stopping) there is nothing to measure.
-            if host.phase() == Phase::Started && target >= 1 && usize::from(target) < n_keys {
-                frames += 1;
-                let f = render(
-                    &world.camera,
-                    &world.scene,
-                    &plant.pose(),
-                    cam_h,
-                    sigma_px,
-                    &mut frame_rng,
-                );
-                let mut m = measure(&est, &memory.keys, target, &f);
-                m.age_us = u32::try_from(latency_us).unwrap_or(u32::MAX);
-                if m.flags.is_valid() {
-                    last_image_error = f64::from(m.image_error_px);
-                    last_m = f64::from(m.m);
-                } else {
-                    frames_dropped += 1;
-                }
-                pending.push_back((t + latency_us, m));
-            }
-        }
-        while pending.front().is_some_and(|p| p.0 <= t) {
-            if let Some((_, m)) = pending.pop_front() {
-                host.send_measurement(&mut link.host(), m)
-                    .map_err(|e| loop_err("host", e))?;
-            }
-        }
-    }
-
-    let lost = link.stats(Direction::HostToMcu).bytes_dropped_queue_full;
-    if lost > 0 {
-        // A measurement frame cut by a full queue is dropped by the decoder; count it once per frame.
-        frames_dropped += u64::from(node.decode_stats().dropped());
-    }
-    let key_images_reached = (1 + switch_events.len()).min(n_keys);
-    let metrics = summarise(
-        &records,
-        &RunSummaryInput {
-            scenario: sc.name.clone(),
-            measurement: sc.controller.measurement.name().into(),
-            controller: sc.controller.mode.name().into(),
-            seed,
-            pixel_noise_px: sigma_px,
-            finished,
-            key_images_total: n_keys,
-            key_images_reached,
-            switch_distances_m: switch_events.iter().map(|e| e.distance_m).collect(),
-            switch_ticks,
-            distance_m,
-            frames,
-            frames_dropped,
-            tick_period_s: 1.0 / tick_hz,
-            switch_window_s: sc.metrics.switch_window_s,
-            settled_from_key: sc.metrics.settled_from_key,
+    Ok(RunSetup {
+        seed,
+        estimator: EstimatorConfig {
+            kind: params.kind,
+            tt,
+            eg,
+            min_conditioning: MIN_CONDITIONING,
         },
-    );
-    Ok(RunOutput {
-        metrics,
-        records,
-        key_poses: memory.keys.iter().map(|k| k.pose).collect(),
-        segments: memory.segments,
-        switches: switch_events,
+        memory,
+        params,
+        pixel_sigma_px: sigma_px,
+        camera_height_m,
+        link: SimLinkConfig::symmetric(line, seed),
+        limit_us: (limit_s * 1e6) as u64,
     })
+}
+
+/// Runs the closed loop of `setup` with `mcu` behind the link.
+pub fn run_prepared<M: Mcu>(
+    world: &World,
+    setup: &RunSetup,
+    mcu: M,
+) -> Result<RunOutput, SimError> {
+    let mut closed_loop = ClosedLoop::new(world, setup, mcu)?;
+    let end = closed_loop.run_to_end()?;
+    Ok(closed_loop.finish(end == Flow::Finished))
+}
+
+/// Runs the scenario of `world` once, the firmware [`Node`] as the MCU.
+pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
+    let setup = prepare(world, opts)?;
+    run_prepared(world, &setup, Node::new())
 }

@@ -1,12 +1,13 @@
-//! The host's side of the session with the controller over any [`ByteLink`]: Hello, Configure,
-//! the plan streamed on NeedSegments, Start; then measurements against the target the controller
-//! reports in its telemetry.
+//! The host's side of the protocol session with the controller over any [`ByteLink`]: Hello,
+//! Configure, the plan streamed on NeedSegments, Start; then measurements against the target the
+//! controller reports in its telemetry. One implementation for the simulator, a
+//! hardware-in-the-loop run and the live program.
 
 use crate::link::{pump, write_frame, ByteLink};
 use std::io;
 use vpf_protocol::{
-    ControlParams, ControllerState, FaultCode, HostToMcu, McuToHost, McuToHostDecoder, Measurement,
-    Segment, Telemetry, PROTOCOL_VERSION,
+    ControlParams, ControllerState, DecodeStats, FaultCode, HostToMcu, McuToHost, McuToHostDecoder,
+    Measurement, Segment, Telemetry, PROTOCOL_VERSION,
 };
 
 /// Time after which an unanswered Hello or Configure is sent again [us].
@@ -42,6 +43,7 @@ pub struct HostSession {
     faults: Vec<FaultCode>,
     version_ok: bool,
     bytes_sent: u64,
+    frames_sent: u64,
     /// When the message that opened the current phase was last sent [us].
     phase_sent_us: u64,
     /// When anything was last sent [us].
@@ -66,6 +68,7 @@ impl HostSession {
             faults: Vec::new(),
             version_ok: false,
             bytes_sent: 0,
+            frames_sent: 0,
             phase_sent_us: 0,
             last_sent_us: 0,
             now_us: 0,
@@ -74,6 +77,7 @@ impl HostSession {
 
     fn send<L: ByteLink + ?Sized>(&mut self, link: &mut L, msg: &HostToMcu) -> io::Result<()> {
         self.bytes_sent += write_frame(link, msg)? as u64;
+        self.frames_sent += 1;
         self.last_sent_us = self.now_us;
         Ok(())
     }
@@ -225,9 +229,19 @@ impl HostSession {
         self.decoder.dropped()
     }
 
+    /// The counters of the host's decoder (frames decoded and rejected by reason).
+    pub fn decode_stats(&self) -> DecodeStats {
+        self.decoder.stats()
+    }
+
     /// Bytes written so far.
     pub fn bytes_sent(&self) -> u64 {
         self.bytes_sent
+    }
+
+    /// Frames written so far.
+    pub fn frames_sent(&self) -> u64 {
+        self.frames_sent
     }
 }
 
@@ -235,6 +249,7 @@ impl HostSession {
 mod tests {
     use super::*;
     use crate::link::{Direction, SimLink, SimLinkConfig};
+    use crate::sim::mcu::McuPort;
     use vpf_firmware::Node;
 
     fn segments(n: u16) -> Vec<Segment> {
@@ -257,21 +272,13 @@ mod tests {
         from_ms: u64,
         ms: u64,
     ) {
-        let mut buf = [0u8; 512];
+        let mut port = McuPort::new();
         for k in from_ms..from_ms + ms {
             let t = k * 1000;
             link.advance(t);
-            loop {
-                let n = link.recv(Direction::HostToMcu, &mut buf);
-                if n == 0 {
-                    break;
-                }
-                node.receive(&buf[..n], t);
-            }
+            port.deliver(link, node, t, |_, _| {});
             if k % 10 == 0 {
-                let _ = node.tick(t);
-                let n = node.poll_tx(&mut buf);
-                link.send(Direction::McuToHost, &buf[..n]);
+                port.tick(link, node, t);
             }
             host.poll(&mut link.host(), t).unwrap();
         }

@@ -1,0 +1,274 @@
+//! The MCU step of the closed loop: whatever runs the controller behind the serial line. The
+//! simulator runs the firmware [`Node`] in process; a hardware-in-the-loop run puts an emulated
+//! board behind the same [`Mcu`] trait (its probe then filled from the board's telemetry).
+//!
+//! [`McuPort`] is the MCU's end of a [`SimLink`]: it hands the host's bytes to the MCU one frame at
+//! a time (so the fate of each measurement frame is known), and sends what the MCU writes.
+
+use crate::link::{Direction, SimLink};
+use vpf_firmware::node::MeasurementStats;
+use vpf_firmware::Node;
+use vpf_protocol::{ControllerState, DecodeStats, HostToMcu, HostToMcuDecoder, Measurement};
+
+/// What the controller did on one tick, as the recorder needs it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerProbe {
+    /// State after the tick.
+    pub state: ControllerState,
+    /// Key image targeted during the tick (the one left when `switched`).
+    pub target_index: u16,
+    /// The segment ended on this tick.
+    pub switched: bool,
+    /// v of the control law, before the drive limits [m/s].
+    pub v_law_mps: f64,
+    /// omega of the control law (omega_bar + k_t omega_t), before the drive limits [rad/s].
+    pub omega_law_radps: f64,
+    /// RT term omega_t [rad/s].
+    pub omega_t_radps: f64,
+    /// Reference m_d(t) (13).
+    pub m_d: f64,
+    /// Translational speed of the wheel commands [m/s].
+    pub v_mps: f64,
+    /// Rotational speed of the wheel commands [rad/s].
+    pub omega_radps: f64,
+}
+
+/// One tick of the MCU: the wheel speed commands and the probe of the controller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct McuTick {
+    /// Left wheel speed command [rad/s].
+    pub left_radps: f64,
+    /// Right wheel speed command [rad/s].
+    pub right_radps: f64,
+    /// The controller's internals on this tick.
+    pub probe: ControllerProbe,
+}
+
+/// The controller behind the serial line.
+pub trait Mcu {
+    /// Bytes from the host that arrived at `now_us`.
+    fn receive(&mut self, bytes: &[u8], now_us: u64);
+    /// One control period at `now_us`.
+    fn tick(&mut self, now_us: u64) -> McuTick;
+    /// Writes the frames the MCU has queued into `out`; returns the bytes written.
+    fn poll_tx(&mut self, out: &mut [u8]) -> usize;
+    /// The counters of the MCU's frame decoder.
+    fn decode_stats(&self) -> DecodeStats;
+    /// What became of the measurements the MCU decoded.
+    fn measurement_stats(&self) -> MeasurementStats;
+}
+
+impl Mcu for Node {
+    fn receive(&mut self, bytes: &[u8], now_us: u64) {
+        Node::receive(self, bytes, now_us);
+    }
+
+    fn tick(&mut self, now_us: u64) -> McuTick {
+        let target_index = self.controller().target_index();
+        let wc = Node::tick(self, now_us);
+        let st = self.controller().status();
+        McuTick {
+            left_radps: f64::from(wc.left_radps),
+            right_radps: f64::from(wc.right_radps),
+            probe: ControllerProbe {
+                state: st.state,
+                target_index,
+                switched: wc.switched,
+                v_law_mps: f64::from(st.v_law_mps),
+                omega_law_radps: f64::from(st.omega_law_radps),
+                omega_t_radps: f64::from(st.omega_t_radps),
+                m_d: f64::from(st.m_d),
+                v_mps: f64::from(wc.v_mps),
+                omega_radps: f64::from(wc.omega_radps),
+            },
+        }
+    }
+
+    fn poll_tx(&mut self, out: &mut [u8]) -> usize {
+        Node::poll_tx(self, out)
+    }
+
+    fn decode_stats(&self) -> DecodeStats {
+        Node::decode_stats(self)
+    }
+
+    fn measurement_stats(&self) -> MeasurementStats {
+        Node::measurement_stats(self)
+    }
+}
+
+/// What the controller did with one measurement frame it decoded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeasurementFate {
+    /// Held as the current measurement.
+    Used,
+    /// Arrived while the controller was not running.
+    NotRunning,
+    /// Taken against another key image than the target.
+    OtherTarget,
+    /// Not newer than the newest one seen.
+    Old,
+    /// Flagged invalid or carrying a non-finite value.
+    Invalid,
+}
+
+impl MeasurementFate {
+    /// The fate told by the counters before and after one measurement was handled.
+    fn from_delta(before: &MeasurementStats, after: &MeasurementStats) -> Option<Self> {
+        [
+            (after.used, before.used, Self::Used),
+            (after.not_running, before.not_running, Self::NotRunning),
+            (after.other_target, before.other_target, Self::OtherTarget),
+            (after.old, before.old, Self::Old),
+            (after.invalid, before.invalid, Self::Invalid),
+        ]
+        .into_iter()
+        .find(|(a, b, _)| a > b)
+        .map(|(_, _, fate)| fate)
+    }
+}
+
+/// Counts the frames in a byte stream: a frame is a non-empty run of bytes closed by a `0x00`
+/// (so a leading `0x00` before a frame is not counted).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameCounter {
+    in_frame: bool,
+    frames: u64,
+}
+
+impl FrameCounter {
+    /// Takes the next bytes of the stream.
+    pub fn feed(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            if b == vpf_protocol::frame::DELIMITER {
+                if self.in_frame {
+                    self.frames += 1;
+                }
+                self.in_frame = false;
+            } else {
+                self.in_frame = true;
+            }
+        }
+    }
+
+    /// Frames closed so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+}
+
+/// The MCU's end of a [`SimLink`].
+pub struct McuPort {
+    /// Decodes a copy of what the MCU receives, to tell which frame was a measurement.
+    tap: HostToMcuDecoder,
+    rx: Vec<u8>,
+    tx: [u8; 1024],
+    sent: FrameCounter,
+}
+
+impl Default for McuPort {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl McuPort {
+    /// A port with nothing received yet.
+    pub fn new() -> Self {
+        Self {
+            tap: HostToMcuDecoder::new(),
+            rx: Vec::new(),
+            tx: [0u8; 1024],
+            sent: FrameCounter::default(),
+        }
+    }
+
+    /// Hands every byte that has arrived at the MCU by `now_us` to `mcu`, one frame at a time,
+    /// and calls `on_measurement` for each measurement frame the MCU decoded, with its fate.
+    pub fn deliver<M: Mcu + ?Sized>(
+        &mut self,
+        link: &mut SimLink,
+        mcu: &mut M,
+        now_us: u64,
+        mut on_measurement: impl FnMut(&Measurement, MeasurementFate),
+    ) {
+        let mut buf = [0u8; 1024];
+        loop {
+            let n = link.recv(Direction::HostToMcu, &mut buf);
+            if n == 0 {
+                break;
+            }
+            self.rx.extend_from_slice(&buf[..n]);
+        }
+        let mut rest = std::mem::take(&mut self.rx);
+        let mut from = 0;
+        while from < rest.len() {
+            // One frame: up to and including the next delimiter (or the rest of the bytes).
+            let to = rest[from..]
+                .iter()
+                .position(|&b| b == vpf_protocol::frame::DELIMITER)
+                .map_or(rest.len(), |p| from + p + 1);
+            let chunk = &rest[from..to];
+            let before = mcu.measurement_stats();
+            mcu.receive(chunk, now_us);
+            for msg in self.tap.feed(chunk) {
+                if let HostToMcu::Measurement(m) = msg {
+                    let after = mcu.measurement_stats();
+                    if let Some(fate) = MeasurementFate::from_delta(&before, &after) {
+                        on_measurement(&m, fate);
+                    }
+                }
+            }
+            from = to;
+        }
+        rest.clear();
+        self.rx = rest;
+    }
+
+    /// One tick of `mcu` at `now_us`; what it queued goes onto the link.
+    pub fn tick<M: Mcu + ?Sized>(
+        &mut self,
+        link: &mut SimLink,
+        mcu: &mut M,
+        now_us: u64,
+    ) -> McuTick {
+        let tick = mcu.tick(now_us);
+        let n = mcu.poll_tx(&mut self.tx);
+        self.sent.feed(&self.tx[..n]);
+        link.send(Direction::McuToHost, &self.tx[..n]);
+        tick
+    }
+
+    /// Frames the MCU sent.
+    pub fn frames_sent(&self) -> u64 {
+        self.sent.frames()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frames_are_counted_at_their_closing_delimiter() {
+        let mut c = FrameCounter::default();
+        c.feed(&[0, 1, 2]);
+        assert_eq!(c.frames(), 0);
+        c.feed(&[3, 0, 0, 0, 4, 0]);
+        assert_eq!(c.frames(), 2);
+    }
+
+    #[test]
+    fn the_fate_is_the_counter_that_moved() {
+        let a = MeasurementStats::default();
+        let b = MeasurementStats {
+            old: 1,
+            ..MeasurementStats::default()
+        };
+        assert_eq!(
+            MeasurementFate::from_delta(&a, &b),
+            Some(MeasurementFate::Old)
+        );
+        assert_eq!(MeasurementFate::from_delta(&b, &b), None);
+    }
+}

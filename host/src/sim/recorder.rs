@@ -1,0 +1,138 @@
+//! What the simulator writes down while the loop runs: one [`TickRecord`] per controller tick
+//! while running (ground truth beside the controller's internals), the switches, the closest
+//! approach to each key image and the fate of every camera frame.
+
+use super::accounting::FrameAccounting;
+use super::mcu::McuTick;
+use super::metrics::TickRecord;
+use super::path::Path;
+use super::pose::{wrap_angle, Pose};
+use super::reach::ReachTracker;
+use super::run::SwitchEvent;
+use super::teach::KeyImage;
+use vpf_protocol::{ControllerState, Measurement};
+
+/// Half width of the closest-point search window around the previous arc length [m].
+const CLOSEST_WINDOW_M: f64 = 2.0;
+
+/// The records of one run.
+pub struct Recorder<'a> {
+    path: &'a Path,
+    keys: &'a [KeyImage],
+    /// One record per controller tick while running.
+    pub records: Vec<TickRecord>,
+    /// Every switch, in order.
+    pub switches: Vec<SwitchEvent>,
+    /// Record indices of the switches.
+    pub switch_ticks: Vec<usize>,
+    /// Closest approach to each key image.
+    pub reach: ReachTracker,
+    /// The fate of the camera frames.
+    pub frames: FrameAccounting,
+    start_us: Option<u64>,
+    s_hint_m: f64,
+    last_image_error_px: f64,
+    last_m: f64,
+    was_running: bool,
+    finished: bool,
+}
+
+impl<'a> Recorder<'a> {
+    /// A recorder of a run on `path` with the key images `keys`, starting near arc length
+    /// `start_s_m`.
+    pub fn new(path: &'a Path, keys: &'a [KeyImage], start_s_m: f64) -> Self {
+        Self {
+            path,
+            keys,
+            records: Vec::new(),
+            switches: Vec::new(),
+            switch_ticks: Vec::new(),
+            reach: ReachTracker::new(keys.iter().map(|k| k.pose).collect()),
+            frames: FrameAccounting::default(),
+            start_us: None,
+            s_hint_m: start_s_m,
+            last_image_error_px: f64::NAN,
+            last_m: f64::NAN,
+            was_running: false,
+            finished: false,
+        }
+    }
+
+    /// A controller tick at `t_us` with the robot at `pose`.
+    pub fn tick(&mut self, t_us: u64, pose: Pose, tick: &McuTick) {
+        let p = &tick.probe;
+        let was_running =
+            std::mem::replace(&mut self.was_running, p.state == ControllerState::Running);
+        let record = was_running || p.state == ControllerState::Running;
+        let t0 = if record {
+            *self.start_us.get_or_insert(t_us)
+        } else {
+            self.start_us.unwrap_or(t_us)
+        };
+        // The approach counts on every tick from the start on (the stop after the last switch too).
+        if self.start_us.is_some() {
+            self.reach.observe(&pose, p.target_index);
+        }
+        if !record {
+            return;
+        }
+        let t_s = (t_us - t0) as f64 * 1e-6;
+        let c = self
+            .path
+            .closest(pose.x_m, pose.y_m, self.s_hint_m, CLOSEST_WINDOW_M);
+        self.s_hint_m = c.s_m;
+        self.records.push(TickRecord {
+            t_s,
+            pose,
+            s_m: c.s_m,
+            position_error_m: c.distance_m,
+            lateral_error_m: c.lateral_m,
+            angular_error_rad: wrap_angle(pose.phi_rad - c.heading_rad),
+            image_error_px: self.last_image_error_px,
+            v_mps: p.v_mps,
+            omega_radps: p.omega_radps,
+            v_law_mps: p.v_law_mps,
+            omega_law_radps: p.omega_law_radps,
+            omega_t_radps: p.omega_t_radps,
+            m: self.last_m,
+            m_d: p.m_d,
+            target_index: p.target_index,
+        });
+        if p.switched {
+            self.switch_ticks.push(self.records.len() - 1);
+            let key = self.keys.get(usize::from(p.target_index));
+            self.switches.push(SwitchEvent {
+                t_s,
+                key_index: p.target_index,
+                key_s_m: key.map_or(f64::NAN, |k| k.s_m),
+                robot_s_m: c.s_m,
+                distance_m: key.map_or(f64::NAN, |k| {
+                    (pose.x_m - k.pose.x_m).hypot(pose.y_m - k.pose.y_m)
+                }),
+            });
+        }
+        if p.state == ControllerState::Finished {
+            self.finished = true;
+        }
+    }
+
+    /// A camera frame was measured.
+    pub fn frame(&mut self, m: &Measurement) {
+        let valid = m.flags.is_valid();
+        if valid {
+            self.last_image_error_px = f64::from(m.image_error_px);
+            self.last_m = f64::from(m.m);
+        }
+        self.frames.taken(valid);
+    }
+
+    /// The controller has been running.
+    pub fn started(&self) -> bool {
+        self.start_us.is_some()
+    }
+
+    /// A recorded tick ended in Finished.
+    pub fn finished(&self) -> bool {
+        self.finished
+    }
+}
