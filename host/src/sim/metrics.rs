@@ -29,9 +29,10 @@ pub struct TickRecord {
     pub v_mps: f64,
     /// Rotational speed of the wheel commands [rad/s].
     pub omega_radps: f64,
-    /// v of the control law, before the drive limits [m/s].
+    /// v of the control law, before the drive limits [m/s] (NaN when the law did not run).
     pub v_law_mps: f64,
-    /// omega of the control law (omega_bar + k_t omega_t), before the drive limits [rad/s].
+    /// omega of the control law (omega_bar + k_t omega_t), before the drive limits [rad/s]
+    /// (NaN when the law did not run).
     pub omega_law_radps: f64,
     /// RT term omega_t [rad/s].
     pub omega_t_radps: f64,

@@ -81,6 +81,15 @@ impl<'a> Recorder<'a> {
             .path
             .closest(pose.x_m, pose.y_m, self.s_hint_m, CLOSEST_WINDOW_M);
         self.s_hint_m = c.s_m;
+        // The law runs only while Running: on the tick that ends the route (or stops) it has no
+        // output, which is not a step of the law.
+        let law = |x: f64| {
+            if p.state == ControllerState::Running {
+                x
+            } else {
+                f64::NAN
+            }
+        };
         self.records.push(TickRecord {
             t_s,
             pose,
@@ -91,8 +100,8 @@ impl<'a> Recorder<'a> {
             image_error_px: self.last_image_error_px,
             v_mps: p.v_mps,
             omega_radps: p.omega_radps,
-            v_law_mps: p.v_law_mps,
-            omega_law_radps: p.omega_law_radps,
+            v_law_mps: law(p.v_law_mps),
+            omega_law_radps: law(p.omega_law_radps),
             omega_t_radps: p.omega_t_radps,
             m: self.last_m,
             m_d: p.m_d,
