@@ -5,6 +5,9 @@ use vpf_host::sim::metrics::Metrics;
 use vpf_host::sim::run::{run, RunOptions, RunOutput, World};
 use vpf_host::sim::scenario::Scenario;
 
+/// Every key image of the route.
+pub const ALL_KEYS: usize = usize::MAX;
+
 /// The world of a built-in scenario; panics (in a test) if it is missing or invalid.
 pub fn builtin_world(name: &str) -> World {
     let scenario = Scenario::builtin(name)
@@ -13,27 +16,56 @@ pub fn builtin_world(name: &str) -> World {
     World::build(&scenario, std::path::Path::new(".")).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-/// Runs a built-in scenario on its first `keys` key images with `seed`.
-pub fn run_builtin(name: &str, keys: usize, seed: u64) -> RunOutput {
-    let world = builtin_world(name);
+/// Runs `world` on its first `keys` key images with `seed`.
+pub fn run_world(world: &World, keys: usize, seed: u64) -> RunOutput {
     run(
-        &world,
+        world,
         &RunOptions {
             seed: Some(seed),
             max_keys: Some(keys),
             pixel_sigma_px: None,
         },
     )
-    .unwrap_or_else(|e| panic!("{name}: {e}"))
+    .unwrap_or_else(|e| panic!("{}: {e}", world.scenario.name))
 }
 
-/// Asserts that a run reached every key image, with a readable message.
-pub fn assert_completed(m: &Metrics) {
-    assert!(
-        m.completed && m.key_images_reached == m.key_images_total,
-        "{}: not completed ({}/{} key images reached)",
+/// Runs a built-in scenario on its first `keys` key images with `seed`.
+pub fn run_builtin(name: &str, keys: usize, seed: u64) -> RunOutput {
+    run_world(&builtin_world(name), keys, seed)
+}
+
+fn describe(m: &Metrics) -> String {
+    format!(
+        "{} seed {}: finished {}, {}/{} key images reached, missed {:?}, stopped {:.3} m from the \
+         last",
         m.scenario,
+        m.seed,
+        m.controller_finished,
         m.key_images_reached,
-        m.key_images_total
+        m.key_images_total,
+        m.missed_key_images,
+        m.final_distance_to_last_key_m
+    )
+}
+
+/// Asserts that a run completed: the controller finished, the robot reached every key image from
+/// `settled_from_key` on and stopped within the reach radius of the last one.
+pub fn assert_completed(m: &Metrics) {
+    assert!(m.completed, "not completed: {}", describe(m));
+}
+
+/// Asserts that the controller finished and the robot reached every key image from
+/// `settled_from_key` on except perhaps the last, and stopped within `final_distance_max_m` of
+/// it: the paper's RT form ends each segment on its timer before the robot is at the key image,
+/// so on the last one it stops short.
+pub fn assert_followed_to_the_last_segment(m: &Metrics, final_distance_max_m: f64) {
+    let last = u16::try_from(m.key_images_total.saturating_sub(1)).unwrap_or(u16::MAX);
+    let early_or_last = |k: &u16| *k < m.settled_from_key || *k == last;
+    assert!(
+        m.controller_finished
+            && m.missed_key_images.iter().all(early_or_last)
+            && m.final_distance_to_last_key_m <= final_distance_max_m,
+        "not followed to the last segment (final distance bound {final_distance_max_m} m): {}",
+        describe(m)
     );
 }
