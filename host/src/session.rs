@@ -297,6 +297,13 @@ mod tests {
         assert_eq!(host.controller_state(), Some(ControllerState::Running));
         assert_eq!(host.target_index(), 1);
         assert!(host.faults().is_empty());
+        // Hello, Configure, the first window of segments, Start: each a frame the node decoded;
+        // the host decoded everything the node sent.
+        let decoded = u64::from(node.decode_stats().frames_ok);
+        assert!(host.frames_sent() > 4, "{}", host.frames_sent());
+        assert_eq!(host.frames_sent(), decoded);
+        assert!(host.decode_stats().frames_ok > 0);
+        assert_eq!(host.decode_stats().dropped(), 0);
     }
 
     #[test]

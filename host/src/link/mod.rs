@@ -98,15 +98,13 @@ where
     }
 }
 
+/// Messages shared by the link tests.
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use vpf_protocol::{
-        ControlParams, ControllerState, HostToMcu, HostToMcuDecoder, McuToHost, McuToHostDecoder,
-        Measurement, MeasurementFlags, Telemetry,
-    };
+pub(crate) mod fixtures {
+    use vpf_protocol::{ControllerState, McuToHost, Telemetry};
 
-    fn telemetry(tick: u32) -> McuToHost {
+    /// A telemetry frame numbered `tick`, its other fields varying with it.
+    pub(crate) fn telemetry(tick: u32) -> McuToHost {
         McuToHost::Telemetry(Telemetry {
             tick,
             state: ControllerState::Running,
@@ -123,6 +121,16 @@ mod tests {
             faults: 0,
         })
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixtures::telemetry;
+    use super::*;
+    use vpf_protocol::{
+        ControlParams, HostToMcu, HostToMcuDecoder, McuToHost, McuToHostDecoder, Measurement,
+        MeasurementFlags,
+    };
 
     fn measurement(seq: u32) -> HostToMcu {
         HostToMcu::Measurement(Measurement {

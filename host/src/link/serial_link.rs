@@ -152,12 +152,10 @@ impl ByteLink for SerialLink {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::link::fixtures::telemetry;
     use crate::link::{pump, write_frame};
     use serialport::TTYPort;
-    use vpf_protocol::{
-        ControlParams, ControllerState, HostToMcu, HostToMcuDecoder, McuToHost, McuToHostDecoder,
-        Telemetry,
-    };
+    use vpf_protocol::{ControlParams, HostToMcu, HostToMcuDecoder, McuToHost, McuToHostDecoder};
 
     fn pair() -> (SerialLink, SerialLink) {
         let (master, slave) = TTYPort::pair().unwrap();
@@ -165,24 +163,6 @@ mod tests {
             SerialLink::from_port(Box::new(master), "pty master").unwrap(),
             SerialLink::from_port(Box::new(slave), "pty slave").unwrap(),
         )
-    }
-
-    fn telemetry(tick: u32) -> McuToHost {
-        McuToHost::Telemetry(Telemetry {
-            tick,
-            state: ControllerState::Running,
-            target_index: (tick / 10) as u16,
-            t_segment_s: tick as f32 * 0.01,
-            v_mps: 0.3,
-            omega_radps: -0.02 * tick as f32,
-            v_law_mps: 0.33,
-            omega_law_radps: 0.07,
-            omega_t_radps: 0.01,
-            m_d: 0.5,
-            wheel_left_radps: 3.0,
-            wheel_right_radps: 3.5,
-            faults: 0,
-        })
     }
 
     /// Pumps `link` until `want` messages arrived or 5 s passed.

@@ -122,7 +122,7 @@ mod tests {
     use super::*;
     use crate::camera::Camera;
     use crate::sim::path::Path;
-    use crate::sim::render::render;
+    use crate::sim::render::render_noise_free;
     use crate::sim::scene::Scene;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
@@ -153,14 +153,7 @@ mod tests {
         let (cam, scene, keys) = setup();
         let path = Path::paper_loop();
         let pose = path.pose_at(10.6).offset(0.1, 0.0, 0.05);
-        let f = render(
-            &cam,
-            &scene,
-            &pose,
-            0.0,
-            0.0,
-            &mut ChaCha8Rng::seed_from_u64(2),
-        );
+        let f = render_noise_free(&cam, &scene, &pose, 0.0);
         let m = measure(&cfg(MeasurementKind::Tt), &keys, 1, &f);
         assert!(m.flags.is_valid());
         // m = t_x2 / (-t_y1), f2 = t_y2 / (-t_y1) (SPEC 3.2), t_i the target centre in camera i:
@@ -190,14 +183,7 @@ mod tests {
     fn eg_measurement_is_valid_and_image_error_zero_at_the_target() {
         let (cam, scene, keys) = setup();
         let pose = keys[1].pose.offset(0.05, -0.8, 0.0);
-        let f = render(
-            &cam,
-            &scene,
-            &pose,
-            0.0,
-            0.0,
-            &mut ChaCha8Rng::seed_from_u64(2),
-        );
+        let f = render_noise_free(&cam, &scene, &pose, 0.0);
         let m = measure(&cfg(MeasurementKind::Eg), &keys, 1, &f);
         assert!(m.flags.is_valid(), "{m:?}");
         // e_cx = tan(bearing of the target in the current frame) = t_x / t_y for phi - psi.
@@ -215,14 +201,7 @@ mod tests {
     #[test]
     fn too_few_points_and_bad_targets_are_flagged_invalid() {
         let (cam, scene, keys) = setup();
-        let mut f = render(
-            &cam,
-            &scene,
-            &keys[0].pose,
-            0.0,
-            0.0,
-            &mut ChaCha8Rng::seed_from_u64(2),
-        );
+        let mut f = render_noise_free(&cam, &scene, &keys[0].pose, 0.0);
         for j in 0..7 {
             f.rays[j] = None;
             f.pixels[j] = None;

@@ -5,7 +5,7 @@ use super::pose::Pose;
 use super::scene::Scene;
 use crate::camera::Camera;
 use crate::geometry::Ray;
-use rand::Rng;
+use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
 /// One synthetic image: per scene point (by index) its noisy pixel and lifted unit ray, or `None`
@@ -70,6 +70,18 @@ pub fn render<R: Rng>(
     Frame { pixels, rays }
 }
 
+/// The scene from `pose` without pixel noise (the true projections, lifted).
+pub fn render_noise_free(
+    camera: &Camera,
+    scene: &Scene,
+    pose: &Pose,
+    camera_height_m: f64,
+) -> Frame {
+    // No noise draws no random number: any generator will do.
+    let mut unused = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    render(camera, scene, pose, camera_height_m, 0.0, &mut unused)
+}
+
 /// Number of scene points whose true projection from `pose` falls inside the image.
 pub fn visible_count(camera: &Camera, scene: &Scene, pose: &Pose, camera_height_m: f64) -> usize {
     scene
@@ -110,7 +122,7 @@ mod tests {
         let scene = Scene::paper();
         let pose = Pose::new(-6.0, -4.0, 0.3);
         let mut rng = ChaCha8Rng::seed_from_u64(1);
-        let f = render(&cam, &scene, &pose, 0.0, 0.0, &mut rng);
+        let f = render_noise_free(&cam, &scene, &pose, 0.0);
         assert_eq!(f.seen(), 12);
         for (p, ray) in scene.points().iter().zip(&f.rays) {
             let truth = world_to_canonical(&pose, 0.0, p).normalize();
@@ -134,14 +146,7 @@ mod tests {
         let cam = Camera::paper_paracatadioptric_6_2();
         // A point 10 m ahead at 1 m height is 84 deg from the zenith: outside the 1024x768 image.
         let scene = Scene::from_points(vec![[0.0, 10.0, 1.0], [0.0, 1.0, 10.0]]).unwrap();
-        let f = render(
-            &cam,
-            &scene,
-            &Pose::default(),
-            0.0,
-            0.0,
-            &mut ChaCha8Rng::seed_from_u64(1),
-        );
+        let f = render_noise_free(&cam, &scene, &Pose::default(), 0.0);
         assert!(f.rays[0].is_none() && f.rays[1].is_some());
         assert_eq!(visible_count(&cam, &scene, &Pose::default(), 0.0), 1);
     }
