@@ -1,48 +1,11 @@
-//! Ground-truth metrics of one run: per-tick records, the summary written to `metrics.json`
-//! and the rows of `trajectory.csv`.
+//! Ground-truth metrics of one run: the summary written to `metrics.json`, from the per-tick
+//! records (see [`super::trajectory`]) and what else the run knows.
 
 use super::accounting::{ControllerRejections, FrameAccounting, LinkAccounting};
 use super::error::SimError;
-use super::pose::Pose;
 use super::reach;
+pub use super::trajectory::{trajectory_csv, TickRecord, TRAJECTORY_HEADER};
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
-
-/// One controller tick as seen by the simulator (ground truth and controller internals).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TickRecord {
-    /// Simulated time since the start command [s].
-    pub t_s: f64,
-    /// True pose.
-    pub pose: Pose,
-    /// Arc length of the closest path point [m].
-    pub s_m: f64,
-    /// Distance to the taught path [m].
-    pub position_error_m: f64,
-    /// Signed lateral offset, positive to the right of the path [m].
-    pub lateral_error_m: f64,
-    /// Heading minus the path tangent at the closest point, wrapped [rad].
-    pub angular_error_rad: f64,
-    /// Latest image error (19) against the current target [px] (NaN before the first frame).
-    pub image_error_px: f64,
-    /// Translational speed of the wheel commands [m/s].
-    pub v_mps: f64,
-    /// Rotational speed of the wheel commands [rad/s].
-    pub omega_radps: f64,
-    /// v of the control law, before the drive limits [m/s] (NaN when the law did not run).
-    pub v_law_mps: f64,
-    /// omega of the control law (omega_bar + k_t omega_t), before the drive limits [rad/s]
-    /// (NaN when the law did not run).
-    pub omega_law_radps: f64,
-    /// RT term omega_t [rad/s].
-    pub omega_t_radps: f64,
-    /// Latest measurement m sent to the controller (NaN before the first).
-    pub m: f64,
-    /// Reference m_d(t) (13).
-    pub m_d: f64,
-    /// Key image targeted by the controller.
-    pub target_index: u16,
-}
 
 /// Everything about a run that is not in the tick records.
 #[derive(Clone, Debug, PartialEq)]
@@ -289,44 +252,6 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
     }
 }
 
-/// Header of `trajectory.csv`.
-pub const TRAJECTORY_HEADER: &str = "t_s,x_m,y_m,phi_rad,s_m,position_error_m,lateral_error_m,\
-angular_error_rad,image_error_px,v_mps,omega_radps,v_law_mps,omega_law_radps,omega_t_radps,m,m_d,\
-target";
-
-/// `trajectory.csv`: one line per tick.
-pub fn trajectory_csv(records: &[TickRecord]) -> String {
-    let mut out = String::with_capacity(records.len() * 160);
-    out.push_str(TRAJECTORY_HEADER);
-    out.push('\n');
-    for r in records {
-        // Writing to a String cannot fail.
-        let _ = writeln!(
-            out,
-            "{:.4},{:.5},{:.5},{:.6},{:.4},{:.5},{:.5},{:.6},{:.3},{:.5},{:.6},{:.5},{:.6},{:.6},\
-             {:.6},{:.6},{}",
-            r.t_s,
-            r.pose.x_m,
-            r.pose.y_m,
-            r.pose.phi_rad,
-            r.s_m,
-            r.position_error_m,
-            r.lateral_error_m,
-            r.angular_error_rad,
-            r.image_error_px,
-            r.v_mps,
-            r.omega_radps,
-            r.v_law_mps,
-            r.omega_law_radps,
-            r.omega_t_radps,
-            r.m,
-            r.m_d,
-            r.target_index
-        );
-    }
-    out
-}
-
 /// Pretty JSON of any serialisable value.
 pub fn to_json<T: Serialize>(value: &T) -> Result<String, SimError> {
     serde_json::to_string_pretty(value).map_err(|e| SimError::Output(format!("JSON: {e}")))
@@ -335,6 +260,7 @@ pub fn to_json<T: Serialize>(value: &T) -> Result<String, SimError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::pose::Pose;
 
     fn rec(t: f64, err: f64, omega: f64, target: u16) -> TickRecord {
         TickRecord {
@@ -494,25 +420,6 @@ mod tests {
             "frames_lost",
         ] {
             assert!(dir.get(key).is_some(), "missing link.host_to_mcu.{key}");
-        }
-    }
-
-    #[test]
-    fn trajectory_has_header_and_one_line_per_tick() {
-        let csv = trajectory_csv(&[rec(0.0, 0.1, 0.2, 1), rec(0.01, 0.1, 0.2, 1)]);
-        let lines: Vec<&str> = csv.lines().collect();
-        assert_eq!(lines.len(), 3);
-        assert_eq!(lines[0], TRAJECTORY_HEADER);
-        assert_eq!(
-            lines[1].split(',').count(),
-            TRAJECTORY_HEADER.split(',').count()
-        );
-        let doc = include_str!("../../../docs/scenarios.md");
-        for column in TRAJECTORY_HEADER.split(',') {
-            assert!(
-                doc.contains(&format!("`{column}`")),
-                "{column} is not documented"
-            );
         }
     }
 }

@@ -5,7 +5,8 @@
 //! * [`path`]: the taught path (primitives or a polyline), closest point, key placement.
 //! * [`scene`]: the 3D points the camera sees.
 //! * [`plant`]: the robot (unicycle (1) driven by wheel speeds).
-//! * [`metrics`]: ground-truth errors, `metrics.json`, `trajectory.csv`.
+//! * [`metrics`]: ground-truth errors and `metrics.json`.
+//! * [`trajectory`]: the per-tick records and `trajectory.csv`.
 //! * [`reach`]: which key images the robot reached, and the completion rule.
 //! * [`accounting`]: bytes and frames of the link per direction, the fate of every camera frame.
 //! * [`plots`]: SVG figures of a run and of a noise sweep.
@@ -39,6 +40,7 @@ pub mod run;
 pub mod scenario;
 pub mod scene;
 pub mod teach;
+pub mod trajectory;
 
 pub use error::SimError;
 pub use pose::{wrap_angle, Pose};
