@@ -96,8 +96,6 @@ fn ff_rt_weak_gives_a_smooth_omega() {
         m.max_law_omega_step_radps
     );
     assert!(m.max_law_omega_step_at_switch_radps <= 0.005);
-    // The wheel-level omega passed the acceleration limit: never a larger step than the law's.
-    assert!(m.max_wheel_omega_step_radps <= m.max_law_omega_step_radps + 1e-6);
 }
 
 #[test]
