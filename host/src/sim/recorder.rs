@@ -8,12 +8,26 @@ use super::metrics::TickRecord;
 use super::path::Path;
 use super::pose::{wrap_angle, Pose};
 use super::reach::ReachTracker;
-use super::run::SwitchEvent;
 use super::teach::KeyImage;
 use vpf_protocol::{ControllerState, Measurement};
 
 /// Half width of the closest-point search window around the previous arc length [m].
 const CLOSEST_WINDOW_M: f64 = 2.0;
+
+/// The controller leaving a key image (a segment switch).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwitchEvent {
+    /// Time since Start [s].
+    pub t_s: f64,
+    /// The key image the controller was heading for.
+    pub key_index: u16,
+    /// Arc length of that key image [m].
+    pub key_s_m: f64,
+    /// Arc length of the robot's closest path point at the switch [m].
+    pub robot_s_m: f64,
+    /// Distance between the robot and the key image's pose [m].
+    pub distance_m: f64,
+}
 
 /// The records of one run.
 pub struct Recorder<'a> {

@@ -17,6 +17,7 @@ use super::metrics::{Metrics, TickRecord};
 use super::path::Path;
 use super::plant::Plant;
 use super::pose::Pose;
+pub use super::recorder::SwitchEvent;
 use super::scenario::Scenario;
 use super::scene::Scene;
 use super::teach::{teach, Memory};
@@ -74,21 +75,6 @@ pub struct RunOptions {
     pub max_keys: Option<usize>,
     /// Pixel noise of current and key images (a sweep level); an explicit key noise stays.
     pub pixel_sigma_px: Option<f64>,
-}
-
-/// The controller leaving a key image (a segment switch).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SwitchEvent {
-    /// Time since Start [s].
-    pub t_s: f64,
-    /// The key image the controller was heading for.
-    pub key_index: u16,
-    /// Arc length of that key image [m].
-    pub key_s_m: f64,
-    /// Arc length of the robot's closest path point at the switch [m].
-    pub robot_s_m: f64,
-    /// Distance between the robot and the key image's pose [m].
-    pub distance_m: f64,
 }
 
 /// Everything a run produced.
