@@ -18,15 +18,27 @@ const UNDISTORT_TOLERANCE: f64 = 1e-13;
 /// Accepted deviation of a mounting matrix from a rotation.
 const ROTATION_TOLERANCE: f64 = 1e-9;
 
-/// Why a camera description is rejected.
+/// Why a camera description is rejected. Each variant names the field of the camera description
+/// ([`CameraConfig`], as in a scenario's `[camera]` section) it is about: see [`CameraError::field`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum CameraError {
     /// A parameter is NaN or infinite.
-    NonFinite(&'static str),
+    NonFinite {
+        /// The parameter: `intrinsics.alpha_x`, `intrinsics.distortion.k1`, `mounting`.
+        field: &'static str,
+    },
     /// A focal length (alpha_x or alpha_y) is not strictly positive.
-    NonPositiveFocal,
+    NonPositiveFocal {
+        /// `intrinsics.alpha_x` or `intrinsics.alpha_y`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
     /// The mirror parameter xi is negative.
-    NegativeXi,
+    NegativeXi {
+        /// The value given.
+        xi: f64,
+    },
     /// xi does not match the kind of camera asked for (e.g. xi != 1 for a paracatadioptric camera).
     XiMismatch {
         /// The kind asked for.
@@ -35,23 +47,44 @@ pub enum CameraError {
         xi: f64,
     },
     /// Width or height is zero.
-    EmptyImage,
+    EmptyImage {
+        /// `width_px` or `height_px`.
+        field: &'static str,
+    },
     /// The mounting matrix is not a proper rotation (orthonormal, determinant +1).
     NotARotation,
 }
 
+impl CameraError {
+    /// The field of the camera description the error is about (`intrinsics.xi`, `width_px`).
+    pub fn field(&self) -> &'static str {
+        match self {
+            CameraError::NonFinite { field }
+            | CameraError::NonPositiveFocal { field, .. }
+            | CameraError::EmptyImage { field } => field,
+            CameraError::NegativeXi { .. } | CameraError::XiMismatch { .. } => "intrinsics.xi",
+            CameraError::NotARotation => "mounting",
+        }
+    }
+
+    /// What is wrong with the field, worded to follow its name (`= -1 must be > 0`).
+    pub fn problem(&self) -> String {
+        match self {
+            CameraError::NonFinite { .. } => "is not finite".into(),
+            CameraError::NonPositiveFocal { value, .. } => format!("= {value} must be > 0"),
+            CameraError::NegativeXi { xi } => format!("= {xi} must be >= 0"),
+            CameraError::XiMismatch { kind, xi } => {
+                format!("= {xi} does not describe a {kind:?} camera")
+            }
+            CameraError::EmptyImage { .. } => "= 0 must be > 0".into(),
+            CameraError::NotARotation => "is not a proper rotation".into(),
+        }
+    }
+}
+
 impl core::fmt::Display for CameraError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            CameraError::NonFinite(what) => write!(f, "camera parameter {what} is not finite"),
-            CameraError::NonPositiveFocal => write!(f, "alpha_x and alpha_y must be > 0"),
-            CameraError::NegativeXi => write!(f, "the mirror parameter xi must be >= 0"),
-            CameraError::XiMismatch { kind, xi } => {
-                write!(f, "xi = {xi} does not describe a {kind:?} camera")
-            }
-            CameraError::EmptyImage => write!(f, "image width and height must be > 0"),
-            CameraError::NotARotation => write!(f, "the mounting matrix is not a proper rotation"),
-        }
+        write!(f, "camera {} {}", self.field(), self.problem())
     }
 }
 
@@ -195,28 +228,39 @@ impl CameraIntrinsics {
     /// Checks that every parameter is finite, the focal lengths positive and xi >= 0.
     pub fn validate(&self) -> Result<(), CameraError> {
         let named = [
-            ("alpha_x", self.alpha_x),
-            ("alpha_y", self.alpha_y),
-            ("u0", self.u0),
-            ("v0", self.v0),
-            ("xi", self.xi),
+            ("intrinsics.alpha_x", self.alpha_x),
+            ("intrinsics.alpha_y", self.alpha_y),
+            ("intrinsics.u0", self.u0),
+            ("intrinsics.v0", self.v0),
+            ("intrinsics.xi", self.xi),
         ];
         let dist = self
             .distortion
             .map_or([0.0; 4], |d| [d.k1, d.k2, d.p1, d.p2]);
-        for (name, value) in named
+        for (name, value) in named.into_iter().chain(
+            [
+                "intrinsics.distortion.k1",
+                "intrinsics.distortion.k2",
+                "intrinsics.distortion.p1",
+                "intrinsics.distortion.p2",
+            ]
             .into_iter()
-            .chain(["k1", "k2", "p1", "p2"].into_iter().zip(dist))
-        {
+            .zip(dist),
+        ) {
             if !value.is_finite() {
-                return Err(CameraError::NonFinite(name));
+                return Err(CameraError::NonFinite { field: name });
             }
         }
-        if self.alpha_x <= 0.0 || self.alpha_y <= 0.0 {
-            return Err(CameraError::NonPositiveFocal);
+        for (field, value) in [
+            ("intrinsics.alpha_x", self.alpha_x),
+            ("intrinsics.alpha_y", self.alpha_y),
+        ] {
+            if value <= 0.0 {
+                return Err(CameraError::NonPositiveFocal { field, value });
+            }
         }
         if self.xi < 0.0 {
-            return Err(CameraError::NegativeXi);
+            return Err(CameraError::NegativeXi { xi: self.xi });
         }
         Ok(())
     }
@@ -307,7 +351,7 @@ impl Mounting {
             Mounting::Matrix { rows } => Matrix3::from_fn(|i, j| rows[i][j]),
         };
         if r.iter().any(|x| !x.is_finite()) {
-            return Err(CameraError::NonFinite("mounting"));
+            return Err(CameraError::NonFinite { field: "mounting" });
         }
         let orthonormal =
             (r.transpose() * r - Matrix3::identity()).abs().max() < ROTATION_TOLERANCE;
@@ -349,8 +393,11 @@ impl Camera {
         mounting: Mounting,
     ) -> Result<Camera, CameraError> {
         intrinsics.validate()?;
-        if width_px == 0 || height_px == 0 {
-            return Err(CameraError::EmptyImage);
+        if width_px == 0 {
+            return Err(CameraError::EmptyImage { field: "width_px" });
+        }
+        if height_px == 0 {
+            return Err(CameraError::EmptyImage { field: "height_px" });
         }
         Ok(Camera {
             intrinsics,
@@ -747,7 +794,7 @@ mod tests {
         ));
         assert_eq!(
             Camera::fisheye_forward(intr, 0, 480),
-            Err(CameraError::EmptyImage)
+            Err(CameraError::EmptyImage { field: "width_px" })
         );
         let bad = CameraIntrinsics {
             alpha_x: -1.0,
@@ -755,7 +802,18 @@ mod tests {
         };
         assert_eq!(
             Camera::fisheye_forward(bad, 640, 480),
-            Err(CameraError::NonPositiveFocal)
+            Err(CameraError::NonPositiveFocal {
+                field: "intrinsics.alpha_x",
+                value: -1.0
+            })
+        );
+        assert_eq!(
+            CameraError::NonPositiveFocal {
+                field: "intrinsics.alpha_x",
+                value: -1.0
+            }
+            .to_string(),
+            "camera intrinsics.alpha_x = -1 must be > 0"
         );
         let nan = CameraIntrinsics {
             distortion: Some(RadTan {
@@ -766,7 +824,12 @@ mod tests {
             }),
             ..intr
         };
-        assert_eq!(nan.validate(), Err(CameraError::NonFinite("k1")));
+        assert_eq!(
+            nan.validate(),
+            Err(CameraError::NonFinite {
+                field: "intrinsics.distortion.k1"
+            })
+        );
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! The closed-loop simulator (issue 3): a taught path and a scene, key images rendered at teach
+//! The closed-loop simulator: a taught path and a scene, key images rendered at teach
 //! time, the camera and the host estimator running at their own rate, the real firmware
 //! controller behind a simulated serial link, and a unicycle plant.
 //!
@@ -7,9 +7,10 @@
 //! * [`plant`]: the robot (unicycle (1) driven by wheel speeds).
 //! * [`metrics`]: ground-truth errors, `metrics.json`, `trajectory.csv`.
 //! * [`plots`]: SVG figures of a run and of a noise sweep.
-//! * [`scenario`]: TOML scenario files and the built-ins.
+//! * [`scenario`]: TOML scenario files, their sections and the built-ins.
+//! * [`world`]: a scenario with every part built, shared by many runs.
 //! * [`render`]: synthetic images from a true pose, with pixel noise.
-//! * [`teach`]: key images and the plan (m_ki per segment).
+//! * [`teach`]: key images, the teach odometry and the plan (m_ki per segment).
 //! * [`measure`]: the host estimator of one frame -> a protocol measurement.
 //! * [`host`]: the host's protocol session with the controller.
 //! * [`run`]: the closed loop of one run.
@@ -31,6 +32,7 @@ pub mod run;
 pub mod scenario;
 pub mod scene;
 pub mod teach;
+pub mod world;
 
 pub use error::SimError;
 pub use pose::{wrap_angle, Pose};

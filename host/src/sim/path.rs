@@ -69,9 +69,11 @@ impl Primitive {
         if ok {
             Ok(())
         } else {
-            Err(SimError::Path(format!(
-                "invalid primitive {self:?}: lengths and radii must be > 0, angles non-zero"
-            )))
+            Err(SimError::Path {
+                problem: format!(
+                    "invalid primitive {self:?}: lengths and radii must be > 0, angles non-zero"
+                ),
+            })
         }
     }
 }
@@ -143,7 +145,9 @@ impl Path {
     ) -> Result<Self, SimError> {
         check_step(step_m)?;
         if primitives.is_empty() {
-            return Err(SimError::Path("no primitives".into()));
+            return Err(SimError::Path {
+                problem: "no primitives".into(),
+            });
         }
         for p in primitives {
             p.validate()?;
@@ -192,7 +196,9 @@ impl Path {
     pub fn from_points(points: &[[f64; 2]], step_m: f64, smooth_m: f64) -> Result<Self, SimError> {
         check_step(step_m)?;
         if points.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(SimError::Path("non-finite coordinate".into()));
+            return Err(SimError::Path {
+                problem: "non-finite coordinate".into(),
+            });
         }
         // Drop repeated points, accumulate chord length.
         let mut pts: Vec<[f64; 2]> = Vec::with_capacity(points.len());
@@ -213,9 +219,9 @@ impl Path {
             }
         }
         if pts.len() < 2 {
-            return Err(SimError::Path(
-                "a point path needs at least two distinct points".into(),
-            ));
+            return Err(SimError::Path {
+                problem: "a point path needs at least two distinct points".into(),
+            });
         }
         let total = cum[cum.len() - 1];
         let n = (total / step_m - 1e-9).ceil().max(1.0) as usize;
@@ -253,7 +259,9 @@ impl Path {
 
     fn from_poses(poses: Vec<Pose>, step_m: f64, length_m: f64) -> Result<Self, SimError> {
         if poses.len() < 2 || length_m.is_nan() || length_m <= 0.0 {
-            return Err(SimError::Path("path shorter than one sample step".into()));
+            return Err(SimError::Path {
+                problem: "path shorter than one sample step".into(),
+            });
         }
         Ok(Self {
             step_m,
@@ -374,12 +382,16 @@ impl Path {
             && min_spacing_m > 0.0
             && max_spacing_m >= min_spacing_m)
         {
-            return Err(SimError::Path(format!(
-                "key spacing [{min_spacing_m}, {max_spacing_m}] m must satisfy 0 < min <= max"
-            )));
+            return Err(SimError::Keys {
+                problem: format!(
+                    "key spacing [{min_spacing_m}, {max_spacing_m}] m must satisfy 0 < min <= max"
+                ),
+            });
         }
         if count < 2 {
-            return Err(SimError::Path("at least two key images are needed".into()));
+            return Err(SimError::Keys {
+                problem: "at least two key images are needed".into(),
+            });
         }
         let mut s = vec![0.0];
         while s.len() < count {
@@ -395,10 +407,12 @@ impl Path {
             s.push(next);
         }
         if s.len() < 2 {
-            return Err(SimError::Path(format!(
-                "no key image fits: the path is {:.2} m, spacing at least {min_spacing_m} m",
-                self.length_m()
-            )));
+            return Err(SimError::Keys {
+                problem: format!(
+                    "no key image fits: the path is {:.2} m, spacing at least {min_spacing_m} m",
+                    self.length_m()
+                ),
+            });
         }
         Ok(s)
     }
@@ -408,9 +422,9 @@ fn check_step(step_m: f64) -> Result<(), SimError> {
     if step_m.is_finite() && step_m > 0.0 {
         Ok(())
     } else {
-        Err(SimError::Path(format!(
-            "sample step {step_m} m must be > 0"
-        )))
+        Err(SimError::Path {
+            problem: format!("sample step {step_m} m must be > 0"),
+        })
     }
 }
 

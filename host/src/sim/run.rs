@@ -10,16 +10,13 @@ use super::error::SimError;
 use super::host::{HostSession, Phase};
 use super::measure::{measure, EstimatorConfig};
 use super::metrics::{summarise, Metrics, RunSummaryInput, TickRecord};
-use super::path::Path;
 use super::plant::Plant;
 use super::pose::{wrap_angle, Pose};
 use super::render::render;
-use super::scenario::Scenario;
-use super::scene::Scene;
-use super::teach::{teach, Memory};
-use crate::camera::Camera;
+use super::scenario::{Scenario, ScenarioName};
+use super::teach::{teach, Memory, TeachDrive, STREAM_ODOMETRY};
 use crate::geometry::{EstimatorKind, MeasurementOptions};
-use crate::link::{Direction, FaultConfig, LineConfig, SimLink, SimLinkConfig};
+use crate::link::{Direction, SimLink, SimLinkConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
@@ -40,30 +37,7 @@ const SETUP_ALLOWANCE_S: f64 = 5.0;
 /// Conditioning below which an estimate is flagged degenerate (only truly singular fits).
 const MIN_CONDITIONING: f64 = 1e-9;
 
-/// The fixed part of a scenario: path, scene, camera. Built once, shared by many runs.
-#[derive(Clone, Debug)]
-pub struct World {
-    /// The scenario.
-    pub scenario: Scenario,
-    /// The taught path.
-    pub path: Path,
-    /// The scene.
-    pub scene: Scene,
-    /// The camera.
-    pub camera: Camera,
-}
-
-impl World {
-    /// Builds the world of a scenario; relative files are looked up in `base_dir`.
-    pub fn build(scenario: &Scenario, base_dir: &std::path::Path) -> Result<Self, SimError> {
-        Ok(Self {
-            scenario: scenario.clone(),
-            path: scenario.path.build(base_dir)?,
-            scene: scenario.scene.build(base_dir)?,
-            camera: scenario.camera.build()?,
-        })
-    }
-}
+pub use super::world::World;
 
 /// Per-run overrides.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -161,7 +135,7 @@ fn loop_err(what: &str, e: impl std::fmt::Display) -> SimError {
 pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
     let sc = &world.scenario;
     let seed = opts.seed.unwrap_or(sc.seed);
-    let params = sc.control_params();
+    let params = world.base_params;
     let est = estimator_config(sc, &params);
     let sigma_px = opts.pixel_sigma_px.unwrap_or(sc.noise.pixel_sigma_px);
     let key_sigma_px = sc.noise.key_pixel_sigma_px.unwrap_or(sigma_px);
@@ -177,17 +151,23 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
         sc.keys.max_spacing_m,
         count,
     )?;
-    let memory = teach(
-        &world.path,
-        &world.scene,
-        &world.camera,
-        cam_h,
-        &key_s,
+    let drive = TeachDrive {
+        path: &world.path,
+        scene: &world.scene,
+        camera: &world.camera,
+        camera_height_m: cam_h,
+        key_s_m: &key_s,
         key_sigma_px,
+        odometry: world.odometry,
+    };
+    let memory = teach(
+        &drive,
         &est.tt,
         &est.eg,
         &mut stream(seed, STREAM_KEY_NOISE),
+        &mut stream(seed, STREAM_ODOMETRY),
     )?;
+    let params = world.control_params(&memory)?;
     let n_keys = memory.keys.len();
     let nominal_s = nominal_duration_s(&params, &memory);
     let limit_s = if sc.time_limit_s > 0.0 {
@@ -198,27 +178,15 @@ pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
     let limit_us = (limit_s * 1e6) as u64;
 
     // The loop's parts.
-    let start = world.path.pose_at(sc.start.s_m).offset(
-        sc.start.lateral_m,
-        sc.start.forward_m,
-        sc.start.heading_rad,
-    );
+    let start = world.start;
     let mut plant = Plant::new(
         start,
-        sc.plant.wheels(),
-        sc.plant.config(),
+        world.robot.wheels,
+        world.robot.actuators,
         stream(seed, STREAM_WHEEL_NOISE),
     );
     let mut frame_rng = stream(seed, STREAM_FRAME_NOISE);
-    let line = LineConfig {
-        baud: sc.link.baud,
-        latency_us: sc.link.latency_us,
-        tx_queue_bytes: sc.link.tx_queue_bytes,
-        faults: FaultConfig {
-            drop_probability: sc.link.drop_probability,
-            bit_flip_probability: sc.link.bit_flip_probability,
-        },
-    };
+    let line = world.line;
     let mut link =
         SimLink::new(SimLinkConfig::symmetric(line, seed)).map_err(|e| loop_err("link", e))?;
     let mut node = Node::new();

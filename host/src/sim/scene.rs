@@ -72,10 +72,14 @@ impl Scene {
     /// A scene from explicit points (at least one, all finite).
     pub fn from_points(points_m: Vec<[f64; 3]>) -> Result<Self, SimError> {
         if points_m.is_empty() {
-            return Err(SimError::Scene("the scene has no points".into()));
+            return Err(SimError::Scene {
+                problem: "the scene has no points".into(),
+            });
         }
         if points_m.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(SimError::Scene("non-finite point coordinate".into()));
+            return Err(SimError::Scene {
+                problem: "non-finite point coordinate".into(),
+            });
         }
         Ok(Self { points_m })
     }
@@ -85,9 +89,10 @@ impl Scene {
         Self::from_points(rects.iter().flat_map(|r| r.corners()).collect())
     }
 
-    /// Points from CSV text, one `x,y,z` per line (an optional header line is skipped).
-    pub fn from_csv(text: &str) -> Result<Self, SimError> {
-        let rows = parse_csv_rows(text, 3, "scene CSV")?;
+    /// Points from CSV text, one `x,y,z` per line (an optional header line is skipped);
+    /// `path` names the file in errors.
+    pub fn from_csv(text: &str, path: &str) -> Result<Self, SimError> {
+        let rows = parse_csv_rows(text, 3, path)?;
         Self::from_points(rows.into_iter().map(|r| [r[0], r[1], r[2]]).collect())
     }
 
@@ -137,9 +142,9 @@ mod tests {
 
     #[test]
     fn csv_scene_parses_and_rejects() {
-        let s = Scene::from_csv("x,y,z\n1,2,3\n4,5,6\n").unwrap();
+        let s = Scene::from_csv("x,y,z\n1,2,3\n4,5,6\n", "s.csv").unwrap();
         assert_eq!(s.points(), &[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
-        assert!(Scene::from_csv("1,2\n").is_err());
-        assert!(Scene::from_csv("").is_err());
+        assert!(Scene::from_csv("1,2\n", "s.csv").is_err());
+        assert!(Scene::from_csv("", "s.csv").is_err());
     }
 }

@@ -1,0 +1,325 @@
+//! The controller section: the firmware's parameters as a scenario sets them, merged over
+//! [`ControlParams::default`] and checked by the firmware's own validation, and SPEC 3.3's rule
+//! for k_m where the scenario gives none.
+
+use crate::sim::error::SimError;
+use serde::{Deserialize, Serialize};
+use vpf_firmware::config::{validate, ConfigError, TICK_HZ_RANGE};
+use vpf_protocol::{ControlMode, ControlParams, Feedforward, MeasurementKind, SwitchTiming};
+
+/// The name a scenario file and `metrics.json` give a protocol choice (its serde name).
+pub trait ScenarioName {
+    /// "rt", "ff+rt", "tt", "eg", "paper-km", ...
+    fn name(self) -> &'static str;
+}
+
+impl ScenarioName for ControlMode {
+    fn name(self) -> &'static str {
+        match self {
+            ControlMode::Rt => "rt",
+            ControlMode::FfRt => "ff+rt",
+        }
+    }
+}
+
+impl ScenarioName for MeasurementKind {
+    fn name(self) -> &'static str {
+        match self {
+            MeasurementKind::Tt => "tt",
+            MeasurementKind::Eg => "eg",
+        }
+    }
+}
+
+impl ScenarioName for Feedforward {
+    fn name(self) -> &'static str {
+        match self {
+            Feedforward::PaperKm => "paper-km",
+            Feedforward::TaughtArc => "taught-arc",
+            Feedforward::KeyRotation => "key-rotation",
+            Feedforward::KeyRotationRamp => "key-rotation-ramp",
+        }
+    }
+}
+
+impl ScenarioName for SwitchTiming {
+    fn name(self) -> &'static str {
+        match self {
+            SwitchTiming::Paper => "paper",
+            SwitchTiming::TaughtDistance => "taught-distance",
+        }
+    }
+}
+
+/// Controller parameters (SPEC 4); unset fields take the firmware defaults
+/// ([`ControlParams::default`], the paper's form), except k_m (see [`paper_k_m`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSection {
+    /// "rt" or "ff+rt".
+    pub mode: ControlMode,
+    /// "tt" or "eg".
+    pub measurement: MeasurementKind,
+    /// v_min of (16) [m/s].
+    pub v_min_mps: Option<f32>,
+    /// v_max of (16) [m/s].
+    pub v_max_mps: Option<f32>,
+    /// d_min of (16)-(18) [m].
+    pub d_min_m: Option<f32>,
+    /// sigma of (16).
+    pub sigma: Option<f32>,
+    /// k_m < 0 of (17); absent: SPEC 3.3's rule -2 d_min / s_mean over the taught spacings
+    /// where the feedforward is the paper's, the firmware default otherwise.
+    pub k_m: Option<f32>,
+    /// Source of omega_bar in FF+RT (default "paper-km").
+    pub feedforward: Option<Feedforward>,
+    /// Blend the feedforward curvature at switches over `v_transition_s` (default false: the
+    /// paper, omega_bar steps with m_ki).
+    pub feedforward_blend: Option<bool>,
+    /// k_t of (15) (FF+RT only).
+    pub k_t: Option<f32>,
+    /// FF+RT recovery: |m(0) - m_ki| at which the RT weight reaches 1 (0: off, the paper).
+    pub k_t_recovery_deviation: Option<f32>,
+    /// Fraction of the time to tau over which the reference (13) reaches 0 (1: the paper).
+    pub reference_fraction: Option<f32>,
+    /// Time constant of the firmware's measurement filter [s] (0: off, the paper).
+    pub measurement_filter_s: Option<f32>,
+    /// k * tau (paper: 12.5).
+    pub gain_k_tau: Option<f32>,
+    /// TT singularity guard on |f2|.
+    pub f2_guard: Option<f32>,
+    /// Fraction of tau over which omega_t fades out.
+    pub rt_fade_fraction: Option<f32>,
+    /// Fraction of tau over which omega_t fades in after the reference starts (0: the paper).
+    pub rt_fade_in_fraction: Option<f32>,
+    /// What the switching timeout measures (default "paper").
+    pub switch_timing: Option<SwitchTiming>,
+    /// Switch at the latest at this multiple of tau (paper 1.1).
+    pub switch_timeout_factor: Option<f32>,
+    /// Duration of the v transition at a switch [s].
+    pub v_transition_s: Option<f32>,
+    /// Measurement timeout [ms].
+    pub measurement_timeout_ms: Option<u32>,
+    /// Link timeout [ms].
+    pub link_timeout_ms: Option<u32>,
+}
+
+/// SPEC 3.3: on an arc of radius R with chord s between keys, m_ki ~ s / 2R, so the
+/// feedforward (17) reproduces the arc with k_m = -2 d_min / s. With s the mean taught key
+/// spacing [m]; d_min [m].
+pub fn paper_k_m(d_min_m: f32, mean_spacing_m: f32) -> f32 {
+    -2.0 * d_min_m / mean_spacing_m
+}
+
+impl ControllerSection {
+    /// Whether k_m comes from [`paper_k_m`]: FF+RT with the paper's feedforward (17) and no
+    /// `k_m` in the scenario.
+    pub fn k_m_by_rule(&self) -> bool {
+        self.mode == ControlMode::FfRt
+            && self
+                .feedforward
+                .unwrap_or(ControlParams::default().feedforward)
+                == Feedforward::PaperKm
+            && self.k_m.is_none()
+    }
+
+    /// The section over the firmware defaults, with the controller rate and the drive; k_m is
+    /// the scenario's or the default (the rule needs the taught spacings). Not validated.
+    pub fn merge(&self, tick_hz: u16, drive: vpf_protocol::DriveParams) -> ControlParams {
+        let d = ControlParams::default();
+        ControlParams {
+            mode: self.mode,
+            kind: self.measurement,
+            v_min_mps: self.v_min_mps.unwrap_or(d.v_min_mps),
+            v_max_mps: self.v_max_mps.unwrap_or(d.v_max_mps),
+            d_min_m: self.d_min_m.unwrap_or(d.d_min_m),
+            sigma: self.sigma.unwrap_or(d.sigma),
+            k_m: self.k_m.unwrap_or(d.k_m),
+            feedforward: self.feedforward.unwrap_or(d.feedforward),
+            feedforward_blend: self.feedforward_blend.unwrap_or(d.feedforward_blend),
+            k_t: match self.mode {
+                ControlMode::Rt => 1.0,
+                ControlMode::FfRt => self.k_t.unwrap_or(d.k_t),
+            },
+            k_t_recovery_deviation: self
+                .k_t_recovery_deviation
+                .unwrap_or(d.k_t_recovery_deviation),
+            reference_fraction: self.reference_fraction.unwrap_or(d.reference_fraction),
+            measurement_filter_s: self.measurement_filter_s.unwrap_or(d.measurement_filter_s),
+            gain_k_tau: self.gain_k_tau.unwrap_or(d.gain_k_tau),
+            f2_guard: self.f2_guard.unwrap_or(d.f2_guard),
+            rt_fade_fraction: self.rt_fade_fraction.unwrap_or(d.rt_fade_fraction),
+            rt_fade_in_fraction: self.rt_fade_in_fraction.unwrap_or(d.rt_fade_in_fraction),
+            switch_timing: self.switch_timing.unwrap_or(d.switch_timing),
+            switch_timeout_factor: self
+                .switch_timeout_factor
+                .unwrap_or(d.switch_timeout_factor),
+            v_transition_s: self.v_transition_s.unwrap_or(d.v_transition_s),
+            tick_hz,
+            drive,
+            measurement_timeout_ms: self
+                .measurement_timeout_ms
+                .unwrap_or(d.measurement_timeout_ms),
+            link_timeout_ms: self.link_timeout_ms.unwrap_or(d.link_timeout_ms),
+        }
+    }
+}
+
+/// Checks `params` with the firmware's validation; a refusal names the scenario field.
+pub fn checked(origin: &str, params: ControlParams) -> Result<ControlParams, SimError> {
+    match validate(&params) {
+        Ok(()) => Ok(params),
+        Err(e) => {
+            let (field, problem) = explain(&params, e);
+            Err(SimError::field(origin, &field, problem))
+        }
+    }
+}
+
+/// The scenario field a firmware refusal is about, and what is wrong with it.
+fn explain(p: &ControlParams, e: ConfigError) -> (String, String) {
+    let c = |name: &str| format!("controller.{name}");
+    let value = |v: f32, rule: &str| format!("= {v} {rule}");
+    // The first of `fields` whose value fails `bad`, else the first of them.
+    let pick = |fields: &[(&str, f32, bool)], rule: &str| -> (String, String) {
+        let (name, v, _) = fields
+            .iter()
+            .find(|(_, _, bad)| *bad)
+            .or(fields.first())
+            .copied()
+            .unwrap_or(("controller", f32::NAN, true));
+        (name.to_string(), value(v, rule))
+    };
+    match e {
+        ConfigError::NotFinite => {
+            let fields = [
+                ("controller.v_min_mps", p.v_min_mps),
+                ("controller.v_max_mps", p.v_max_mps),
+                ("controller.d_min_m", p.d_min_m),
+                ("controller.sigma", p.sigma),
+                ("controller.k_m", p.k_m),
+                ("controller.k_t", p.k_t),
+                (
+                    "controller.k_t_recovery_deviation",
+                    p.k_t_recovery_deviation,
+                ),
+                ("controller.reference_fraction", p.reference_fraction),
+                ("controller.measurement_filter_s", p.measurement_filter_s),
+                ("controller.gain_k_tau", p.gain_k_tau),
+                ("controller.f2_guard", p.f2_guard),
+                ("controller.rt_fade_fraction", p.rt_fade_fraction),
+                ("controller.rt_fade_in_fraction", p.rt_fade_in_fraction),
+                ("controller.switch_timeout_factor", p.switch_timeout_factor),
+                ("controller.v_transition_s", p.v_transition_s),
+            ];
+            let flagged: Vec<(&str, f32, bool)> = fields
+                .iter()
+                .map(|&(n, v)| (n, v, !v.is_finite()))
+                .collect();
+            pick(&flagged, "must be finite")
+        }
+        ConfigError::TickRate => (
+            "rates.controller_hz".into(),
+            format!(
+                "= {} must be in {}..={}",
+                p.tick_hz,
+                TICK_HZ_RANGE.start(),
+                TICK_HZ_RANGE.end()
+            ),
+        ),
+        ConfigError::Speeds if p.v_min_mps <= 0.0 => {
+            (c("v_min_mps"), value(p.v_min_mps, "must be > 0"))
+        }
+        ConfigError::Speeds => (
+            c("v_max_mps"),
+            value(
+                p.v_max_mps,
+                &format!("must be >= controller.v_min_mps = {}", p.v_min_mps),
+            ),
+        ),
+        ConfigError::DMin => (c("d_min_m"), value(p.d_min_m, "must be > 0")),
+        ConfigError::Sigma => (c("sigma"), value(p.sigma, "must be > 0")),
+        ConfigError::Feedforward if p.k_m >= 0.0 => {
+            (c("k_m"), value(p.k_m, "must be < 0 in FF+RT"))
+        }
+        ConfigError::Feedforward => (c("k_t"), value(p.k_t, "must be > 0 in FF+RT")),
+        ConfigError::Gain => (c("gain_k_tau"), value(p.gain_k_tau, "must be > 0")),
+        ConfigError::Guard => (c("f2_guard"), value(p.f2_guard, "must be > 0")),
+        ConfigError::Fade => pick(
+            &[
+                (
+                    "controller.rt_fade_fraction",
+                    p.rt_fade_fraction,
+                    !(0.0..=1.0).contains(&p.rt_fade_fraction),
+                ),
+                (
+                    "controller.rt_fade_in_fraction",
+                    p.rt_fade_in_fraction,
+                    p.rt_fade_in_fraction < 0.0,
+                ),
+                (
+                    "controller.rt_fade_in_fraction",
+                    p.rt_fade_in_fraction,
+                    true,
+                ),
+            ],
+            &format!(
+                "must be in [0, 1], with rt_fade_fraction + rt_fade_in_fraction = {} <= 1",
+                p.rt_fade_fraction + p.rt_fade_in_fraction
+            ),
+        ),
+        ConfigError::Recovery if p.k_t_recovery_deviation < 0.0 => (
+            c("k_t_recovery_deviation"),
+            value(p.k_t_recovery_deviation, "must be >= 0"),
+        ),
+        ConfigError::Recovery if p.measurement_filter_s < 0.0 => (
+            c("measurement_filter_s"),
+            value(p.measurement_filter_s, "must be >= 0"),
+        ),
+        ConfigError::Recovery => (
+            c("reference_fraction"),
+            value(p.reference_fraction, "must be in (0, 1]"),
+        ),
+        ConfigError::SwitchTimeout => (
+            c("switch_timeout_factor"),
+            value(p.switch_timeout_factor, "must be >= 1"),
+        ),
+        ConfigError::Transition => (c("v_transition_s"), value(p.v_transition_s, "must be > 0")),
+        ConfigError::Drive => {
+            let d = &p.drive;
+            pick(
+                &[
+                    (
+                        "plant.wheel_radius_m",
+                        d.wheel_radius_m,
+                        d.wheel_radius_m <= 0.0,
+                    ),
+                    (
+                        "plant.track_width_m",
+                        d.track_width_m,
+                        d.track_width_m <= 0.0,
+                    ),
+                    (
+                        "plant.max_wheel_radps",
+                        d.max_wheel_radps,
+                        d.max_wheel_radps <= 0.0,
+                    ),
+                    (
+                        "plant.max_wheel_accel_radps2",
+                        d.max_wheel_accel_radps2,
+                        d.max_wheel_accel_radps2 <= 0.0,
+                    ),
+                ],
+                "must be > 0",
+            )
+        }
+        ConfigError::Timeouts if p.measurement_timeout_ms == 0 => {
+            (c("measurement_timeout_ms"), "= 0 must be > 0".into())
+        }
+        ConfigError::Timeouts => (c("link_timeout_ms"), "= 0 must be > 0".into()),
+        other => (
+            "controller".into(),
+            format!(": refused by the firmware ({other:?})"),
+        ),
+    }
+}

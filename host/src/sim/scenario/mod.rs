@@ -1,0 +1,213 @@
+//! Scenario files (TOML): every choice of a simulation run. Each field is documented in
+//! `docs/scenarios.md`; the built-in scenarios are the files of `scenarios/`, embedded
+//! ([`builtins`]).
+//!
+//! Each section builds its typed part ([`CameraSection::build`] a camera,
+//! [`LinkSection::build`] a line, [`PlantSection::build`] the robot, the controller section the
+//! firmware's [`ControlParams`] checked by the firmware's own validation, ...), and an error names
+//! the file and the field. [`Scenario::from_toml`] refuses a file with a bad value;
+//! [`crate::sim::world::World::build`] builds every part once.
+
+pub mod builtins;
+mod checks;
+pub mod controller;
+pub mod geometry;
+pub mod sections;
+
+pub use builtins::BUILTINS;
+pub use controller::{paper_k_m, ControllerSection, ScenarioName};
+pub use geometry::{
+    CameraPreset, CameraSection, KeysSection, PathSection, SceneSection, StartSection,
+};
+pub use sections::{
+    EstimatorSection, LinkSection, MetricsSection, NoiseSection, PlantSection, RatesSection, Robot,
+    SweepSection, TeachSection,
+};
+
+use super::error::{read_text, SimError};
+use super::teach::Memory;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+use vpf_protocol::ControlParams;
+
+/// A whole scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// The file, or the built-in scenario's name, it was read from (errors name it; not a
+    /// field of the file).
+    #[serde(skip)]
+    pub origin: String,
+    /// Short name (used in outputs).
+    pub name: String,
+    /// One line saying what the scenario shows.
+    #[serde(default)]
+    pub description: String,
+    /// Seed of every random choice (key spacing, image noise, odometry, wheel noise, link faults).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Simulated-time limit [s]; 0 means twice the nominal duration of the route.
+    #[serde(default)]
+    pub time_limit_s: f64,
+    /// The camera.
+    pub camera: CameraSection,
+    /// The 3D points.
+    #[serde(default)]
+    pub scene: SceneSection,
+    /// The taught path.
+    #[serde(default)]
+    pub path: PathSection,
+    /// Key images along the path.
+    pub keys: KeysSection,
+    /// The teach drive's odometry (taught key spacings).
+    #[serde(default)]
+    pub teach: TeachSection,
+    /// Image noise.
+    #[serde(default)]
+    pub noise: NoiseSection,
+    /// Host estimator choices.
+    #[serde(default)]
+    pub estimator: EstimatorSection,
+    /// Controller (firmware) parameters.
+    pub controller: ControllerSection,
+    /// Camera and controller rates, processing latency.
+    #[serde(default)]
+    pub rates: RatesSection,
+    /// The simulated serial line.
+    #[serde(default)]
+    pub link: LinkSection,
+    /// The robot.
+    #[serde(default)]
+    pub plant: PlantSection,
+    /// Start pose relative to the path.
+    #[serde(default)]
+    pub start: StartSection,
+    /// Metric options.
+    #[serde(default)]
+    pub metrics: MetricsSection,
+    /// A noise sweep (Monte Carlo over several noise levels), if any.
+    #[serde(default)]
+    pub sweep: Option<SweepSection>,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+impl Scenario {
+    /// Parses a scenario from TOML text and checks every value that needs no file (scene and
+    /// path files are read by [`crate::sim::world::World::build`]); `origin` names it in errors.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, SimError> {
+        let mut s: Scenario = toml::from_str(text).map_err(|e| SimError::Parse {
+            origin: origin.to_string(),
+            problem: e.to_string().trim_end().to_string(),
+        })?;
+        s.origin = origin.to_string();
+        s.validate()?;
+        s.camera.build(origin)?;
+        s.link.build(origin)?;
+        let robot = s.plant.build(origin)?;
+        s.teach.build(origin, robot.wheels.track_width_m)?;
+        s.base_control_params()?;
+        Ok(s)
+    }
+
+    /// A built-in scenario by name.
+    pub fn builtin(name: &str) -> Option<Result<Self, SimError>> {
+        BUILTINS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(n, text)| Self::from_toml(text, n))
+    }
+
+    /// Names and descriptions of the built-ins.
+    pub fn list_builtins() -> Vec<(String, String)> {
+        BUILTINS
+            .iter()
+            .map(|(n, text)| {
+                let d = Self::from_toml(text, n)
+                    .map(|s| s.description)
+                    .unwrap_or_else(|e| format!("(invalid: {e})"));
+                (n.to_string(), d)
+            })
+            .collect()
+    }
+
+    /// A built-in name or a path to a TOML file. Returns the scenario and the directory relative
+    /// files are resolved against.
+    pub fn load(name_or_file: &str) -> Result<(Self, PathBuf), SimError> {
+        if let Some(s) = Self::builtin(name_or_file) {
+            return Ok((s?, PathBuf::from(".")));
+        }
+        let p = std::path::Path::new(name_or_file);
+        if !p.exists() {
+            return Err(SimError::UnknownScenario {
+                name: name_or_file.to_string(),
+                builtins: BUILTINS.iter().map(|(n, _)| n.to_string()).collect(),
+            });
+        }
+        let text = read_text(p)?;
+        let s = Self::from_toml(&text, name_or_file)?;
+        let base = p
+            .parent()
+            .map(std::path::Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
+        Ok((s, base))
+    }
+
+    /// Checks the values no section builder covers: the time limit, the key count and spacing,
+    /// the noise levels, the camera rate, latency and plant step, the metric options and the
+    /// sweep.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let origin = &self.origin;
+        checks::non_negative(origin, "time_limit_s", self.time_limit_s)?;
+        self.keys.check(origin)?;
+        self.noise.check(origin)?;
+        self.rates.check(origin)?;
+        self.metrics.check(origin)?;
+        if let Some(sw) = &self.sweep {
+            sw.check(origin)?;
+        }
+        Ok(())
+    }
+
+    /// The firmware parameters that do not depend on the teach phase, checked by the firmware's
+    /// validation: the controller section over the defaults, the controller rate, the drive.
+    /// Where k_m follows SPEC 3.3's rule ([`ControllerSection::k_m_by_rule`]) it holds the
+    /// default here; [`Scenario::control_params`] applies the rule once the spacings are taught.
+    pub fn base_control_params(&self) -> Result<ControlParams, SimError> {
+        let robot = self.plant.build(&self.origin)?;
+        controller::checked(
+            &self.origin,
+            self.controller.merge(self.rates.controller_hz, robot.drive),
+        )
+    }
+
+    /// The firmware parameters of a run whose teach phase gave `memory`: the base parameters
+    /// ([`Scenario::base_control_params`]) with, for FF+RT with the paper's feedforward and no
+    /// `controller.k_m`, k_m = -2 d_min / s_mean, s_mean the mean taught key spacing (teach
+    /// odometry, [`paper_k_m`]).
+    pub fn control_params(&self, memory: &Memory) -> Result<ControlParams, SimError> {
+        let mut params = self.base_control_params()?;
+        if self.controller.k_m_by_rule() {
+            let spacings: Vec<f32> = memory
+                .segments
+                .iter()
+                .map(|s| s.taught_distance_m)
+                .collect();
+            if spacings.is_empty() {
+                return Err(SimError::Plan {
+                    segment: 0,
+                    problem: "k_m by SPEC 3.3's rule needs at least one taught spacing".into(),
+                });
+            }
+            let mean = spacings.iter().sum::<f32>() / spacings.len() as f32;
+            params.k_m = paper_k_m(params.d_min_m, mean);
+            params = controller::checked(&self.origin, params)?;
+        }
+        Ok(params)
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,69 @@
+//! The fixed part of a scenario, built once and shared by many runs: every section built into
+//! its typed part (camera, scene, path, start pose, serial line, robot, teach odometry and the
+//! controller parameters that do not depend on the teach phase).
+
+use super::error::SimError;
+use super::path::Path;
+use super::pose::Pose;
+use super::scenario::{Robot, Scenario};
+use super::scene::Scene;
+use super::teach::{Memory, OdometryModel};
+use crate::camera::Camera;
+use crate::link::LineConfig;
+use vpf_protocol::ControlParams;
+
+/// A scenario with its parts built.
+///
+/// The parts are built from `scenario` by [`World::build`]; the controller parameters of a run
+/// are [`World::control_params`], derived from `scenario.controller` once the spacings are
+/// taught, so an edit of `scenario.controller` after the build still applies to the runs.
+#[derive(Clone, Debug)]
+pub struct World {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The taught path.
+    pub path: Path,
+    /// The scene.
+    pub scene: Scene,
+    /// The camera.
+    pub camera: Camera,
+    /// The robot's start pose.
+    pub start: Pose,
+    /// The serial line (both directions).
+    pub line: LineConfig,
+    /// The simulated robot and the drive parameters of the firmware.
+    pub robot: Robot,
+    /// The teach drive's wheel odometry.
+    pub odometry: OdometryModel,
+    /// The controller parameters that do not depend on the teach phase
+    /// ([`Scenario::base_control_params`]).
+    pub base_params: ControlParams,
+}
+
+impl World {
+    /// Builds every part of `scenario` once; relative files are looked up in `base_dir`. An
+    /// error names the scenario's file (or built-in name) and the field.
+    pub fn build(scenario: &Scenario, base_dir: &std::path::Path) -> Result<Self, SimError> {
+        let origin = scenario.origin.as_str();
+        scenario.validate()?;
+        let path = scenario.path.build(origin, base_dir)?;
+        let robot = scenario.plant.build(origin)?;
+        Ok(Self {
+            scenario: scenario.clone(),
+            start: scenario.start.build(origin, &path)?,
+            scene: scenario.scene.build(origin, base_dir)?,
+            camera: scenario.camera.build(origin)?,
+            line: scenario.link.build(origin)?,
+            odometry: scenario.teach.build(origin, robot.wheels.track_width_m)?,
+            base_params: scenario.base_control_params()?,
+            robot,
+            path,
+        })
+    }
+
+    /// The controller parameters of a run whose teach phase gave `memory`
+    /// ([`Scenario::control_params`]: k_m by SPEC 3.3's rule where it applies).
+    pub fn control_params(&self, memory: &Memory) -> Result<ControlParams, SimError> {
+        self.scenario.control_params(memory)
+    }
+}
