@@ -43,7 +43,7 @@ fn too_few_points_refuse_the_plan() {
         Ok(out) => panic!("ran with 5 points: {:?}", out.metrics),
         Err(e) => e.to_string(),
     };
-    assert!(err.contains("m_ki of segment"), "{err}");
+    assert!(err.contains("plan of segment 1: m_ki"), "{err}");
 }
 
 #[test]

@@ -169,14 +169,19 @@ pub fn eg_measurement(
 }
 
 /// m_ki of the segment ending at key i, TT form (SPEC 3.3): T221 / T223 of the triplet
-/// (I_i, I_(i-2), I_(i-1)).
+/// (I_i, I_(i-2), I_(i-1)); the target key I_i, the second previous I_(i-2), the previous I_(i-1).
 pub fn key_curvature_m_ki_tt(
-    key_i_rays: &[Ray],
-    key_im2_rays: &[Ray],
-    key_im1_rays: &[Ray],
+    target_key_rays: &[Ray],
+    second_previous_key_rays: &[Ray],
+    previous_key_rays: &[Ray],
     opts: &MeasurementOptions,
 ) -> Result<f64, GeometryError> {
-    let (tensor, _, _) = estimate_tensor(key_i_rays, key_im2_rays, key_im1_rays, opts)?;
+    let (tensor, _, _) = estimate_tensor(
+        target_key_rays,
+        second_previous_key_rays,
+        previous_key_rays,
+        opts,
+    )?;
     if tensor.t223().abs() <= f64::EPSILON * tensor.norm() {
         return Err(GeometryError::Degenerate);
     }
@@ -187,23 +192,26 @@ pub fn key_curvature_m_ki_tt(
 
 /// m_ki, EG form (SPEC 3.3): e_cx of the pair current = I_(i-1), target = I_i.
 pub fn key_curvature_m_ki_eg(
-    key_im1_rays: &[Ray],
-    key_i_rays: &[Ray],
+    previous_key_rays: &[Ray],
+    target_key_rays: &[Ray],
     opts: &MeasurementOptions,
 ) -> Result<f64, GeometryError> {
-    eg_measurement(key_im1_rays, key_i_rays, opts).map(|eg| eg.m)
+    eg_measurement(previous_key_rays, target_key_rays, opts).map(|eg| eg.m)
 }
 
-/// m_ki of the segment ending at key i: the TT form when key i-2 exists, else the EG form (first segment).
+/// m_ki of the segment ending at key i (the target key I_i, the previous I_(i-1), the second
+/// previous I_(i-2)): the TT form when key i-2 exists, else the EG form (first segment).
 pub fn key_curvature_m_ki(
-    key_i_rays: &[Ray],
-    key_im1_rays: &[Ray],
-    key_im2_rays: Option<&[Ray]>,
+    target_key_rays: &[Ray],
+    previous_key_rays: &[Ray],
+    second_previous_key_rays: Option<&[Ray]>,
     opts: &MeasurementOptions,
 ) -> Result<f64, GeometryError> {
-    match key_im2_rays {
-        Some(im2) => key_curvature_m_ki_tt(key_i_rays, im2, key_im1_rays, opts),
-        None => key_curvature_m_ki_eg(key_im1_rays, key_i_rays, opts),
+    match second_previous_key_rays {
+        Some(second_previous) => {
+            key_curvature_m_ki_tt(target_key_rays, second_previous, previous_key_rays, opts)
+        }
+        None => key_curvature_m_ki_eg(previous_key_rays, target_key_rays, opts),
     }
 }
 
@@ -211,11 +219,11 @@ pub fn key_curvature_m_ki(
 /// matrix of the pair (current = I_(i-1), target = I_i): the key-to-key rotation the feedforward
 /// of FF+RT may use (SPEC 4). Only meaningful for planar motion.
 pub fn key_rotation_rad(
-    key_im1_rays: &[Ray],
-    key_i_rays: &[Ray],
+    previous_key_rays: &[Ray],
+    target_key_rays: &[Ray],
     opts: &MeasurementOptions,
 ) -> Result<f64, GeometryError> {
-    let eg = eg_measurement(key_im1_rays, key_i_rays, opts)?;
+    let eg = eg_measurement(previous_key_rays, target_key_rays, opts)?;
     super::planar_rotation::heading_change_rad(&eg.essential)
 }
 

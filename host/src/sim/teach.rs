@@ -237,26 +237,30 @@ pub fn teach<R: Rng, O: Rng>(
             segment: i,
             problem,
         };
+        // Views in the order target I_i, previous I_(i-1), second previous I_(i-2).
         let views: Vec<&Frame> = if i >= 2 {
             vec![&keys[i].frame, &keys[i - 1].frame, &keys[i - 2].frame]
         } else {
             vec![&keys[i].frame, &keys[i - 1].frame]
         };
-        let (ids, r) = common_rays(&views);
-        if ids.len() < MIN_POINTS + usize::from(i < 2) {
+        let (common_ids, rays) = common_rays(&views);
+        if common_ids.len() < MIN_POINTS + usize::from(i < 2) {
             return Err(plan_err(format!(
                 "m_ki: only {} points are seen in the key images it uses",
-                ids.len()
+                common_ids.len()
             )));
         }
-        let m_ki = if i >= 2 {
-            key_curvature_m_ki(&r[0], &r[1], Some(&r[2]), tt_options)
+        let (target, previous) = (&rays[0], &rays[1]);
+        let second_previous = rays.get(2).map(Vec::as_slice);
+        let options = if second_previous.is_some() {
+            tt_options
         } else {
-            key_curvature_m_ki(&r[0], &r[1], None, eg_options)
-        }
-        .map_err(|e| plan_err(format!("m_ki: {e}")))?;
+            eg_options
+        };
+        let m_ki = key_curvature_m_ki(target, previous, second_previous, options)
+            .map_err(|e| plan_err(format!("m_ki: {e}")))?;
         // Heading change I_(i-1) -> I_i from the pair's essential matrix (KeyRotation feedforward).
-        let rotation_rad = key_rotation_rad(&r[1], &r[0], eg_options)
+        let rotation_rad = key_rotation_rad(previous, target, eg_options)
             .map_err(|e| plan_err(format!("key rotation: {e}")))?;
         let index = u16::try_from(i)
             .map_err(|_| plan_err(format!("too many key images ({})", keys.len())))?;

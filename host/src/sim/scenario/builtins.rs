@@ -88,33 +88,58 @@ mod tests {
         assert!(Scenario::builtin("paper-6.2-ffrtw-km").is_none());
     }
 
-    /// The paper's values of a section (SPEC 4/5): (mode, kind, d_min, k_t, camera, keys,
-    /// spacing, start lateral, start heading).
-    fn paper_values(
-        name: &str,
-    ) -> (
-        ControlMode,
-        MeasurementKind,
-        f32,
-        f32,
-        CameraPreset,
-        usize,
-        [f64; 2],
-        f64,
-        f64,
-    ) {
+    /// The paper's values of one of its set-ups (SPEC 4/5).
+    struct PaperSetup {
+        mode: ControlMode,
+        kind: MeasurementKind,
+        d_min_m: f32,
+        k_t: f32,
+        camera: CameraPreset,
+        key_count: usize,
+        spacing_m: [f64; 2],
+        start_lateral_m: f64,
+        start_heading_rad: f64,
+    }
+
+    /// The paper's set-up of a built-in (either family).
+    fn paper_setup(name: &str) -> PaperSetup {
         use CameraPreset::{Hyper61, Para62};
         use ControlMode::{FfRt, Rt};
         use MeasurementKind::{Eg, Tt};
-        let s62 = [1.42, 1.6];
+        let section_6_1 = |kind| PaperSetup {
+            mode: Rt,
+            kind,
+            d_min_m: 1.75,
+            k_t: 1.0,
+            camera: Hyper61,
+            key_count: 28,
+            spacing_m: [1.8, 2.0],
+            start_lateral_m: 0.3,
+            start_heading_rad: 0.1,
+        };
+        let section_6_2 = |mode, k_t| PaperSetup {
+            mode,
+            kind: Tt,
+            d_min_m: 1.4,
+            k_t,
+            camera: Para62,
+            key_count: 36,
+            spacing_m: [1.42, 1.6],
+            start_lateral_m: 0.0,
+            start_heading_rad: 0.0,
+        };
         match name.split_once('-').map(|(_, rest)| rest) {
-            Some("6.1-tt") => (Rt, Tt, 1.75, 1.0, Hyper61, 28, [1.8, 2.0], 0.3, 0.1),
-            Some("6.1-eg") => (Rt, Eg, 1.75, 1.0, Hyper61, 28, [1.8, 2.0], 0.3, 0.1),
-            Some("6.2-rt") => (Rt, Tt, 1.4, 1.0, Para62, 36, s62, 0.0, 0.0),
-            Some("6.2-ffrtw") => (FfRt, Tt, 1.4, 0.003, Para62, 36, s62, 0.0, 0.0),
-            Some("6.3-ffrts") => (FfRt, Tt, 1.4, 0.1, Para62, 36, s62, -0.8, 0.2),
-            Some("6.3-noise") => (FfRt, Tt, 1.4, 0.1, Para62, 36, s62, 0.0, 0.0),
-            _ => panic!("no paper values for {name}"),
+            Some("6.1-tt") => section_6_1(Tt),
+            Some("6.1-eg") => section_6_1(Eg),
+            Some("6.2-rt") => section_6_2(Rt, 1.0),
+            Some("6.2-ffrtw") => section_6_2(FfRt, 0.003),
+            Some("6.3-ffrts") => PaperSetup {
+                start_lateral_m: -0.8,
+                start_heading_rad: 0.2,
+                ..section_6_2(FfRt, 0.1)
+            },
+            Some("6.3-noise") => section_6_2(FfRt, 0.1),
+            _ => panic!("no paper set-up for {name}"),
         }
     }
 
@@ -122,30 +147,19 @@ mod tests {
     fn paper_parameters_of_the_builtins() {
         for (name, _) in BUILTINS {
             let s = Scenario::builtin(name).unwrap().unwrap();
-            let (mode, kind, d_min, k_t, camera, count, spacing, lateral, heading) =
-                paper_values(name);
+            let setup = paper_setup(name);
             let p = s.base_control_params().unwrap();
-            assert_eq!((p.mode, p.kind), (mode, kind), "{name}");
-            assert_eq!(
-                (
-                    p.d_min_m,
-                    p.k_t,
-                    p.v_min_mps,
-                    p.v_max_mps,
-                    p.sigma,
-                    p.gain_k_tau
-                ),
-                (d_min, k_t, 0.2, 0.4, 0.1, 12.5),
-                "{name}"
-            );
-            assert_eq!(s.camera.preset, Some(camera), "{name}");
-            assert_eq!(s.keys.count, count, "{name}");
-            assert_eq!(
-                [s.keys.min_spacing_m, s.keys.max_spacing_m],
-                spacing,
-                "{name}"
-            );
-            assert_eq!((s.start.lateral_m, s.start.heading_rad), (lateral, heading));
+            assert_eq!((p.mode, p.kind), (setup.mode, setup.kind), "{name}");
+            let law = (p.v_min_mps, p.v_max_mps, p.sigma, p.gain_k_tau);
+            assert_eq!(law, (0.2, 0.4, 0.1, 12.5), "{name}");
+            assert_eq!((p.d_min_m, p.k_t), (setup.d_min_m, setup.k_t), "{name}");
+            assert_eq!(s.camera.preset, Some(setup.camera), "{name}");
+            assert_eq!(s.keys.count, setup.key_count, "{name}");
+            let spacing = [s.keys.min_spacing_m, s.keys.max_spacing_m];
+            assert_eq!(spacing, setup.spacing_m, "{name}");
+            let start = (s.start.lateral_m, s.start.heading_rad);
+            let paper_start = (setup.start_lateral_m, setup.start_heading_rad);
+            assert_eq!(start, paper_start, "{name}");
             assert_eq!(s.noise.pixel_sigma_px, 1.0, "{name}");
         }
         let s = Scenario::builtin("paper-6.3-noise").unwrap().unwrap();
@@ -157,20 +171,20 @@ mod tests {
     fn no_paper_file_turns_on_an_extension() {
         for (name, _) in BUILTINS.iter().filter(|(n, _)| n.starts_with("paper-")) {
             let s = Scenario::builtin(name).unwrap().unwrap();
-            let (mode, kind, d_min, k_t, ..) = paper_values(name);
+            let setup = paper_setup(name);
             // The paper's form: the defaults with the section's own values; k_m by the rule.
             let paper = ControlParams {
-                mode,
-                kind,
-                d_min_m: d_min,
-                k_t,
+                mode: setup.mode,
+                kind: setup.kind,
+                d_min_m: setup.d_min_m,
+                k_t: setup.k_t,
                 ..ControlParams::default()
             };
             assert_eq!(s.base_control_params().unwrap(), paper, "{name}");
             assert_eq!(s.controller.k_m, None, "{name}: k_m must follow the rule");
             assert_eq!(
                 s.controller.k_m_by_rule(),
-                mode == ControlMode::FfRt,
+                setup.mode == ControlMode::FfRt,
                 "{name}"
             );
             // And the defaults are the paper's form, field by field.
