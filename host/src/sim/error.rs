@@ -129,14 +129,9 @@ impl fmt::Display for SimError {
     }
 }
 
-impl std::error::Error for SimError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            SimError::Io { source, .. } => Some(source),
-            _ => None,
-        }
-    }
-}
+/// The Display of every variant already tells its cause (an I/O error's text follows the file
+/// name), so no source is chained: `{:#}` printers would repeat it.
+impl std::error::Error for SimError {}
 
 /// Reads a whole text file, naming it in the error.
 pub fn read_text(path: &std::path::Path) -> Result<String, SimError> {
