@@ -213,5 +213,24 @@ mod tests {
             problem: "only 5 points".into(),
         };
         assert_eq!(e.to_string(), "plan of segment 3: only 5 points");
+        let e = crate::sim::scene::Scene::from_points(Vec::new()).unwrap_err();
+        assert_eq!(e.to_string(), "scene: the scene has no points");
+        assert_eq!(
+            e.in_field("z.toml", "scene.points").to_string(),
+            "z.toml: scene.points: the scene has no points"
+        );
+        let path = crate::sim::path::Path::paper_loop();
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+        let e = path.key_positions(&mut rng, 60.0, 61.0, 3).unwrap_err();
+        assert!(matches!(e, SimError::Keys { .. }), "{e:?}");
+        assert!(e.to_string().starts_with("keys: no key image fits"), "{e}");
+        let e = SimError::UnknownScenario {
+            name: "nope".into(),
+            builtins: vec!["a".into(), "b".into()],
+        };
+        assert_eq!(
+            e.to_string(),
+            "\"nope\" is neither a built-in scenario (a, b) nor a file"
+        );
     }
 }
