@@ -62,7 +62,7 @@ fn paper_6_1_tt_and_eg_both_follow_from_off_the_path() {
 
 #[test]
 fn paper_6_3_ffrts_converges_from_far_off_the_path() {
-    let out = run_builtin("paper-6.3-ffrts", 12, 1);
+    let out = run_builtin("vpf-6.3-ffrts", 12, 1);
     let m = &out.metrics;
     assert_completed(m);
     assert!(out.records[0].position_error_m > 0.75);
@@ -85,7 +85,7 @@ fn paper_6_3_ffrts_converges_from_far_off_the_path() {
 
 #[test]
 fn ff_rt_weak_gives_a_smooth_omega() {
-    let out = run_builtin("paper-6.2-ffrtw", 10, 1);
+    let out = run_builtin("vpf-6.2-ffrtw", 10, 1);
     let m = &out.metrics;
     assert_completed(m);
     // Mostly feedforward: a piecewise-constant law omega with small tick-to-tick steps (full

@@ -12,6 +12,7 @@ use super::plant::Plant;
 use super::recorder::Recorder;
 use super::render::render;
 use super::run::{RunOutput, RunSetup, World};
+use super::scenario::ScenarioName;
 use crate::link::{Direction, SimLink};
 use crate::session::{HostSession, Phase};
 use rand_chacha::ChaCha8Rng;

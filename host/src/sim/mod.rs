@@ -10,9 +10,10 @@
 //! * [`reach`]: which key images the robot reached, and the completion rule.
 //! * [`accounting`]: bytes and frames of the link per direction, the fate of every camera frame.
 //! * [`plots`]: SVG figures of a run and of a noise sweep.
-//! * [`scenario`]: TOML scenario files and the built-ins.
+//! * [`scenario`]: TOML scenario files, their sections and the built-ins.
+//! * [`world`]: a scenario with every part built, shared by many runs.
 //! * [`render`]: synthetic images from a true pose, with pixel noise.
-//! * [`teach`]: key images and the plan (m_ki per segment).
+//! * [`teach`]: key images, the teach odometry and the plan (m_ki per segment).
 //! * [`measure`]: the host estimator of one frame -> a protocol measurement.
 //! * [`mcu`]: the MCU step behind the link (the firmware node, or an emulated board).
 //! * [`closed_loop`]: camera, host, link, MCU and plant advanced by one event clock.
@@ -41,6 +42,7 @@ pub mod scenario;
 pub mod scene;
 pub mod teach;
 pub mod trajectory;
+pub mod world;
 
 pub use error::SimError;
 pub use pose::{wrap_angle, Pose};

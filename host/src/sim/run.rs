@@ -14,16 +14,14 @@ use super::error::SimError;
 use super::mcu::Mcu;
 use super::measure::EstimatorConfig;
 use super::metrics::{Metrics, TickRecord};
-use super::path::Path;
 use super::plant::Plant;
 use super::pose::Pose;
 pub use super::recorder::SwitchEvent;
 use super::scenario::Scenario;
-use super::scene::Scene;
-use super::teach::{teach, Memory};
-use crate::camera::Camera;
+use super::teach::{teach, Memory, TeachDrive, STREAM_ODOMETRY};
+pub use super::world::World;
 use crate::geometry::{EstimatorKind, MeasurementOptions};
-use crate::link::{FaultConfig, LineConfig, SimLinkConfig};
+use crate::link::SimLinkConfig;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use vpf_firmware::law::speed_mps;
@@ -40,31 +38,6 @@ const STREAM_WHEEL_NOISE: u64 = 4;
 const SETUP_ALLOWANCE_S: f64 = 5.0;
 /// Conditioning below which an estimate is flagged degenerate (only truly singular fits).
 const MIN_CONDITIONING: f64 = 1e-9;
-
-/// The fixed part of a scenario: path, scene, camera. Built once, shared by many runs.
-#[derive(Clone, Debug)]
-pub struct World {
-    /// The scenario.
-    pub scenario: Scenario,
-    /// The taught path.
-    pub path: Path,
-    /// The scene.
-    pub scene: Scene,
-    /// The camera.
-    pub camera: Camera,
-}
-
-impl World {
-    /// Builds the world of a scenario; relative files are looked up in `base_dir`.
-    pub fn build(scenario: &Scenario, base_dir: &std::path::Path) -> Result<Self, SimError> {
-        Ok(Self {
-            scenario: scenario.clone(),
-            path: scenario.path.build(base_dir)?,
-            scene: scenario.scene.build(base_dir)?,
-            camera: scenario.camera.build()?,
-        })
-    }
-}
 
 /// Per-run overrides.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -126,16 +99,10 @@ impl RunSetup {
 
     /// The robot at the scenario's start pose, with its own wheel-noise stream.
     pub fn plant(&self, world: &World) -> Plant {
-        let sc = &world.scenario;
-        let start = world.path.pose_at(sc.start.s_m).offset(
-            sc.start.lateral_m,
-            sc.start.forward_m,
-            sc.start.heading_rad,
-        );
         Plant::new(
-            start,
-            sc.plant.wheels(),
-            sc.plant.config(),
+            world.start,
+            world.robot.wheels,
+            world.robot.actuators,
             stream(self.seed, STREAM_WHEEL_NOISE),
         )
     }
@@ -205,33 +172,30 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
         sc.keys.max_spacing_m,
         count,
     )?;
-    let memory = teach(
-        &world.path,
-        &world.scene,
-        &world.camera,
+    let drive = TeachDrive {
+        path: &world.path,
+        scene: &world.scene,
+        camera: &world.camera,
         camera_height_m,
-        &key_s,
+        key_s_m: &key_s,
         key_sigma_px,
+        odometry: world.odometry,
+    };
+    let memory = teach(
+        &drive,
         &tt,
         &eg,
         &mut stream(seed, STREAM_KEY_NOISE),
+        &mut stream(seed, STREAM_ODOMETRY),
     )?;
-    let params = sc.control_params();
+    let params = world.control_params(&memory)?;
     let nominal_s = nominal_duration_s(&params, &memory);
     let limit_s = if sc.time_limit_s > 0.0 {
         sc.time_limit_s
     } else {
         2.0 * nominal_s
     } + SETUP_ALLOWANCE_S;
-    let line = LineConfig {
-        baud: sc.link.baud,
-        latency_us: sc.link.latency_us,
-        tx_queue_bytes: sc.link.tx_queue_bytes,
-        faults: FaultConfig {
-            drop_probability: sc.link.drop_probability,
-            bit_flip_probability: sc.link.bit_flip_probability,
-        },
-    };
+    let line = world.line;
     Ok(RunSetup {
         seed,
         estimator: EstimatorConfig {

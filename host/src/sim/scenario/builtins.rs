@@ -1,0 +1,248 @@
+//! The built-in scenarios, two families over the paper's sections 6.1-6.3:
+//! * `paper-*`: exactly the paper's form (SPEC 4/5): its cameras, keys, v_min/v_max/sigma/d_min,
+//!   k = 12.5/tau, k_t, starts; the feedforward (17) with k_m by SPEC 3.3's rule, the 1.1 tau
+//!   timer; no extension of the project.
+//! * `vpf-*`: the same set-ups with the project's best settings; each extension is named in a
+//!   comment of the file.
+
+/// The built-in scenarios: (name, TOML text).
+pub const BUILTINS: &[(&str, &str)] = &[
+    (
+        "paper-6.1-tt",
+        include_str!("../../../../scenarios/paper-6.1-tt.toml"),
+    ),
+    (
+        "paper-6.1-eg",
+        include_str!("../../../../scenarios/paper-6.1-eg.toml"),
+    ),
+    (
+        "paper-6.2-rt",
+        include_str!("../../../../scenarios/paper-6.2-rt.toml"),
+    ),
+    (
+        "paper-6.2-ffrtw",
+        include_str!("../../../../scenarios/paper-6.2-ffrtw.toml"),
+    ),
+    (
+        "paper-6.3-ffrts",
+        include_str!("../../../../scenarios/paper-6.3-ffrts.toml"),
+    ),
+    (
+        "paper-6.3-noise",
+        include_str!("../../../../scenarios/paper-6.3-noise.toml"),
+    ),
+    (
+        "vpf-6.1-tt",
+        include_str!("../../../../scenarios/vpf-6.1-tt.toml"),
+    ),
+    (
+        "vpf-6.1-eg",
+        include_str!("../../../../scenarios/vpf-6.1-eg.toml"),
+    ),
+    (
+        "vpf-6.2-rt",
+        include_str!("../../../../scenarios/vpf-6.2-rt.toml"),
+    ),
+    (
+        "vpf-6.2-ffrtw",
+        include_str!("../../../../scenarios/vpf-6.2-ffrtw.toml"),
+    ),
+    (
+        "vpf-6.3-ffrts",
+        include_str!("../../../../scenarios/vpf-6.3-ffrts.toml"),
+    ),
+    (
+        "vpf-6.3-noise",
+        include_str!("../../../../scenarios/vpf-6.3-noise.toml"),
+    ),
+];
+
+#[cfg(test)]
+mod tests {
+    use super::super::{CameraPreset, Scenario};
+    use super::BUILTINS;
+    use crate::sim::world::World;
+    use vpf_protocol::{ControlMode, ControlParams, MeasurementKind};
+
+    #[test]
+    fn every_builtin_parses_and_builds() {
+        assert_eq!(BUILTINS.len(), 12);
+        for (name, _) in BUILTINS {
+            let s = Scenario::builtin(name).unwrap().unwrap();
+            assert_eq!(&s.name, name);
+            assert_eq!(&s.origin, name);
+            assert!(!s.description.is_empty());
+            let w = World::build(&s, std::path::Path::new(".")).unwrap();
+            assert!((w.path.length_m() - 54.0).abs() < 0.01);
+            // Each family has its twin.
+            let twin = match name.strip_prefix("paper-") {
+                Some(rest) => format!("vpf-{rest}"),
+                None => format!("paper-{}", &name["vpf-".len()..]),
+            };
+            assert!(
+                BUILTINS.iter().any(|(n, _)| *n == twin),
+                "{name} has no twin"
+            );
+        }
+        assert!(Scenario::builtin("nope").is_none());
+        assert!(Scenario::builtin("paper-6.2-ffrtw-km").is_none());
+    }
+
+    /// The paper's values of one of its set-ups (SPEC 4/5).
+    struct PaperSetup {
+        mode: ControlMode,
+        kind: MeasurementKind,
+        d_min_m: f32,
+        k_t: f32,
+        camera: CameraPreset,
+        key_count: usize,
+        spacing_m: [f64; 2],
+        start_lateral_m: f64,
+        start_heading_rad: f64,
+    }
+
+    /// The paper's set-up of a built-in (either family).
+    fn paper_setup(name: &str) -> PaperSetup {
+        use CameraPreset::{Hyper61, Para62};
+        use ControlMode::{FfRt, Rt};
+        use MeasurementKind::{Eg, Tt};
+        let section_6_1 = |kind| PaperSetup {
+            mode: Rt,
+            kind,
+            d_min_m: 1.75,
+            k_t: 1.0,
+            camera: Hyper61,
+            key_count: 28,
+            spacing_m: [1.8, 2.0],
+            start_lateral_m: 0.3,
+            start_heading_rad: 0.1,
+        };
+        let section_6_2 = |mode, k_t| PaperSetup {
+            mode,
+            kind: Tt,
+            d_min_m: 1.4,
+            k_t,
+            camera: Para62,
+            key_count: 36,
+            spacing_m: [1.42, 1.6],
+            start_lateral_m: 0.0,
+            start_heading_rad: 0.0,
+        };
+        match name.split_once('-').map(|(_, rest)| rest) {
+            Some("6.1-tt") => section_6_1(Tt),
+            Some("6.1-eg") => section_6_1(Eg),
+            Some("6.2-rt") => section_6_2(Rt, 1.0),
+            Some("6.2-ffrtw") => section_6_2(FfRt, 0.003),
+            Some("6.3-ffrts") => PaperSetup {
+                start_lateral_m: -0.8,
+                start_heading_rad: 0.2,
+                ..section_6_2(FfRt, 0.1)
+            },
+            Some("6.3-noise") => section_6_2(FfRt, 0.1),
+            _ => panic!("no paper set-up for {name}"),
+        }
+    }
+
+    #[test]
+    fn paper_parameters_of_the_builtins() {
+        for (name, _) in BUILTINS {
+            let s = Scenario::builtin(name).unwrap().unwrap();
+            let setup = paper_setup(name);
+            let p = s.base_control_params().unwrap();
+            assert_eq!((p.mode, p.kind), (setup.mode, setup.kind), "{name}");
+            let law = (p.v_min_mps, p.v_max_mps, p.sigma, p.gain_k_tau);
+            assert_eq!(law, (0.2, 0.4, 0.1, 12.5), "{name}");
+            assert_eq!((p.d_min_m, p.k_t), (setup.d_min_m, setup.k_t), "{name}");
+            assert_eq!(s.camera.preset, Some(setup.camera), "{name}");
+            assert_eq!(s.keys.count, setup.key_count, "{name}");
+            let spacing = [s.keys.min_spacing_m, s.keys.max_spacing_m];
+            assert_eq!(spacing, setup.spacing_m, "{name}");
+            let start = (s.start.lateral_m, s.start.heading_rad);
+            let paper_start = (setup.start_lateral_m, setup.start_heading_rad);
+            assert_eq!(start, paper_start, "{name}");
+            assert_eq!(s.noise.pixel_sigma_px, 1.0, "{name}");
+        }
+        let s = Scenario::builtin("paper-6.3-noise").unwrap().unwrap();
+        let sweep = s.sweep.unwrap();
+        assert_eq!((sweep.pixel_sigma_px.len(), sweep.runs_per_level), (6, 50));
+    }
+
+    #[test]
+    fn no_paper_file_turns_on_an_extension() {
+        for (name, _) in BUILTINS.iter().filter(|(n, _)| n.starts_with("paper-")) {
+            let s = Scenario::builtin(name).unwrap().unwrap();
+            let setup = paper_setup(name);
+            // The paper's form: the defaults with the section's own values; k_m by the rule.
+            let paper = ControlParams {
+                mode: setup.mode,
+                kind: setup.kind,
+                d_min_m: setup.d_min_m,
+                k_t: setup.k_t,
+                ..ControlParams::default()
+            };
+            assert_eq!(s.base_control_params().unwrap(), paper, "{name}");
+            assert_eq!(s.controller.k_m, None, "{name}: k_m must follow the rule");
+            assert_eq!(
+                s.controller.k_m_by_rule(),
+                setup.mode == ControlMode::FfRt,
+                "{name}"
+            );
+            // And the defaults are the paper's form, field by field.
+            let d = ControlParams::default();
+            assert_eq!(d.measurement_filter_s, 0.0);
+            assert_eq!(d.rt_fade_in_fraction, 0.0);
+            assert_eq!(d.k_t_recovery_deviation, 0.0);
+            assert_eq!(d.reference_fraction, 1.0);
+            assert_eq!(d.feedforward, vpf_protocol::Feedforward::PaperKm);
+            assert_eq!(d.switch_timing, vpf_protocol::SwitchTiming::Paper);
+            assert_eq!(d.switch_timeout_factor, 1.1);
+            assert!(!d.feedforward_blend);
+            assert!(!s.estimator.full_tensor && !s.estimator.full_essential);
+        }
+    }
+
+    #[test]
+    fn a_filter_in_a_paper_file_would_be_caught() {
+        let text = BUILTINS[0]
+            .1
+            .replace("[controller]", "[controller]\nmeasurement_filter_s = 0.1");
+        let s = Scenario::from_toml(&text, "paper-6.1-tt").unwrap();
+        let paper = ControlParams {
+            d_min_m: 1.75,
+            ..ControlParams::default()
+        };
+        assert_ne!(s.base_control_params().unwrap(), paper);
+    }
+
+    #[test]
+    fn every_vpf_twin_names_its_extensions() {
+        for (name, text) in BUILTINS.iter().filter(|(n, _)| n.starts_with("vpf-")) {
+            let s = Scenario::builtin(name).unwrap().unwrap();
+            let p = s.base_control_params().unwrap();
+            assert_eq!(p.rt_fade_in_fraction, 0.1, "{name}");
+            let ff = p.mode == ControlMode::FfRt;
+            assert_eq!(p.feedforward_blend, ff, "{name}");
+            // Each extension's line follows a comment block that names it.
+            let lines: Vec<&str> = text.lines().collect();
+            let extensions = [
+                "measurement_filter_s",
+                "rt_fade_in_fraction",
+                "feedforward_blend",
+                "feedforward =",
+                "k_t_recovery_deviation",
+            ];
+            for (i, line) in lines.iter().enumerate() {
+                if extensions.iter().any(|k| line.starts_with(k)) {
+                    let named = lines[..i]
+                        .iter()
+                        .rev()
+                        .take_while(|l| l.starts_with('#'))
+                        .any(|l| l.starts_with("# Extension:"));
+                    assert!(named, "{name}: `{line}` has no `# Extension:` comment");
+                }
+            }
+            // No measured figures in the comments.
+            assert!(!text.contains("mean 0."), "{name}");
+        }
+    }
+}
