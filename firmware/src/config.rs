@@ -163,6 +163,7 @@ pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
         ("rt_fade_fraction", p.rt_fade_fraction),
         ("rt_fade_in_fraction", p.rt_fade_in_fraction),
         ("switch_timeout_factor", p.switch_timeout_factor),
+        ("switch_rise_px", p.switch_rise_px),
         ("v_transition_s", p.v_transition_s),
         ("drive.wheel_radius_m", d.wheel_radius_m),
         ("drive.track_width_m", d.track_width_m),
@@ -214,6 +215,7 @@ pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
             min: 1.0,
         });
     }
+    non_negative("switch_rise_px", p.switch_rise_px)?;
     positive("v_transition_s", p.v_transition_s)?;
     positive("drive.wheel_radius_m", d.wheel_radius_m)?;
     positive("drive.track_width_m", d.track_width_m)?;

@@ -170,8 +170,11 @@ impl SegmentRuntime {
             f1_d: m.f1_d,
             received_us: now_us,
         });
-        self.image_error_rises
-            .observe(m.image_error_px, t_s > self.plan.tau_s);
+        self.image_error_rises.observe(
+            m.image_error_px,
+            t_s > self.plan.tau_s,
+            params.switch_rise_px,
+        );
     }
 
     /// f1 of (12): 0 for TT, f1_d / d_hat for EG ([`law::eg_distance_m`]).

@@ -1,7 +1,8 @@
 //! Algorithm 1's exit of the segment loop (paper Section 5.2): the switch to the next key image.
 //!
 //! A segment ends when, at t > tau, the image error (19) rose on two consecutive new
-//! measurements received at t > tau ([`ImageErrorRises`]), or when the segment timed out:
+//! measurements received at t > tau ([`ImageErrorRises`]; with `switch_rise_px` > 0 a rise
+//! counts only at least that far above the segment's smallest image error), or when the segment timed out:
 //! t > switch_timeout_factor tau (`SwitchTiming::Paper`), or a distance driven since the switch
 //! above switch_timeout_factor s_i (`SwitchTiming::TaughtDistance`, where s_i is known). Never at
 //! t <= tau ([`segment_ended`]).
@@ -17,6 +18,8 @@ pub const IMAGE_ERROR_RISES_TO_SWITCH: u8 = 2;
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ImageErrorRises {
     last_image_error_px: Option<f32>,
+    /// Smallest image error of the segment so far [px].
+    min_image_error_px: f32,
     count: u8,
 }
 
@@ -25,15 +28,20 @@ impl ImageErrorRises {
     pub const fn new() -> Self {
         Self {
             last_image_error_px: None,
+            min_image_error_px: f32::INFINITY,
             count: 0,
         }
     }
 
     /// A new valid measurement with `image_error_px`, received after tau or not: a rise after
-    /// tau adds one, anything else (a fall, an equal value, a rise before tau) resets the count.
-    pub fn observe(&mut self, image_error_px: f32, after_tau: bool) {
+    /// tau that is at least `hysteresis_px` above the segment's smallest image error adds one;
+    /// anything else (a fall, an equal value, a rise before tau or within the hysteresis) resets
+    /// the count. With `hysteresis_px` = 0 every rise after tau counts (the paper's rule).
+    pub fn observe(&mut self, image_error_px: f32, after_tau: bool, hysteresis_px: f32) {
+        self.min_image_error_px = self.min_image_error_px.min(image_error_px);
+        let clear = image_error_px - self.min_image_error_px >= hysteresis_px;
         if let Some(previous_px) = self.last_image_error_px {
-            if image_error_px > previous_px && after_tau {
+            if image_error_px > previous_px && after_tau && clear {
                 self.count = self.count.saturating_add(1);
             } else {
                 self.count = 0;
@@ -86,18 +94,39 @@ mod tests {
     #[test]
     fn rises_count_only_after_tau_and_reset_on_a_fall() {
         let mut rises = ImageErrorRises::new();
-        rises.observe(10.0, true);
+        rises.observe(10.0, true, 0.0);
         assert_eq!(rises.count(), 0, "the first measurement is no rise");
-        rises.observe(11.0, false);
+        rises.observe(11.0, false, 0.0);
         assert_eq!(rises.count(), 0, "a rise before tau does not count");
-        rises.observe(12.0, true);
-        rises.observe(13.0, true);
+        rises.observe(12.0, true, 0.0);
+        rises.observe(13.0, true, 0.0);
         assert_eq!(rises.count(), 2);
-        rises.observe(13.0, true);
+        rises.observe(13.0, true, 0.0);
         assert_eq!(rises.count(), 0, "an equal value resets");
-        rises.observe(14.0, true);
-        rises.observe(12.0, true);
+        rises.observe(14.0, true, 0.0);
+        rises.observe(12.0, true, 0.0);
         assert_eq!(rises.count(), 0, "a fall resets");
+    }
+
+    #[test]
+    fn with_hysteresis_only_rises_clear_of_the_minimum_count() {
+        // Noise of +-0.4 px around a falling error: with 1.5 px of hysteresis no rise counts;
+        // without it two rises in a row switch.
+        let noisy = [10.0, 9.2, 9.5, 9.8, 9.1, 9.4, 9.6];
+        let count = |hysteresis_px: f32, values: &[f32]| {
+            let mut rises = ImageErrorRises::new();
+            let mut most = 0;
+            for &e in values {
+                rises.observe(e, true, hysteresis_px);
+                most = most.max(rises.count());
+            }
+            most
+        };
+        assert_eq!(count(0.0, &noisy), 2);
+        assert_eq!(count(1.5, &noisy), 0);
+        // Past the key the error grows clear of its minimum (9.1): the rises count again.
+        let passed = [noisy.as_slice(), &[10.0, 10.7, 11.3]].concat();
+        assert_eq!(count(1.5, &passed), 2);
     }
 
     #[test]
@@ -107,7 +136,7 @@ mod tests {
         let tau = plan.tau_s;
         let mut two = ImageErrorRises::new();
         for e in [1.0, 2.0, 3.0] {
-            two.observe(e, true);
+            two.observe(e, true, 0.0);
         }
         let none = ImageErrorRises::new();
         assert!(!segment_ended(&params, &plan, tau, 0.0, &two));

@@ -144,6 +144,10 @@ pub struct ControlParams {
     pub switch_timeout_factor: f32,
     /// What the timeout of the switching rule measures.
     pub switch_timing: SwitchTiming,
+    /// Hysteresis of the image-error switch [px]: a rise of the image error counts towards the
+    /// switch only when it is also at least this far above the segment's smallest image error
+    /// (an extension; 0: the paper, every rise counts).
+    pub switch_rise_px: f32,
     /// Duration of the sigmoid transition of v at a switch [s].
     pub v_transition_s: f32,
     /// Controller rate [Hz] (20 to 1000).
@@ -185,6 +189,7 @@ impl Default for ControlParams {
             rt_fade_in_fraction: 0.0,
             switch_timeout_factor: 1.1,
             switch_timing: SwitchTiming::Paper,
+            switch_rise_px: 0.0,
             v_transition_s: 1.0,
             tick_hz: 100,
             drive: DriveParams::default(),

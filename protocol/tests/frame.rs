@@ -23,9 +23,9 @@ impl Serialize for Raw<'_> {
 
 #[test]
 fn max_frame_sizes_are_the_documented_numbers() {
-    assert_eq!(HostToMcu::POSTCARD_MAX_SIZE, 95);
+    assert_eq!(HostToMcu::POSTCARD_MAX_SIZE, 99);
     assert_eq!(McuToHost::POSTCARD_MAX_SIZE, 49);
-    assert_eq!(HOST_TO_MCU_MAX_FRAME, 101);
+    assert_eq!(HOST_TO_MCU_MAX_FRAME, 105);
     assert_eq!(MCU_TO_HOST_MAX_FRAME, 55);
 }
 

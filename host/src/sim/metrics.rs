@@ -90,6 +90,11 @@ pub struct Metrics {
     pub max_law_omega_step_radps: f64,
     /// The same within `switch_window_s` of a key-image switch [rad/s].
     pub max_law_omega_step_at_switch_radps: f64,
+    /// Largest step of the law's omega on the tick where the RT term of a new segment starts
+    /// (its first measurement is used), within `switch_window_s` after a switch [rad/s]: the
+    /// discontinuity a switch leaves in omega, apart from the measurement noise of the frames
+    /// that follow (which `max_law_omega_step_at_switch_radps` includes).
+    pub max_law_omega_step_at_rt_start_radps: f64,
     /// Root mean square of the law's tick-to-tick omega steps [rad/s].
     pub rms_law_omega_step_radps: f64,
     /// Largest tick-to-tick step of the wheel-level omega (after the drive limits) [rad/s].
@@ -171,6 +176,28 @@ fn max_step_near(steps: &[f64], switch_ticks: &[usize], half: usize) -> f64 {
     max
 }
 
+/// Largest step into the first tick after each switch (within `half` ticks) on which the RT
+/// term is non-zero: where the new segment's reference starts.
+fn max_step_at_rt_start(
+    records: &[TickRecord],
+    steps: &[f64],
+    switch_ticks: &[usize],
+    half: usize,
+) -> f64 {
+    let mut max = 0.0f64;
+    for &k in switch_ticks {
+        let hi = (k + half).min(records.len().saturating_sub(1));
+        let start = (k.max(1)..=hi).find(|&n| records[n].omega_t_radps != 0.0);
+        if let Some(s) = start
+            .and_then(|n| steps.get(n - 1))
+            .filter(|s| s.is_finite())
+        {
+            max = max.max(*s);
+        }
+    }
+    max
+}
+
 /// Root mean square of the finite values (0 when empty).
 fn rms(values: &[f64]) -> f64 {
     let (mean_sq, _) = mean_max(values.iter().map(|v| v * v));
@@ -229,6 +256,12 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         mean_image_error_px: mean_img,
         max_law_omega_step_radps: mean_max(law.iter().copied()).1,
         max_law_omega_step_at_switch_radps: max_step_near(&law, &info.switch_ticks, half),
+        max_law_omega_step_at_rt_start_radps: max_step_at_rt_start(
+            records,
+            &law,
+            &info.switch_ticks,
+            half,
+        ),
         rms_law_omega_step_radps: rms(&law),
         max_wheel_omega_step_radps: mean_max(wheel.iter().copied()).1,
         max_wheel_omega_step_at_switch_radps: max_step_near(&wheel, &info.switch_ticks, half),
@@ -308,6 +341,29 @@ mod tests {
             switch_window_s: 0.02,
             settled_from_key: 2,
         }
+    }
+
+    #[test]
+    fn the_rt_start_step_is_the_step_where_the_new_segment_starts_steering() {
+        // Switch at tick 3; omega_t is 0 on ticks 3-4 and starts at tick 5 with a law step of
+        // 0.4; a later noise step of 0.7 at tick 6 is in the switch window but not the RT start.
+        let mut r: Vec<TickRecord> = (0..10).map(|k| rec(k as f64 * 0.01, 0.0, 0.0, 1)).collect();
+        let law = [0.1, 0.1, 0.1, 0.0, 0.0, 0.4, -0.3, -0.3, -0.3, -0.3];
+        for (k, rec) in r.iter_mut().enumerate() {
+            rec.omega_law_radps = law[k];
+            rec.omega_t_radps = if (3..5).contains(&k) { 0.0 } else { law[k] };
+        }
+        let mut i = info(vec![3]);
+        i.switch_window_s = 0.05;
+        let m = summarise(&r, &i);
+        assert!(
+            (m.max_law_omega_step_at_rt_start_radps - 0.4).abs() < 1e-12,
+            "{m:?}"
+        );
+        assert!(
+            (m.max_law_omega_step_at_switch_radps - 0.7).abs() < 1e-12,
+            "{m:?}"
+        );
     }
 
     #[test]
@@ -403,6 +459,7 @@ mod tests {
             "final_distance_to_last_key_m",
             "max_law_omega_step_radps",
             "max_law_omega_step_at_switch_radps",
+            "max_law_omega_step_at_rt_start_radps",
             "rms_law_omega_step_radps",
             "max_wheel_omega_step_radps",
             "max_wheel_omega_step_at_switch_radps",

@@ -34,6 +34,7 @@ pub fn host_samples() -> Vec<HostToMcu> {
         rt_fade_in_fraction: 0.1,
         switch_timeout_factor: 1.2,
         switch_timing: SwitchTiming::TaughtDistance,
+        switch_rise_px: 1.25,
         v_transition_s: 0.75,
         tick_hz: 250,
         drive: DriveParams {
@@ -215,6 +216,7 @@ fn any_params() -> impl Strategy<Value = ControlParams> {
                 } else {
                     SwitchTiming::TaughtDistance
                 },
+                switch_rise_px: f[9],
                 v_transition_s: f[10],
                 tick_hz,
                 drive,

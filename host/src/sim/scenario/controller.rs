@@ -96,6 +96,8 @@ pub struct ControllerSection {
     pub switch_timing: Option<SwitchTiming>,
     /// Switch at the latest at this multiple of tau (paper 1.1).
     pub switch_timeout_factor: Option<f32>,
+    /// Hysteresis of the image-error switch [px] (0: the paper, every rise counts).
+    pub switch_rise_px: Option<f32>,
     /// Duration of the v transition at a switch [s].
     pub v_transition_s: Option<f32>,
     /// Measurement timeout [ms].
@@ -151,6 +153,7 @@ impl ControllerSection {
             rt_fade_fraction: self.rt_fade_fraction.unwrap_or(d.rt_fade_fraction),
             rt_fade_in_fraction: self.rt_fade_in_fraction.unwrap_or(d.rt_fade_in_fraction),
             switch_timing: self.switch_timing.unwrap_or(d.switch_timing),
+            switch_rise_px: self.switch_rise_px.unwrap_or(d.switch_rise_px),
             switch_timeout_factor: self
                 .switch_timeout_factor
                 .unwrap_or(d.switch_timeout_factor),
