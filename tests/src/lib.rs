@@ -69,3 +69,38 @@ pub fn assert_followed_to_the_last_segment(m: &Metrics, final_distance_max_m: f6
         describe(m)
     );
 }
+
+/// The seeds every whole-route bound is checked over.
+pub const SEEDS: std::ops::RangeInclusive<u64> = 1..=5;
+
+/// The metrics of `world` over its whole route for every seed of [`SEEDS`].
+pub fn runs_of_world(world: &World) -> Vec<Metrics> {
+    SEEDS
+        .map(|seed| run_world(world, ALL_KEYS, seed).metrics)
+        .collect()
+}
+
+/// The metrics of a built-in scenario over its whole route for every seed of [`SEEDS`].
+pub fn runs_of(name: &str) -> Vec<Metrics> {
+    runs_of_world(&builtin_world(name))
+}
+
+/// The largest value of `figure` over `runs`.
+pub fn worst(runs: &[Metrics], figure: impl Fn(&Metrics) -> f64) -> f64 {
+    runs.iter().map(figure).fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The smallest value of `figure` over `runs`.
+pub fn best(runs: &[Metrics], figure: impl Fn(&Metrics) -> f64) -> f64 {
+    runs.iter().map(figure).fold(f64::INFINITY, f64::min)
+}
+
+/// Asserts `value <= bound`, naming the figure and the runs.
+pub fn assert_at_most(what: &str, value: f64, bound: f64) {
+    assert!(value <= bound, "{what} = {value} above its bound {bound}");
+}
+
+/// Asserts `value >= bound`, naming the figure and the runs.
+pub fn assert_at_least(what: &str, value: f64, bound: f64) {
+    assert!(value >= bound, "{what} = {value} below its bound {bound}");
+}

@@ -1,0 +1,152 @@
+//! The paper's form (the `paper-*` built-ins: nothing the paper does not have) over whole routes
+//! and seeds 1-5, through the whole loop (renderer, host estimator, SimLink, firmware node,
+//! plant), judged against the paper's own figures. Every bound keeps a margin of at least 20% over
+//! the worst seed measured; the measured range and the margin are stated beside it.
+
+use vpf_host::sim::metrics::Metrics;
+use vpf_host::sim::run::{run, RunOptions};
+use vpf_tests::{
+    assert_at_least, assert_at_most, assert_followed_to_the_last_segment, builtin_world, runs_of,
+    worst, ALL_KEYS, SEEDS,
+};
+
+#[test]
+fn paper_6_1_eg_steps_where_a_segment_starts_and_tt_does_not() {
+    // The paper's 6.1 claim, on the law's omega (before the drive limits): at the start of a
+    // segment EG's f1 term makes omega jump, TT's omega starts from 0 (f1 = 0, zeta = 0).
+    let tt = runs_of("paper-6.1-tt");
+    let eg = runs_of("paper-6.1-eg");
+    for (tt, eg) in tt.iter().zip(&eg) {
+        assert_eq!(tt.key_images_total, 28);
+        // Measured 0.0007-0.0010 rad/s (TT; bound 0.0012, 20%) against 0.073-0.093 rad/s (EG;
+        // bound 0.05, 46%).
+        let (t, e) = (
+            tt.max_law_omega_step_at_rt_start_radps,
+            eg.max_law_omega_step_at_rt_start_radps,
+        );
+        assert_at_most(
+            &format!("seed {} TT step at the RT start", tt.seed),
+            t,
+            0.0012,
+        );
+        assert_at_least(
+            &format!("seed {} EG step at the RT start", eg.seed),
+            e,
+            0.05,
+        );
+        // Both follow to the last segment; the paper's switching ends it early, so they stop
+        // 0.26-1.10 m short of the last key image (bound 1.35 m, 22%).
+        assert_followed_to_the_last_segment(tt, 1.35);
+        assert_followed_to_the_last_segment(eg, 1.35);
+    }
+    // Within 0.1 s of a switch the noise of the next frames dominates both (TT 0.078-0.135,
+    // EG 0.078-0.127 rad/s; bound 0.17, 26%): TT's advantage is at the switch itself.
+    assert_at_most("TT law step near switches", worst(&tt, at_switch), 0.17);
+}
+
+fn at_switch(m: &Metrics) -> f64 {
+    m.max_law_omega_step_at_switch_radps
+}
+
+#[test]
+fn paper_6_2_rt_follows_within_the_paper_error() {
+    let rt = runs_of("paper-6.2-rt");
+    for m in &rt {
+        assert_eq!(m.key_images_total, 36);
+        // Stops 0.14-0.50 m short of the last key image (bound 0.6 m, 20%).
+        assert_followed_to_the_last_segment(m, 0.6);
+    }
+    // Paper: 7 cm. Measured mean 0.017-0.033 m: the paper's figure is 2.1x our worst.
+    assert_at_most(
+        "6.2 RT mean position error",
+        worst(&rt, |m| m.mean_position_error_m),
+        0.07,
+    );
+}
+
+#[test]
+fn paper_6_2_ffrtw_is_nearly_piecewise_constant_and_drifts_with_feedforward_17() {
+    let rt = runs_of("paper-6.2-rt");
+    let ff = runs_of("paper-6.2-ffrtw");
+    for (rt, ff) in rt.iter().zip(&ff) {
+        // The paper's FF+RT omega is piecewise constant: rms law step 0.0024-0.0029 rad/s
+        // against RT's 0.032-0.042 on the same seeds (ratio 0.061-0.079; bound 0.1, 27%).
+        assert_at_most(
+            &format!("seed {} FF+RTw / RT rms law step", ff.seed),
+            ff.rms_law_omega_step_radps / rt.rms_law_omega_step_radps,
+            0.1,
+        );
+    }
+    // Feedforward (17) with k_m by the rule -2 d_min / s (method.md §3.3) and k_t = 0.003 is
+    // close to open loop: measured mean 0.23-0.35 m (bound 0.42 m, 20%), against the paper's
+    // 10.6 cm; keys are missed, so the runs do not complete.
+    assert_at_most(
+        "6.2 FF+RTw mean position error",
+        worst(&ff, |m| m.mean_position_error_m),
+        0.42,
+    );
+    assert!(ff.iter().all(|m| !m.completed), "{ff:?}");
+}
+
+#[test]
+fn a_run_that_leaves_the_path_is_not_completed() {
+    // The paper's feedforward (17) with a wrong k_m: the robot leaves the path while the
+    // switching timer still runs the plan to its end.
+    let mut world = builtin_world("paper-6.2-ffrtw");
+    world.scenario.controller.k_m = Some(-4.0);
+    let m = vpf_tests::run_world(&world, ALL_KEYS, 1).metrics;
+    assert!(m.controller_finished, "{m:?}");
+    assert!(!m.completed, "{m:?}");
+    assert!(m.key_images_missed > 30, "{:?}", m.missed_key_images);
+    assert!(m.final_distance_to_last_key_m > 1.0, "{m:?}");
+}
+
+#[test]
+fn paper_6_3_ffrts_approaches_from_far_off_the_path() {
+    let runs = runs_of("paper-6.3-ffrts");
+    for m in &runs {
+        // Starts 0.8 m off: key 0 and the first keys of the approach are missed, every key from
+        // the 6th on is reached.
+        assert!(m.completed, "{m:?}");
+        assert_at_least("start error", m.max_position_error_m, 0.75);
+    }
+    // Paper: errors near 0 after the 6th key image. With the paper's fixed k_t the approach is
+    // a slowly damped oscillation: settled max 0.18-0.25 m (bound 0.30 m, 21%), settled mean
+    // 0.050-0.060 m (bound 0.073 m, 21%).
+    assert_at_most(
+        "6.3 settled max",
+        worst(&runs, |m| m.settled_max_position_error_m),
+        0.30,
+    );
+    assert_at_most(
+        "6.3 settled mean",
+        worst(&runs, |m| m.settled_mean_position_error_m),
+        0.073,
+    );
+}
+
+#[test]
+fn paper_6_3_noise_error_grows_with_the_pixel_noise() {
+    let world = builtin_world("paper-6.3-noise");
+    let mean_error_at = |sigma_px: f64| {
+        let total: f64 = SEEDS
+            .map(|seed| {
+                let opts = RunOptions {
+                    seed: Some(seed),
+                    max_keys: None,
+                    pixel_sigma_px: Some(sigma_px),
+                };
+                run(&world, &opts)
+                    .unwrap_or_else(|e| panic!("{sigma_px} px: {e}"))
+                    .metrics
+                    .mean_position_error_m
+            })
+            .sum();
+        total / SEEDS.count() as f64
+    };
+    let (low, high) = (mean_error_at(0.5), mean_error_at(3.0));
+    // Measured over seeds 1-5: 0.044 m at 0.5 px, 0.098 m at 3 px (ratio 2.2; bound 1.8, 24%;
+    // bound 0.12 m at 3 px, 23%).
+    assert_at_least("error ratio 3 px / 0.5 px", high / low, 1.8);
+    assert_at_most("mean error at 3 px", high, 0.12);
+}

@@ -1,0 +1,116 @@
+//! The project's form (the `vpf-*` built-ins: the paper's values plus the extensions each file
+//! names) over whole routes and seeds 1-5, through the whole loop, judged against the project's
+//! goals and compared with the paper's form on the same seeds. Every bound keeps a margin of at
+//! least 20% over the worst seed measured; the measured range and the margin are stated beside it.
+
+use vpf_host::sim::metrics::Metrics;
+use vpf_tests::{
+    assert_at_least, assert_at_most, assert_completed, assert_followed_to_the_last_segment,
+    runs_of, worst,
+};
+
+fn at_switch(m: &Metrics) -> f64 {
+    m.max_law_omega_step_at_switch_radps
+}
+
+#[test]
+fn vpf_6_1_switches_smoothly_with_tt_and_eg() {
+    for (name, paper) in [
+        ("vpf-6.1-tt", "paper-6.1-tt"),
+        ("vpf-6.1-eg", "paper-6.1-eg"),
+    ] {
+        let ours = runs_of(name);
+        let theirs = runs_of(paper);
+        for (o, p) in ours.iter().zip(&theirs) {
+            // The fade-in removes the steps of the law at switches: 0.0009-0.0030 rad/s against
+            // the paper form's 0.078-0.135 rad/s on the same seeds (bound a tenth, 2.6x).
+            assert!(
+                at_switch(o) < 0.1 * at_switch(p),
+                "{name} seed {}: {} vs {}",
+                o.seed,
+                at_switch(o),
+                at_switch(p)
+            );
+            // Stops 0.11-0.54 m from the last key image (bound 0.66 m, 22%): the route's end
+            // is not always within the 0.3 m reach radius.
+            assert_followed_to_the_last_segment(o, 0.66);
+        }
+        // Measured 0.0009-0.0030 rad/s (bound 0.0036, 20%).
+        assert_at_most(
+            &format!("{name} law step near switches"),
+            worst(&ours, at_switch),
+            0.0036,
+        );
+        // Measured mean 0.031-0.044 m (bound 0.053 m, 20%).
+        assert_at_most(
+            &format!("{name} mean position error"),
+            worst(&ours, |m| m.mean_position_error_m),
+            0.053,
+        );
+    }
+}
+
+#[test]
+fn vpf_6_2_rt_completes_every_seed() {
+    let runs = runs_of("vpf-6.2-rt");
+    for m in &runs {
+        // The switch hysteresis keeps segments from ending before their key image.
+        assert_completed(m);
+    }
+    // Measured mean 0.024-0.038 m (bound 0.046 m, 21%; the paper's 7 cm).
+    assert_at_most(
+        "vpf 6.2 RT mean position error",
+        worst(&runs, |m| m.mean_position_error_m),
+        0.046,
+    );
+    // Measured 0.0012-0.0016 rad/s (bound 0.002, 25%).
+    assert_at_most(
+        "vpf 6.2 RT law step near switches",
+        worst(&runs, at_switch),
+        0.002,
+    );
+}
+
+#[test]
+fn vpf_6_2_ffrtw_completes_within_the_paper_error() {
+    let runs = runs_of("vpf-6.2-ffrtw");
+    for m in &runs {
+        assert_completed(m);
+    }
+    // Measured mean 0.048-0.090 m (bound 0.108 m, 20%; the paper's 10.6 cm). The worst seed
+    // draws a large scale error of the teach odometry, which the key-rotation feedforward
+    // divides by.
+    assert_at_most(
+        "vpf 6.2 FF+RTw mean position error",
+        worst(&runs, |m| m.mean_position_error_m),
+        0.108,
+    );
+    // Nearly piecewise-constant omega: rms law step 0.00018-0.00028 rad/s (bound 0.00034, 21%).
+    assert_at_most(
+        "vpf 6.2 FF+RTw rms law step",
+        worst(&runs, |m| m.rms_law_omega_step_radps),
+        0.00034,
+    );
+}
+
+#[test]
+fn vpf_6_3_ffrts_settles_after_the_approach() {
+    let runs = runs_of("vpf-6.3-ffrts");
+    for m in &runs {
+        assert_completed(m);
+        assert_at_least("start error", m.max_position_error_m, 0.75);
+    }
+    // From the 6th key image on, with the k_t recovery: settled max 0.067-0.146 m (bound
+    // 0.176 m, 20%), settled mean 0.022-0.031 m (bound 0.037 m, 20%); the paper form's settled
+    // mean on the same seeds is 0.050-0.060 m.
+    assert_at_most(
+        "vpf 6.3 settled max",
+        worst(&runs, |m| m.settled_max_position_error_m),
+        0.176,
+    );
+    assert_at_most(
+        "vpf 6.3 settled mean",
+        worst(&runs, |m| m.settled_mean_position_error_m),
+        0.037,
+    );
+}
