@@ -1,4 +1,5 @@
-//! `vpf demo`: the paper's 6.2 setup with FF+RT, complete, with a short table of results.
+//! `vpf demo`: the paper's 6.2 set-up with FF+RT and the project's extensions (`vpf-6.2-ffrtw`),
+//! a whole route, with a short table of results.
 
 use anyhow::Context;
 use vpf_host::sim::output::write_run;
@@ -6,7 +7,7 @@ use vpf_host::sim::run::{run as run_once, RunOptions, World};
 use vpf_host::sim::scenario::Scenario;
 
 /// The scenario the demo runs.
-const DEMO_SCENARIO: &str = "paper-6.2-ffrtw";
+const DEMO_SCENARIO: &str = "vpf-6.2-ffrtw";
 
 /// Runs the demo into `out`.
 pub fn run(out: &std::path::Path) -> anyhow::Result<()> {

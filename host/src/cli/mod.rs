@@ -22,7 +22,8 @@ enum Command {
     Sim(SimArgs),
     /// Lists the built-in scenarios.
     Scenarios,
-    /// A complete run of the paper's 6.2 setup with FF+RT; prints the results.
+    /// A whole route of the paper's 6.2 set-up with FF+RT and the project's extensions
+    /// (`vpf-6.2-ffrtw`); prints the results.
     Demo {
         /// Output directory.
         #[arg(long, default_value = "out/demo")]
