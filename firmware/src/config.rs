@@ -158,7 +158,7 @@ pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
         ("k_t_recovery_deviation", p.k_t_recovery_deviation),
         ("reference_fraction", p.reference_fraction),
         ("measurement_filter_s", p.measurement_filter_s),
-        ("gain_k_tau", p.gain_k_tau),
+        ("k_times_tau", p.k_times_tau),
         ("f2_guard", p.f2_guard),
         ("rt_fade_fraction", p.rt_fade_fraction),
         ("rt_fade_in_fraction", p.rt_fade_in_fraction),
@@ -193,7 +193,7 @@ pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
         }
         positive("k_t", p.k_t)?;
     }
-    positive("gain_k_tau", p.gain_k_tau)?;
+    positive("k_times_tau", p.k_times_tau)?;
     positive("f2_guard", p.f2_guard)?;
     non_negative("rt_fade_fraction", p.rt_fade_fraction)?;
     at_most("rt_fade_fraction", p.rt_fade_fraction, 1.0)?;
@@ -315,9 +315,9 @@ mod tests {
                 "k_t = 0 must be > 0",
             ),
             (
-                |p| p.gain_k_tau = 0.0,
-                "gain_k_tau",
-                "gain_k_tau = 0 must be > 0",
+                |p| p.k_times_tau = 0.0,
+                "k_times_tau",
+                "k_times_tau = 0 must be > 0",
             ),
             (
                 |p| p.f2_guard = -1.0,

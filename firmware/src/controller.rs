@@ -7,14 +7,14 @@
 //!
 //! | Step or formula | Function |
 //! |---|---|
-//! | Off-line part, per segment: v, tau, k = `gain_k_tau` / tau, omega_bar at v | [`law::SegmentPlan::new`] |
+//! | Off-line part, per segment: v, tau, k = `k_times_tau` / tau, omega_bar at v | [`law::SegmentPlan::new`] |
 //! | (16) v from m_ki | [`law::speed_mps`] |
 //! | v sigmoid: v blends to each segment's (16) over `v_transition_s` | [`crate::smooth::Transition`], set in [`Controller::start`] and at a switch |
 //! | (18) tau = d_min / v | [`law::tau_s`] |
 //! | Segment loop: segment time t, distance driven | `segment::SegmentRuntime::advance` |
 //! | Receive a measurement, hold it between frames | [`Controller::measurement`], `segment::SegmentRuntime::take_measurement` |
 //! | (12) m' = f1 v + f2 omega (filter prediction per tick and by the measurement's age) | [`law::m_rate`] in `segment::SegmentRuntime::predict` |
-//! | f1 = f1_d / d for EG | [`law::eg_distance_m`] |
+//! | f1 = f1_times_d / d for EG | [`law::eg_distance_m`] |
 //! | Measurement filter correction (extension) | [`law::filter_gain`] |
 //! | (13) reference m_d, m_d' from m(0) at the reference start | [`law::reference`], [`law::reference_duration_s`] |
 //! | (11) zeta = m - m_d | [`law::zeta`] |

@@ -97,7 +97,7 @@ pub fn tau_s(d_min_m: f32, v_mps: f32) -> f32 {
 /// Lower bound of the EG distance estimate as a fraction of d_min ([`eg_distance_m`]).
 pub const EG_DISTANCE_FLOOR_FRACTION: f32 = 0.2;
 
-/// The firmware's estimate of the distance d to the target for EG (f1 = f1_d / d, SPEC 3.1):
+/// The firmware's estimate of the distance d to the target for EG (f1 = f1_times_d / d, SPEC 3.1):
 /// d_hat = max(d_seg - s, 0.2 d_min), with s the distance driven since the switch (integrated from
 /// the commanded v) and d_seg the taught key-to-key distance when known, else d_min. At a switch
 /// the robot is about one key spacing (>= d_min) from the target, so d_seg - s is the remaining
@@ -120,7 +120,7 @@ pub struct SegmentPlan {
     pub v_mps: f32,
     /// Time to reach d_min (18) [s].
     pub tau_s: f32,
-    /// RT gain k = gain_k_tau / tau [1/s].
+    /// RT gain k = k_times_tau / tau [1/s].
     pub k: f32,
     /// Feedforward rotational speed at the segment's v [rad/s]: (17) for `PaperKm`, the
     /// taught curvature times v for the taught forms (used in FF+RT only; the controller
@@ -137,7 +137,7 @@ pub struct SegmentPlan {
 }
 
 impl SegmentPlan {
-    /// The plan of `segment` ((16), (17), (18), k = gain_k_tau / tau).
+    /// The plan of `segment` ((16), (17), (18), k = k_times_tau / tau).
     pub fn new(params: &ControlParams, segment: &Segment) -> Self {
         let m_ki = segment.m_ki;
         let v_mps = speed_mps(
@@ -158,7 +158,7 @@ impl SegmentPlan {
             m_ki,
             v_mps,
             tau_s,
-            k: params.gain_k_tau / tau_s,
+            k: params.k_times_tau / tau_s,
             omega_bar_radps,
             taught_distance_m: segment.taught_distance_m,
             ff_rotation_rad: rotation_rad,

@@ -41,7 +41,7 @@ struct HeldMeasurement {
     /// f2 of (12) as received [-].
     f2: f32,
     /// f1 d (EG) as received [-].
-    f1_d: f32,
+    f1_times_d: f32,
     /// When it was received [us].
     received_us: u64,
 }
@@ -107,7 +107,7 @@ impl SegmentRuntime {
         self.t_us = self.t_us.saturating_add(dt_us);
         if law::filter_enabled(params.measurement_filter_s) {
             if let Some(held) = self.held {
-                let m = self.predict(params, held.m, held.f1_d, held.f2, driven, dt_s);
+                let m = self.predict(params, held.m, held.f1_times_d, held.f2, driven, dt_s);
                 self.held = Some(HeldMeasurement { m, ..held });
             }
         }
@@ -143,7 +143,7 @@ impl SegmentRuntime {
             // is bounded by the measurement timeout (an older frame is stale anyway).
             let age_us = u64::from(m.age_us).min(ms_to_us(params.measurement_timeout_ms));
             let age_s = us_to_seconds(age_us);
-            self.predict(params, m.m, m.f1_d, m.f2, driven, age_s)
+            self.predict(params, m.m, m.f1_times_d, m.f2, driven, age_s)
         } else {
             // The paper's form holds m as received: the law acts on the newest measurement as
             // it is, without a model between frames (predicting by the age is the filter's part).
@@ -167,7 +167,7 @@ impl SegmentRuntime {
         self.held = Some(HeldMeasurement {
             m: m_used,
             f2: m.f2,
-            f1_d: m.f1_d,
+            f1_times_d: m.f1_times_d,
             received_us: now_us,
         });
         self.image_error_rises.observe(
@@ -177,14 +177,14 @@ impl SegmentRuntime {
         );
     }
 
-    /// f1 of (12): 0 for TT, f1_d / d_hat for EG ([`law::eg_distance_m`]).
-    fn f1(&self, params: &ControlParams, f1_d: f32) -> f32 {
+    /// f1 of (12): 0 for TT, f1_times_d / d_hat for EG ([`law::eg_distance_m`]).
+    fn f1(&self, params: &ControlParams, f1_times_d: f32) -> f32 {
         match params.kind {
             MeasurementKind::Tt => 0.0,
             MeasurementKind::Eg => {
                 let d_hat_m =
                     law::eg_distance_m(params.d_min_m, self.plan.taught_distance_m, self.driven_m);
-                f1_d / d_hat_m
+                f1_times_d / d_hat_m
             }
         }
     }
@@ -195,12 +195,12 @@ impl SegmentRuntime {
         &self,
         params: &ControlParams,
         m: f32,
-        f1_d: f32,
+        f1_times_d: f32,
         f2: f32,
         driven: BodySpeeds,
         dt_s: f32,
     ) -> f32 {
-        let f1 = self.f1(params, f1_d);
+        let f1 = self.f1(params, f1_times_d);
         let predicted = m + law::m_rate(f1, f2, driven.v_mps, driven.omega_radps) * dt_s;
         if predicted.is_finite() {
             predicted
@@ -236,7 +236,7 @@ impl SegmentRuntime {
         if weight <= 0.0 {
             return idle(reference.m_d);
         }
-        let f1 = self.f1(params, held.f1_d);
+        let f1 = self.f1(params, held.f1_times_d);
         let zeta = law::zeta(held.m, reference.m_d);
         let omega_t = law::omega_t_radps(f1, held.f2, v_mps, zeta, reference.m_d_dot, self.plan.k);
         RtTerm {

@@ -116,7 +116,7 @@ impl MeasurementGate {
         self.newest_seq = Some(m.seq);
         let finite = m.m.is_finite()
             && m.f2.is_finite()
-            && m.f1_d.is_finite()
+            && m.f1_times_d.is_finite()
             && m.image_error_px.is_finite();
         if m.flags.is_valid() && finite {
             Ok(())
@@ -137,7 +137,7 @@ mod tests {
             target_index: 1,
             m: 0.1,
             f2: -0.5,
-            f1_d: 0.0,
+            f1_times_d: 0.0,
             image_error_px: 10.0,
             inliers: 20,
             age_us: 0,

@@ -39,7 +39,7 @@ fn segment_plan_and_reference_match_vectors() {
         d_min_m: num(p, "d_min") as f32,
         sigma: num(p, "sigma") as f32,
         k_m: num(p, "k_m") as f32,
-        gain_k_tau: num(p, "gain_k_times_tau") as f32,
+        k_times_tau: num(p, "gain_k_times_tau") as f32,
         ..ControlParams::default()
     };
     let segments = doc["segments"].as_array().expect("segments array");

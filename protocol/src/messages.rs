@@ -27,7 +27,7 @@ pub enum MeasurementKind {
     /// Trifocal tensor: m = T221/T232, f2 = T223/T232, f1 = 0 (SPEC 3.2).
     #[serde(rename = "tt")]
     Tt,
-    /// Epipolar geometry: m = e_cx, f1 = f1_d / d, f2 = 1/cos^2(phi - psi) (SPEC 3.1).
+    /// Epipolar geometry: m = e_cx, f1 = f1_times_d / d, f2 = 1/cos^2(phi - psi) (SPEC 3.1).
     #[serde(rename = "eg")]
     Eg,
 }
@@ -131,8 +131,8 @@ pub struct ControlParams {
     /// predicted forward by its `age_us` with (12), and the estimate is corrected towards it by
     /// 1 - exp(-dt / this).
     pub measurement_filter_s: f32,
-    /// k * tau: the RT gain is k = gain_k_tau / tau (paper 6.1: 12.5) [-].
-    pub gain_k_tau: f32,
+    /// k * tau: the RT gain is k = k_times_tau / tau (paper 6.1: 12.5) [-].
+    pub k_times_tau: f32,
     /// TT singularity guard: omega_t fades to 0 as |f2| drops from 2x this to this value [-].
     pub f2_guard: f32,
     /// omega_t fades out over the last `rt_fade_fraction * tau` of each segment [-].
@@ -183,7 +183,7 @@ impl Default for ControlParams {
             k_t_recovery_deviation: 0.0,
             reference_fraction: 1.0,
             measurement_filter_s: 0.0,
-            gain_k_tau: 12.5,
+            k_times_tau: 12.5,
             f2_guard: 0.05,
             rt_fade_fraction: 0.2,
             rt_fade_in_fraction: 0.0,
@@ -241,7 +241,7 @@ pub struct Measurement {
     /// f2: T223/T232 (TT) or 1/cos^2(phi - psi) (EG) [-].
     pub f2: f32,
     /// f1 * d = sin(phi - psi)/cos^2(phi - psi) for EG; 0 for TT [-].
-    pub f1_d: f32,
+    pub f1_times_d: f32,
     /// Image error (19) against the target key image [px].
     pub image_error_px: f32,
     /// Inliers of the robust estimate.

@@ -22,7 +22,7 @@ pub fn measurement(seq: u32, target_index: u16, m: f32, image_error_px: f32) -> 
         target_index,
         m,
         f2: -0.5,
-        f1_d: 0.0,
+        f1_times_d: 0.0,
         image_error_px,
         inliers: 20,
         age_us: 0,

@@ -191,7 +191,7 @@ impl RouteSim {
             target_index: target,
             m: (m + self.m_noise * self.noise.sample()) as f32,
             f2: f2 as f32,
-            f1_d: 0.0,
+            f1_times_d: 0.0,
             image_error_px: (self.px_per_m * self.pose.distance(&self.keys[t])) as f32,
             inliers: 12,
             age_us: 0,

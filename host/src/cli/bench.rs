@@ -161,7 +161,7 @@ pub fn run_bench(scenario_name: &str, runs: usize, json: bool) -> anyhow::Result
                 target_index: c.target_index(),
                 m: 0.01,
                 f2: -0.5,
-                f1_d: 0.0,
+                f1_times_d: 0.0,
                 image_error_px: 20.0,
                 inliers: 12,
                 age_us: 0,

@@ -47,7 +47,7 @@ pub struct EpipolarState {
     /// phi - psi = atan(e_cx) (6), radians.
     pub phi_minus_psi: f64,
     /// f1 * d = sin(phi - psi) / cos^2(phi - psi) (9), SPEC sign (+) for d > 0 to a target ahead.
-    pub f1_d: f64,
+    pub f1_times_d: f64,
     /// f2 = 1 / cos^2(phi - psi) (9).
     pub f2: f64,
 }
@@ -70,7 +70,7 @@ impl EpipolarState {
             e_tx,
             psi: -e_tx.atan(),
             phi_minus_psi,
-            f1_d: phi_minus_psi.sin() / cos2,
+            f1_times_d: phi_minus_psi.sin() / cos2,
             f2: 1.0 / cos2,
         })
     }
@@ -82,7 +82,7 @@ impl EpipolarState {
 
     /// f1 of (9) for a distance `d_m` > 0 to the target (EG does not measure d: the caller supplies it).
     pub fn f1(&self, d_m: f64) -> f64 {
-        self.f1_d / d_m
+        self.f1_times_d / d_m
     }
 }
 
@@ -104,7 +104,7 @@ mod tests {
         assert!((st.e_cx - 0.2).abs() < 1e-12);
         assert!((st.phi_minus_psi - 0.2f64.atan()).abs() < 1e-12);
         assert!((st.f2 - 1.04).abs() < 1e-12); // 1 / cos^2(atan 0.2) = 1 + 0.04
-        assert!((st.f1(2.0) - st.f1_d / 2.0).abs() < 1e-15);
+        assert!((st.f1(2.0) - st.f1_times_d / 2.0).abs() < 1e-15);
         // Target straight aside: e_c.z = 0.
         let aside = Vector3::new(1.0, 0.0, 0.0).cross_matrix();
         assert_eq!(

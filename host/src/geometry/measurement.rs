@@ -61,7 +61,7 @@ pub struct EgMeasurement {
     /// f2 = 1 / cos^2(phi - psi) (9).
     pub f2: f64,
     /// f1 * d = sin(phi - psi) / cos^2(phi - psi) (9, SPEC sign): divide by the assumed distance d > 0.
-    pub f1_d: f64,
+    pub f1_times_d: f64,
     /// psi = -atan(e_tx) (6), radians.
     pub psi: f64,
     /// phi - psi = atan(e_cx) (6), radians.
@@ -154,12 +154,12 @@ pub fn eg_measurement(
     let problem = EssentialProblem::new(opts.estimator, &current, &target)?;
     let (fit, inliers) = solve(&problem, opts)?;
     let s = EpipolarState::from_essential(&fit.model)?;
-    finite(&[s.e_cx, s.e_tx, s.f1_d, s.f2])?;
+    finite(&[s.e_cx, s.e_tx, s.f1_times_d, s.f2])?;
     Ok(EgMeasurement {
         m: s.e_cx,
         e_tx: s.e_tx,
         f2: s.f2,
-        f1_d: s.f1_d,
+        f1_times_d: s.f1_times_d,
         psi: s.psi,
         phi_minus_psi: s.phi_minus_psi,
         inliers,

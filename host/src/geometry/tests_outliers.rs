@@ -91,7 +91,7 @@ fn ransac_rejects_wrong_pairs_exactly() {
                 eg.m,
                 v.e_cx
             );
-            assert!((eg.f2 - v.f2).abs() < 1e-6 && (eg.f1_d / v.d - v.f1).abs() < 1e-6);
+            assert!((eg.f2 - v.f2).abs() < 1e-6 && (eg.f1_times_d / v.d - v.f1).abs() < 1e-6);
             assert_eq!(eg.inliers, 12);
             let plain = eg_measurement(&cur, &tgt, &direct(kind)).unwrap();
             assert!(

@@ -47,9 +47,9 @@ fn epipolar_vectors() {
                 assert!((eg.psi - v.psi).abs() < tol);
                 assert!((eg.phi_minus_psi - v.phi_minus_psi).abs() < tol);
                 assert!(
-                    (eg.f1_d / v.d - v.f1).abs() < tol,
+                    (eg.f1_times_d / v.d - v.f1).abs() < tol,
                     "f1 {} vs {}",
-                    eg.f1_d / v.d,
+                    eg.f1_times_d / v.d,
                     v.f1
                 );
                 assert!((eg.f2 - v.f2).abs() < tol);

@@ -138,7 +138,7 @@ mod tests {
             target_index: (seq / 90) as u16,
             m: 0.001 * seq as f32,
             f2: 1.2,
-            f1_d: 0.0,
+            f1_times_d: 0.0,
             image_error_px: 3.5,
             inliers: 120,
             age_us: 30_000,

@@ -48,7 +48,7 @@ pub fn measure(
         target_index,
         m: 0.0,
         f2: 0.0,
-        f1_d: 0.0,
+        f1_times_d: 0.0,
         image_error_px: 0.0,
         inliers: 0,
         age_us: 0,
@@ -85,7 +85,7 @@ pub fn measure(
                     (
                         e.m,
                         e.f2,
-                        e.f1_d,
+                        e.f1_times_d,
                         e.inliers,
                         e.conditioning.next_over_largest,
                     )
@@ -94,13 +94,13 @@ pub fn measure(
         }
     };
     match (estimate, image_error) {
-        (Ok((m, f2, f1_d, inliers, cond)), Ok(err)) => {
+        (Ok((m, f2, f1_times_d, inliers, cond)), Ok(err)) => {
             out.m = m as f32;
             out.f2 = f2 as f32;
-            out.f1_d = f1_d as f32;
+            out.f1_times_d = f1_times_d as f32;
             out.image_error_px = err as f32;
             out.inliers = u16::try_from(inliers).unwrap_or(u16::MAX);
-            let finite = [out.m, out.f2, out.f1_d, out.image_error_px]
+            let finite = [out.m, out.f2, out.f1_times_d, out.image_error_px]
                 .iter()
                 .all(|v| v.is_finite());
             out.flags = if !finite {

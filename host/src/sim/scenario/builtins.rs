@@ -150,7 +150,7 @@ mod tests {
             let setup = paper_setup(name);
             let p = s.base_control_params().unwrap();
             assert_eq!((p.mode, p.kind), (setup.mode, setup.kind), "{name}");
-            let law = (p.v_min_mps, p.v_max_mps, p.sigma, p.gain_k_tau);
+            let law = (p.v_min_mps, p.v_max_mps, p.sigma, p.k_times_tau);
             assert_eq!(law, (0.2, 0.4, 0.1, 12.5), "{name}");
             assert_eq!((p.d_min_m, p.k_t), (setup.d_min_m, setup.k_t), "{name}");
             assert_eq!(s.camera.preset, Some(setup.camera), "{name}");

@@ -85,7 +85,7 @@ pub struct ControllerSection {
     /// Time constant of the firmware's measurement filter [s] (0: off, the paper).
     pub measurement_filter_s: Option<f32>,
     /// k * tau (paper: 12.5).
-    pub gain_k_tau: Option<f32>,
+    pub k_times_tau: Option<f32>,
     /// TT singularity guard on |f2|.
     pub f2_guard: Option<f32>,
     /// Fraction of tau over which omega_t fades out.
@@ -148,7 +148,7 @@ impl ControllerSection {
                 .unwrap_or(d.k_t_recovery_deviation),
             reference_fraction: self.reference_fraction.unwrap_or(d.reference_fraction),
             measurement_filter_s: self.measurement_filter_s.unwrap_or(d.measurement_filter_s),
-            gain_k_tau: self.gain_k_tau.unwrap_or(d.gain_k_tau),
+            k_times_tau: self.k_times_tau.unwrap_or(d.k_times_tau),
             f2_guard: self.f2_guard.unwrap_or(d.f2_guard),
             rt_fade_fraction: self.rt_fade_fraction.unwrap_or(d.rt_fade_fraction),
             rt_fade_in_fraction: self.rt_fade_in_fraction.unwrap_or(d.rt_fade_in_fraction),

@@ -148,8 +148,8 @@ fn a_bad_controller_value_is_refused_at_load_naming_the_field() {
             "x.toml: controller.switch_timeout_factor = 0.5 must be >= 1",
         ),
         (
-            "gain_k_tau = inf",
-            "x.toml: controller.gain_k_tau = inf must be a finite number",
+            "k_times_tau = inf",
+            "x.toml: controller.k_times_tau = inf must be a finite number",
         ),
         (
             "link_timeout_ms = 0",
