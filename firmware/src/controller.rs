@@ -1,4 +1,4 @@
-//! The on-line part of Algorithm 1 (SPEC 4): the path-following controller. It owns the plan
+//! The on-line part of Algorithm 1 (method.md §4): the path-following controller. It owns the plan
 //! window, the segment being followed, the feedforward, the failsafes and the drive stage, and is
 //! driven by an explicit clock (`now_us`): [`Controller::measurement`] for each camera frame,
 //! [`Controller::tick`] at `tick_hz`.

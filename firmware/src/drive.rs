@@ -1,7 +1,7 @@
 //! Differential drive: body speeds (v, omega) <-> wheel speeds, with the wheel speed and
 //! acceleration limits of [`DriveParams`].
 //!
-//! Forward: w_l = (v - omega b/2)/r, w_r = (v + omega b/2)/r (omega > 0 turns left, SPEC 1),
+//! Forward: w_l = (v - omega b/2)/r, w_r = (v + omega b/2)/r (omega > 0 turns left, method.md §1),
 //! with r the wheel radius and b the track width. Inverse (odometry): v = r (w_l + w_r)/2,
 //! omega = r (w_r - w_l)/b.
 

@@ -1,4 +1,4 @@
-//! The controller's two failsafes, each a small watchdog with its own timer (SPEC 4, Algorithm 1's
+//! The controller's two failsafes, each a small watchdog with its own timer (method.md §4, Algorithm 1's
 //! safety part; like a command timeout in a robot driver):
 //!
 //! * [`LinkWatchdog`]: no frame at all from the host for `link_timeout_ms` while running: the

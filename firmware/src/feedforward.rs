@@ -1,4 +1,4 @@
-//! The taught feedforward of FF+RT, indexed by distance driven (SPEC 4 invites a feedforward from
+//! The taught feedforward of FF+RT, indexed by distance driven (method.md §4 invites a feedforward from
 //! the key-to-key rotation computed offline).
 //!
 //! Segment i of the route covers the taught distance s_i from key i-1 to key i and turns by

@@ -1,4 +1,4 @@
-//! The formulas of the control law (SPEC 4; paper (11)-(18)), in `f32`.
+//! The formulas of the control law (method.md §4; paper (11)-(18)), in `f32`.
 
 use core::f32::consts::{FRAC_PI_2, PI};
 
@@ -22,7 +22,7 @@ pub fn omega_bar_radps(k_m: f32, v_mps: f32, m_ki: f32, d_min_m: f32) -> f32 {
 
 /// Feedforward curvature omega_bar / v [1/m] of a segment.
 /// `PaperKm`: k_m m_ki / d_min (17). `TaughtArc`: an arc through keys i-1 and i turns by
-/// 2 atan(m_ki) (the chord's bearing is half the turn, SPEC 3.3) over the taught distance s_i,
+/// 2 atan(m_ki) (the chord's bearing is half the turn, method.md §3.3) over the taught distance s_i,
 /// so the curvature is -2 atan(m_ki) / s_i (left turns have m_ki < 0). `KeyRotation`: the
 /// estimated key-to-key heading change over s_i, dphi_i / s_i. Both fall back to (17) when s_i
 /// is not a positive number.
@@ -48,7 +48,7 @@ pub fn ff_rotation_rad(params: &ControlParams, segment: &Segment) -> Option<f32>
     }
 }
 
-/// The FF+RT weight of the RT term in (15) at a path `deviation` [-] (SPEC 4).
+/// The FF+RT weight of the RT term in (15) at a path `deviation` [-] (method.md §4).
 ///
 /// The paper's k_t is fixed: a weak k_t (0.1) scales the whole of omega_t, the reference's own
 /// turn m_d'/f2 as well as the feedback k zeta / f2, so a segment removes only a small part of a
@@ -56,7 +56,7 @@ pub fn ff_rotation_rad(params: &ControlParams, segment: &Segment) -> Option<f32>
 /// as a heading error: the approach to the path is a slowly damped oscillation over segments.
 /// With `k_t_recovery_deviation` = D > 0 the weight rises from k_t to 1 (full RT) as the
 /// deviation goes from D/2 to D (a smoothstep); the controller passes the larger of
-/// |m(0) - m_ki| (on the path m(0) is about m_ki, SPEC 3.3) and |zeta|. 0 (or a non-finite D),
+/// |m(0) - m_ki| (on the path m(0) is about m_ki, method.md §3.3) and |zeta|. 0 (or a non-finite D),
 /// and RT mode, keep k_t.
 pub fn scheduled_k_t(params: &ControlParams, deviation: f32) -> f32 {
     let full = params.k_t_recovery_deviation;
@@ -71,7 +71,7 @@ pub fn scheduled_k_t(params: &ControlParams, deviation: f32) -> f32 {
 /// Curvature ramp of a `KeyRotationRamp` span [1/m] (0 for the other forms): the change of a linear curvature profile
 /// c(u) = c_i + r (u - 1/2) (u = distance fraction of s_i) from the span's start to its end.
 /// It keeps the total turn dphi_i and matches the chord bearing b = atan(-m_ki) of key i from key
-/// i-1 (SPEC 3.3): to first order b = mean heading = dphi_i / 2 - r s_i / 12, so
+/// i-1 (method.md §3.3): to first order b = mean heading = dphi_i / 2 - r s_i / 12, so
 /// r = 12 (dphi_i / 2 - b) / s_i. A turn that starts late in the span (a straight then an arc) has
 /// b < dphi_i / 2 and ramps up. Limited to |r| <= 2 |c_i| so the profile never turns the other way.
 pub fn ff_ramp_per_m(params: &ControlParams, segment: &Segment, mean_per_m: f32) -> f32 {
@@ -97,7 +97,7 @@ pub fn tau_s(d_min_m: f32, v_mps: f32) -> f32 {
 /// Lower bound of the EG distance estimate as a fraction of d_min ([`eg_distance_m`]).
 pub const EG_DISTANCE_FLOOR_FRACTION: f32 = 0.2;
 
-/// The firmware's estimate of the distance d to the target for EG (f1 = f1_times_d / d, SPEC 3.1):
+/// The firmware's estimate of the distance d to the target for EG (f1 = f1_times_d / d, method.md §3.1):
 /// d_hat = max(d_seg - s, 0.2 d_min), with s the distance driven since the switch (integrated from
 /// the commanded v) and d_seg the taught key-to-key distance when known, else d_min. At a switch
 /// the robot is about one key spacing (>= d_min) from the target, so d_seg - s is the remaining
@@ -114,7 +114,7 @@ pub fn eg_distance_m(d_min_m: f32, taught_distance_m: f32, driven_m: f32) -> f32
 /// What a segment of the plan asks for, from the parameters and its `m_ki` (Algorithm 1, off-line part).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SegmentPlan {
-    /// Key-image curvature m_ki of the segment (SPEC 3.3) [-].
+    /// Key-image curvature m_ki of the segment (method.md §3.3) [-].
     pub m_ki: f32,
     /// Translational speed (16) [m/s].
     pub v_mps: f32,

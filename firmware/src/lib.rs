@@ -1,6 +1,6 @@
 //! # vpf-firmware
 //!
-//! The on-line part of Algorithm 1 (SPEC 4) as pure, hardware-free `no_std` logic: no allocation,
+//! The on-line part of Algorithm 1 (method.md §4) as pure, hardware-free `no_std` logic: no allocation,
 //! no panics, all `f32` (libm), driven by an explicit clock in microseconds so host tests and the
 //! simulator run exactly what a board runs.
 //!

@@ -1,4 +1,4 @@
-//! The feedforward omega_bar of FF+RT (15), evaluated on every tick (SPEC 4).
+//! The feedforward omega_bar of FF+RT (15), evaluated on every tick (method.md §4).
 //!
 //! * `Feedforward::PaperKm`, the paper: omega_bar = (17) k_m v(t) m_ki / d_min
 //!   ([`law::omega_bar_radps`]) with v(t) the smoothed v of the segment and m_ki the current

@@ -1,4 +1,4 @@
-//! Run-time state of the segment being followed (SPEC 4, Algorithm 1's segment loop): segment
+//! Run-time state of the segment being followed (method.md §4, Algorithm 1's segment loop): segment
 //! time, the reference start, the held measurement and its filter, the RT term with its weights,
 //! and the inputs of the switching rule.
 //!

@@ -1,5 +1,5 @@
 //! Smooth (C1) blending functions: the singularity guard, the RT fade-out and the sigmoid
-//! transitions of v and of the feedforward curvature (SPEC 4: no steps in omega or v).
+//! transitions of v and of the feedforward curvature (method.md §4: no steps in omega or v).
 
 /// Hermite smoothstep: 0 for `x <= edge0`, 1 for `x >= edge1`, `3u^2 - 2u^3` in between
 /// (u = (x - edge0)/(edge1 - edge0)); zero slope at both edges.

@@ -10,7 +10,7 @@ use vpf_protocol::DriveParams;
 fn kinematics_round_trip_and_turn_direction() {
     let p = DriveParams::default();
     let w = wheels_from_body(&p, 0.3, 0.5);
-    // omega > 0 turns left: the right wheel is faster (SPEC 1).
+    // omega > 0 turns left: the right wheel is faster (method.md §1).
     assert!(w.right_radps > w.left_radps);
     assert!((w.left_radps - (0.3 - 0.5 * 0.165) / 0.0825).abs() < 1e-5);
     let b = body_from_wheels(&p, w);

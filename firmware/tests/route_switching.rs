@@ -1,5 +1,5 @@
 //! A 10-segment route on a gentle arc closed around the exact TT model: every key is reached,
-//! switches happen only after tau, and omega is continuous at the switches (SPEC 4) in RT and,
+//! switches happen only after tau, and omega is continuous at the switches (method.md §4) in RT and,
 //! with `feedforward_blend`, in FF+RT; the paper's FF+RT steps there by its feedforward (17).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -13,7 +13,7 @@ const SPACINGS_M: [f64; 10] = [1.45, 1.52, 1.47, 1.58, 1.43, 1.55, 1.5, 1.6, 1.4
 const RADIUS_M: f64 = 12.0;
 /// The default fade-out of omega_t over the last 20 % of tau.
 const FADE: f32 = 0.2;
-/// Noise on m, about what 1 px gives on the paper's camera with the planar TT estimator (SPEC 3.2).
+/// Noise on m, about what 1 px gives on the paper's camera with the planar TT estimator (method.md §3.2).
 const M_NOISE: f64 = 0.005;
 
 /// Largest omega steps |omega(n) - omega(n-1)| while running, of the wheel commands and (`_law`)
@@ -59,7 +59,7 @@ fn ff_rt_params(feedforward_blend: bool) -> ControlParams {
     let d_min_m = ControlParams::default().d_min_m;
     ControlParams {
         mode: ControlMode::FfRt,
-        // k_m ~ -2 d_min / s (SPEC 3.3) and the strong RT weight of the paper's 6.3.
+        // k_m ~ -2 d_min / s (method.md §3.3) and the strong RT weight of the paper's 6.3.
         k_m: -2.0 * d_min_m / 1.5,
         k_t: 0.1,
         feedforward_blend,

@@ -1,4 +1,4 @@
-//! One segment closed around the exact TT model (SPEC 3.2) and a unicycle (SPEC 1): RT tracks
+//! One segment closed around the exact TT model (method.md §3.2) and a unicycle (method.md §1): RT tracks
 //! the reference (13) and brings m to 0 by t = tau.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 

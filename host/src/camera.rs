@@ -1,4 +1,4 @@
-//! The unified camera model (SPEC 2, paper eq. (2)) and the camera's mounting on the robot (SPEC 1).
+//! The unified camera model (method.md §2, paper eq. (2)) and the camera's mounting on the robot (method.md §1).
 //!
 //! Two frames matter here:
 //! * the **sensor frame** of the camera, in which the intrinsics project and lift rays;
@@ -90,7 +90,7 @@ impl core::fmt::Display for CameraError {
 
 impl std::error::Error for CameraError {}
 
-/// The kind of central camera, determined by the mirror parameter xi (SPEC 2).
+/// The kind of central camera, determined by the mirror parameter xi (method.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CameraKind {
@@ -194,7 +194,7 @@ impl RadTan {
     }
 }
 
-/// Intrinsics of the unified camera model (SPEC 2), all in pixels except the dimensionless xi.
+/// Intrinsics of the unified camera model (method.md §2), all in pixels except the dimensionless xi.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CameraIntrinsics {
     /// Focal length along x (pixels).
@@ -270,7 +270,7 @@ impl CameraIntrinsics {
         CameraKind::from_xi(self.xi)
     }
 
-    /// Whether a unit ray (sensor frame) is inside the model's valid region (SPEC 2):
+    /// Whether a unit ray (sensor frame) is inside the model's valid region (method.md §2):
     /// z > -xi for xi <= 1, z > -1/xi for xi > 1.
     pub fn is_valid_unit_ray(&self, ray: &Vector3<f64>) -> bool {
         let bound = if self.xi <= 1.0 {
@@ -302,7 +302,7 @@ impl CameraIntrinsics {
         (pixel[0].is_finite() && pixel[1].is_finite()).then_some(pixel)
     }
 
-    /// Lifts a pixel to the sensor-frame unit ray (eq. (2) in the closed form of SPEC 2); `None` if the
+    /// Lifts a pixel to the sensor-frame unit ray (eq. (2) in the closed form of method.md §2); `None` if the
     /// pixel is outside the model (negative square root, undistortion failure, invalid ray).
     pub fn lift(&self, pixel: [f64; 2]) -> Option<Vector3<f64>> {
         if !(pixel[0].is_finite() && pixel[1].is_finite()) {
@@ -327,7 +327,7 @@ impl CameraIntrinsics {
     }
 }
 
-/// How the camera is mounted: the rotation from its sensor frame into the canonical frame (SPEC 1).
+/// How the camera is mounted: the rotation from its sensor frame into the canonical frame (method.md §1).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Mounting {

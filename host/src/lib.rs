@@ -3,7 +3,7 @@
 //! The laptop side of vpf. Data flows one way:
 //! images -> features -> [`geometry`] -> measurement -> [`link`] -> controller (firmware) -> wheels.
 //!
-//! * [`camera`]: the unified (generic) camera model of SPEC 2, calibration and mounting.
+//! * [`camera`]: the unified (generic) camera model of method.md §2, calibration and mounting.
 //! * [`geometry`]: estimators on unit rays: essential matrix, trifocal tensor, RANSAC, measurements.
 //! * [`link`]: byte links to the MCU: an in-memory simulated serial line and a real serial port.
 //! * [`session`]: the host side of the protocol session (sim, hardware in the loop, live).

@@ -1,7 +1,7 @@
 //! # vpf-protocol
 //!
 //! Messages exchanged between the vpf host (camera, estimator) and the motor-controller MCU
-//! (the controller of SPEC section 4), and their framing on a byte stream.
+//! (the controller of method.md §4), and their framing on a byte stream.
 //!
 //! * [`messages`]: the serde message types, versioned by [`PROTOCOL_VERSION`].
 //! * [`frame`]: encoding one message into one frame: postcard, CRC-32 appended, COBS, `0x00` delimiter.

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 /// Version of this protocol. A peer that answers `Hello` with another version must not be driven.
 pub const PROTOCOL_VERSION: u16 = 1;
 
-/// Which control law runs (SPEC 4, paper (14) and (15)).
+/// Which control law runs (method.md §4, paper (14) and (15)).
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControlMode {
     /// Reference tracking alone: omega = omega_t (14).
@@ -21,13 +21,13 @@ pub enum ControlMode {
     FfRt,
 }
 
-/// Which geometric constraint the measurement comes from (SPEC 3).
+/// Which geometric constraint the measurement comes from (method.md §3).
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MeasurementKind {
-    /// Trifocal tensor: m = T221/T232, f2 = T223/T232, f1 = 0 (SPEC 3.2).
+    /// Trifocal tensor: m = T221/T232, f2 = T223/T232, f1 = 0 (method.md §3.2).
     #[serde(rename = "tt")]
     Tt,
-    /// Epipolar geometry: m = e_cx, f1 = f1_times_d / d, f2 = 1/cos^2(phi - psi) (SPEC 3.1).
+    /// Epipolar geometry: m = e_cx, f1 = f1_times_d / d, f2 = 1/cos^2(phi - psi) (method.md §3.1).
     #[serde(rename = "eg")]
     Eg,
 }
@@ -94,7 +94,7 @@ impl Default for DriveParams {
     }
 }
 
-/// Every parameter of the on-line controller (SPEC 4, Algorithm 1).
+/// Every parameter of the on-line controller (method.md §4, Algorithm 1).
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
 pub struct ControlParams {
     /// RT or FF+RT.
@@ -121,7 +121,7 @@ pub struct ControlParams {
     pub k_t: f32,
     /// FF+RT recovery: the RT weight of a segment rises from `k_t` to 1 (a smoothstep) as the
     /// path deviation |m(0) - m_ki| at the reference start goes from half this value to this
-    /// value [-]; 0 is off (the paper's fixed k_t). On the path m(0) is about m_ki (SPEC 3.3).
+    /// value [-]; 0 is off (the paper's fixed k_t). On the path m(0) is about m_ki (method.md §3.3).
     pub k_t_recovery_deviation: f32,
     /// The reference (13) runs from m(0) to 0 over this fraction of the time from its start to
     /// tau, then stays 0 [-] (1: the paper, m_d reaches 0 at tau).
@@ -163,8 +163,8 @@ pub struct ControlParams {
 impl Default for ControlParams {
     /// The paper's form with its 6.2 set (TT, RT, d_min 1.4 m, v in [0.2, 0.4] m/s, sigma 0.1,
     /// k = 12.5/tau, fixed k_t, feedforward (17), switching at two image-error rises or 1.1 tau)
-    /// plus only what the method adds to the paper (SPEC 4): the smooth TT singularity guard and
-    /// the fade-out of omega_t over the last 0.2 tau. k_m = -2 is SPEC 3.3's rule
+    /// plus only what the method adds to the paper (method.md §4): the smooth TT singularity guard and
+    /// the fade-out of omega_t over the last 0.2 tau. k_m = -2 is method.md §3.3's rule
     /// -2 d_min / s for a key spacing s = d_min (the simulator applies the rule to the taught
     /// spacing). No extension is on: no fade-in, no measurement filter, no k_t recovery, full
     /// reference, no feedforward blend. 100 Hz, 250 ms measurement timeout, 200 ms link timeout.
@@ -229,7 +229,7 @@ impl MeasurementFlags {
     }
 }
 
-/// One visual measurement for the segment ending at key image `target_index` (SPEC 3).
+/// One visual measurement for the segment ending at key image `target_index` (method.md §3).
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
 pub struct Measurement {
     /// Increasing sequence number (one per camera frame); older ones are ignored.
@@ -258,7 +258,7 @@ pub struct Measurement {
 pub struct Segment {
     /// Index of the key image this segment ends at (the first segment ends at key 1).
     pub index: u16,
-    /// Key-image curvature m_ki of SPEC 3.3 [-].
+    /// Key-image curvature m_ki of method.md §3.3 [-].
     pub m_ki: f32,
     /// Distance from key i-1 to key i measured by odometry while teaching [m]; 0 when unknown.
     /// Used by [`Feedforward::TaughtArc`] and as the EG distance estimate.

@@ -1,4 +1,4 @@
-//! The paper's scene is seen along the whole route (SPEC 5): from every pose on the 54 m loop and
+//! The paper's scene is seen along the whole route (method.md §5): from every pose on the 54 m loop and
 //! in a 1 m band around it, with headings within 0.2 rad of the tangent, both paper cameras looking
 //! up image at least 10 of the 12 corners.
 

@@ -1,4 +1,4 @@
-//! Test harness: an exact planar TT measurement model (SPEC 3.2) and a unicycle (SPEC 1)
+//! Test harness: an exact planar TT measurement model (method.md §3.2) and a unicycle (method.md §1)
 //! closing the loop around the firmware's `Controller`.
 #![allow(dead_code)]
 
@@ -32,7 +32,7 @@ impl Pose {
     }
 
     /// The origin of the target frame seen from a camera at this pose given in that frame:
-    /// (t_x lateral right, t_y forward), SPEC 3.2.
+    /// (t_x lateral right, t_y forward), method.md §3.2.
     pub fn target_seen(&self) -> (f64, f64) {
         let (s, c) = self.phi.sin_cos();
         (-self.x * c - self.y * s, self.x * s - self.y * c)
@@ -42,7 +42,7 @@ impl Pose {
         (self.x - other.x).hypot(self.y - other.y)
     }
 
-    /// Exact unicycle step (SPEC 1): x' = -v sin phi, y' = v cos phi, phi' = omega.
+    /// Exact unicycle step (method.md §1): x' = -v sin phi, y' = v cos phi, phi' = omega.
     pub fn step(&mut self, v: f64, omega: f64, dt: f64) {
         if omega.abs() < 1e-9 {
             self.x -= v * self.phi.sin() * dt;
@@ -68,14 +68,14 @@ pub fn wrap(a: f64) -> f64 {
 }
 
 /// TT measurement (m, f2) of the segment (previous key -> target key) for the robot at `robot`:
-/// m = t_x2 / (-t_y1), f2 = t_y2 / (-t_y1) (SPEC 3.2).
+/// m = t_x2 / (-t_y1), f2 = t_y2 / (-t_y1) (method.md §3.2).
 pub fn tt_measurement(previous_key: &Pose, target_key: &Pose, robot: &Pose) -> (f64, f64) {
     let (_, t_y1) = previous_key.in_frame_of(target_key).target_seen();
     let (t_x2, t_y2) = robot.in_frame_of(target_key).target_seen();
     (t_x2 / -t_y1, t_y2 / -t_y1)
 }
 
-/// Key-image curvature m_ki = t_x / t_y of key `key` seen from `previous_key` (SPEC 3.3).
+/// Key-image curvature m_ki = t_x / t_y of key `key` seen from `previous_key` (method.md §3.3).
 pub fn m_ki(previous_key: &Pose, key: &Pose) -> f64 {
     let (t_x, t_y) = previous_key.in_frame_of(key).target_seen();
     t_x / t_y

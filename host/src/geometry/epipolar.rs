@@ -1,5 +1,5 @@
-//! From E to the EG measurement (SPEC 3.1): epipoles, e_cx, e_tx, psi, phi - psi (6) and the
-//! interaction terms of (9) with SPEC's sign for f1.
+//! From E to the EG measurement (method.md §3.1): epipoles, e_cx, e_tx, psi, phi - psi (6) and the
+//! interaction terms of (9) with the + sign for f1 (method.md §6, item 2).
 
 use super::{GeometryError, Ray};
 use nalgebra::Matrix3;
@@ -46,7 +46,7 @@ pub struct EpipolarState {
     pub psi: f64,
     /// phi - psi = atan(e_cx) (6), radians.
     pub phi_minus_psi: f64,
-    /// f1 * d = sin(phi - psi) / cos^2(phi - psi) (9), SPEC sign (+) for d > 0 to a target ahead.
+    /// f1 * d = sin(phi - psi) / cos^2(phi - psi) (9), sign (+) of method.md §3.1, for d > 0 to a target ahead.
     pub f1_times_d: f64,
     /// f2 = 1 / cos^2(phi - psi) (9).
     pub f2: f64,

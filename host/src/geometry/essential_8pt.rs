@@ -1,4 +1,4 @@
-//! The linear 8-point estimator of E on unit rays (SPEC 3.1): each pair gives the row
+//! The linear 8-point estimator of E on unit rays (method.md §3.1): each pair gives the row
 //! kron(X_c, X_t) . vec(E) = 0 of X_c^T E X_t = 0 (3); the null vector of the stacked rows, then the
 //! essential singular values (1, 1, 0). Rows of unit rays have unit norm: no further conditioning needed.
 

@@ -1,4 +1,4 @@
-//! The planar estimator of E (SPEC 3.1): for motion in the ground plane (rotation about the canonical
+//! The planar estimator of E (method.md §3.1): for motion in the ground plane (rotation about the canonical
 //! Y axis, translation in X-Z) only E12, E21, E23, E32 are non-zero, so each pair gives one equation in
 //! four unknowns: X_c1 X_t2 E12 + X_c2 X_t1 E21 + X_c2 X_t3 E23 + X_c3 X_t2 E32 = 0 (1-based, from (3)).
 //! E = (E12, 0, E32)^T e_y^T + e_y (E21, 0, E23) has singular values |(E12, E32)| and |(E21, E23)|,

@@ -1,8 +1,8 @@
-//! The measurement front (SPEC 3): what the simulator and the `vpf` command call per image.
+//! The measurement front (method.md §3): what the simulator and the `vpf` command call per image.
 //!
 //! * [`tt_measurement`]: m = T221/T232 and f2 = T223/T232 from (target key, previous key, current) rays.
 //! * [`eg_measurement`]: m = e_cx and the terms of (9) from (current, target) rays.
-//! * [`key_curvature_m_ki`]: m_ki of a segment (SPEC 3.3), TT form or EG form for the first segment.
+//! * [`key_curvature_m_ki`]: m_ki of a segment (method.md §3.3), TT form or EG form for the first segment.
 //! * [`image_error_px`]: the image error (19).
 //!
 //! Rays may have any length (they are normalised here); estimator and RANSAC settings come per call.
@@ -36,7 +36,7 @@ impl MeasurementOptions {
     }
 }
 
-/// The TT measurement of SPEC 3.2.
+/// The TT measurement of method.md §3.2.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TtMeasurement {
     /// m = T221 / T232.
@@ -51,7 +51,7 @@ pub struct TtMeasurement {
     pub tensor: Trifocal,
 }
 
-/// The EG measurement of SPEC 3.1.
+/// The EG measurement of method.md §3.1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EgMeasurement {
     /// m = e_cx.
@@ -60,7 +60,7 @@ pub struct EgMeasurement {
     pub e_tx: f64,
     /// f2 = 1 / cos^2(phi - psi) (9).
     pub f2: f64,
-    /// f1 * d = sin(phi - psi) / cos^2(phi - psi) (9, SPEC sign): divide by the assumed distance d > 0.
+    /// f1 * d = sin(phi - psi) / cos^2(phi - psi) (9, sign of method.md §3.1): divide by the assumed distance d > 0.
     pub f1_times_d: f64,
     /// psi = -atan(e_tx) (6), radians.
     pub psi: f64,
@@ -100,7 +100,7 @@ fn finite(values: &[f64]) -> Result<(), GeometryError> {
         .ok_or(GeometryError::NonFinite)
 }
 
-/// Estimates the normalised tensor of a triplet of views in SPEC 3.2's order.
+/// Estimates the normalised tensor of a triplet of views in method.md §3.2's order.
 fn estimate_tensor(
     v1: &[Ray],
     v2: &[Ray],
@@ -168,7 +168,7 @@ pub fn eg_measurement(
     })
 }
 
-/// m_ki of the segment ending at key i, TT form (SPEC 3.3): T221 / T223 of the triplet
+/// m_ki of the segment ending at key i, TT form (method.md §3.3): T221 / T223 of the triplet
 /// (I_i, I_(i-2), I_(i-1)); the target key I_i, the second previous I_(i-2), the previous I_(i-1).
 pub fn key_curvature_m_ki_tt(
     target_key_rays: &[Ray],
@@ -190,7 +190,7 @@ pub fn key_curvature_m_ki_tt(
     Ok(m_ki)
 }
 
-/// m_ki, EG form (SPEC 3.3): e_cx of the pair current = I_(i-1), target = I_i.
+/// m_ki, EG form (method.md §3.3): e_cx of the pair current = I_(i-1), target = I_i.
 pub fn key_curvature_m_ki_eg(
     previous_key_rays: &[Ray],
     target_key_rays: &[Ray],
@@ -217,7 +217,7 @@ pub fn key_curvature_m_ki(
 
 /// Heading change from key image I_(i-1) to I_i [rad] (positive = left turn), from the essential
 /// matrix of the pair (current = I_(i-1), target = I_i): the key-to-key rotation the feedforward
-/// of FF+RT may use (SPEC 4). Only meaningful for planar motion.
+/// of FF+RT may use (method.md §4). Only meaningful for planar motion.
 pub fn key_rotation_rad(
     previous_key_rays: &[Ray],
     target_key_rays: &[Ray],

@@ -1,7 +1,7 @@
-//! Two- and three-view geometry on unit rays (SPEC 3).
+//! Two- and three-view geometry on unit rays (method.md §3).
 //!
 //! Everything here works on **unit rays in the canonical camera frame** (X lateral right, Y down,
-//! Z forward; SPEC 1), never on image-plane points: catadioptric and fisheye rays can have z <= 0, so
+//! Z forward; method.md §1), never on image-plane points: catadioptric and fisheye rays can have z <= 0, so
 //! nothing divides by z before the epipoles are formed.
 //!
 //! The estimators are written here by hand: no Rust crate estimates a trifocal tensor, and the rust-cv
@@ -53,7 +53,7 @@ use serde::{Deserialize, Serialize};
 /// A ray in the canonical camera frame (unit length once it has passed [`sphere::normalised_rays`]).
 pub type Ray = nalgebra::Vector3<f64>;
 
-/// Which linear estimator to use (SPEC 3.1, 3.2).
+/// Which linear estimator to use (method.md §3.1, 3.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EstimatorKind {

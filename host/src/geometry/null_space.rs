@@ -3,7 +3,7 @@
 //! Rows are folded one at a time into an upper-triangular R with R^T R = A^T A (Givens rotations), so
 //! the system never needs the full row count in memory and its singular values are those of A (no
 //! squaring of the condition number as with A^T A). The null vector is the right singular vector of R
-//! for its smallest singular value (SVD, as SPEC 3.1 / 3.2 ask).
+//! for its smallest singular value (SVD, as method.md §3.1 / 3.2 ask).
 
 use nalgebra::{DMatrix, SMatrix, SVector};
 use serde::{Deserialize, Serialize};

@@ -6,7 +6,7 @@
 //! (E21, E23) is (-E12, -E32) turned by the rotation angle, whatever E's scale and sign:
 //! angle = atan2(a x b, a . b) with a = (-E12, -E32), b = (E21, E23).
 //!
-//! With SPEC 3.1's constraint X_c^T E X_t = 0 (current left, target right) the angle is the
+//! With method.md §3.1's constraint X_c^T E X_t = 0 (current left, target right) the angle is the
 //! heading change from the current view to the target view, phi_target - phi_current (radians,
 //! positive = a left turn); checked against `vectors/epipolar.json`.
 

@@ -88,7 +88,7 @@ pub fn rays(v: impl IntoIterator<Item = [f64; 3]>) -> Vec<Ray> {
 }
 
 /// The canonical-frame unit ray (X lateral right, Y down, Z forward) from a camera at pose
-/// (x, y, phi) (world plane, camera at height 0) to a world point (SPEC 1;
+/// (x, y, phi) (world plane, camera at height 0) to a world point (method.md §1;
 /// `tests/data/vectors/README.md`).
 pub fn canonical_ray(pose: [f64; 3], world: [f64; 3]) -> Ray {
     let [x, y, phi] = pose;

@@ -266,7 +266,7 @@ fn planar_tt_beats_full_in_the_62_setup() {
         SIGMAS_PX.iter().zip(&planar).collect::<Vec<_>>()
     );
     println!("TT full at 1 px, same: {full:?}");
-    // Measured at 1 px: RMS 0.0031 planar, 0.021 full (SPEC 3.2's independent model: 0.0073 and 0.051).
+    // Measured at 1 px: RMS 0.0031 planar, 0.021 full (method.md §3.2's independent model: 0.0073 and 0.051).
     assert_smooth_growth("TT planar 6.2", &planar);
     assert!(planar[2].rms < 0.006, "{planar:?}");
     assert!(
@@ -279,7 +279,7 @@ fn planar_tt_beats_full_in_the_62_setup() {
 #[test]
 fn short_baseline_shows_in_the_eg_conditioning() {
     // Current camera approaching the target along the path: the EG's null space opens up as the
-    // baseline shrinks (SPEC 3.1, paper 3.3.1); the TT of the same views stays determined until the
+    // baseline shrinks (method.md §3.1, paper 3.3.1); the TT of the same views stays determined until the
     // current camera is at the target.
     let world: Vec<[f64; 3]> = tt_vectors()[0].points.iter().map(|p| p.world).collect();
     let view = |pose: [f64; 3]| {
@@ -311,7 +311,7 @@ fn short_baseline_shows_in_the_eg_conditioning() {
             "{dist} m: {:?}",
             eg.conditioning
         );
-        // At the target itself (views 1 and 3 coincide) the TT degenerates too: f2 = 0 there (SPEC 3.2).
+        // At the target itself (views 1 and 3 coincide) the TT degenerates too: f2 = 0 there (method.md §3.2).
         assert_eq!(
             tt.conditioning.is_degenerate(1e-4),
             dist == 0.0,

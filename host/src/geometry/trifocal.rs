@@ -1,6 +1,6 @@
-//! The trifocal tensor in SPEC 3.2's view order (view 1 = target key I_i, view 2 = previous key
+//! The trifocal tensor in method.md §3.2's view order (view 1 = target key I_i, view 2 = previous key
 //! I_(i-1), view 3 = current image), its normalisation by T232, the measurements (8), (10), the
-//! key-image curvature of SPEC 3.3, a point-transfer residual and the RANSAC glue.
+//! key-image curvature of method.md §3.3, a point-transfer residual and the RANSAC glue.
 
 use super::ransac::{Fit, RansacProblem};
 use super::sphere::{line_angle_rad, tangent_basis};
@@ -82,7 +82,7 @@ impl Trifocal {
         self.elements.iter().map(|x| x * x).sum::<f64>().sqrt()
     }
 
-    /// The tensor divided by T232 (SPEC 3.2), which removes the estimate's scale and sign.
+    /// The tensor divided by T232 (method.md §3.2), which removes the estimate's scale and sign.
     pub fn normalised_by_t232(&self) -> Result<Trifocal, GeometryError> {
         let n = self.t232();
         if !n.is_finite() || self.elements.iter().any(|x| !x.is_finite()) {
@@ -96,7 +96,7 @@ impl Trifocal {
         })
     }
 
-    /// The measurement m = T221 / T232 (SPEC 3.2); scale-free.
+    /// The measurement m = T221 / T232 (method.md §3.2); scale-free.
     pub fn m(&self) -> f64 {
         self.t221() / self.t232()
     }
@@ -106,7 +106,7 @@ impl Trifocal {
         self.t223() / self.t232()
     }
 
-    /// Key-image curvature m_ki = T221 / T223 (SPEC 3.3) of a key triplet (I_i, I_(i-2), I_(i-1)).
+    /// Key-image curvature m_ki = T221 / T223 (method.md §3.3) of a key triplet (I_i, I_(i-2), I_(i-1)).
     pub fn m_ki(&self) -> f64 {
         self.t221() / self.t223()
     }
@@ -174,7 +174,7 @@ pub struct TrifocalProblem<'a> {
 }
 
 impl<'a> TrifocalProblem<'a> {
-    /// Triplets `(v1[n], v2[n], v3[n])` of unit rays in SPEC 3.2's order (target key, previous key,
+    /// Triplets `(v1[n], v2[n], v3[n])` of unit rays in method.md §3.2's order (target key, previous key,
     /// current); errors on unequal lengths or too few triplets.
     pub fn new(
         kind: EstimatorKind,

@@ -1,4 +1,4 @@
-//! The full 27-element linear trifocal estimator on unit rays (SPEC 3.2).
+//! The full 27-element linear trifocal estimator on unit rays (method.md §3.2).
 //!
 //! Incidence (7), [X2]x (sum_i X1^i T_i) [X3]x = 0, says l2^T (sum_i X1^i T_i) l3 = 0 for every line
 //! l2 through X2 and l3 through X3 (the rows of [X]x span the plane perpendicular to X). Taking for

@@ -1,11 +1,12 @@
-//! The 12-element planar trifocal estimator (SPEC 3.2), the default for ground robots.
+//! The 12-element planar trifocal estimator (method.md §3.2), the default for ground robots.
 //!
 //! With all three cameras in one horizontal plane (rotations about the canonical Y axis) only 12
 //! elements are non-zero: 111, 113, 131, 133, 212, 221, 223, 232, 311, 313, 331, 333. From
 //! T_i = a_i b_4^T - a_4 b_i^T (cameras [A|a_4], [B|b_4], A and B rotations about Y, a_4 and b_4 with
-//! no Y part): for i = 2 exactly one of j, k is 2, for i != 2 neither is. (SPEC's shorthand "an even
-//! number of index 2" would also admit 122 and 322, which vanish: the list is the rule.) The tensor is the null vector of the matching 12 columns of the incidence equations
-//! of [`super::trifocal_linear`]; the other 15 elements are zero.
+//! no Y part): for i = 2 exactly one of j, k is 2, for i != 2 neither is. (The shorthand "an even
+//! number of index 2" would also admit 122 and 322, which vanish: the list is the rule, method.md
+//! §6, item 7.) The tensor is the null vector of the matching 12 columns of the incidence
+//! equations of [`super::trifocal_linear`]; the other 15 elements are zero.
 
 use super::null_space::StackedSystem;
 use super::ransac::Fit;

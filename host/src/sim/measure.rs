@@ -156,7 +156,7 @@ mod tests {
         let f = render_noise_free(&cam, &scene, &pose, 0.0);
         let m = measure(&cfg(MeasurementKind::Tt), &keys, 1, &f);
         assert!(m.flags.is_valid());
-        // m = t_x2 / (-t_y1), f2 = t_y2 / (-t_y1) (SPEC 3.2), t_i the target centre in camera i:
+        // m = t_x2 / (-t_y1), f2 = t_y2 / (-t_y1) (method.md §3.2), t_i the target centre in camera i:
         // t_y1 > 0 is the previous key's forward distance to the target.
         let (tx2, ty2) = pose.local_of(&keys[1].pose);
         let (_, ty1) = keys[0].pose.local_of(&keys[1].pose);

@@ -15,7 +15,7 @@ pub enum Primitive {
         /// Length [m] (> 0).
         length_m: f64,
     },
-    /// A circular arc; a positive angle turns left (omega > 0, SPEC 1).
+    /// A circular arc; a positive angle turns left (omega > 0, method.md §1).
     Arc {
         /// Radius [m] (> 0).
         radius_m: f64,
@@ -99,7 +99,7 @@ pub struct Path {
     poses: Vec<Pose>,
 }
 
-/// The paper's loop (Section 6, SPEC 5): start at (5 m, -5 m, heading 0), an initial left curve
+/// The paper's loop (Section 6, method.md §5): start at (5 m, -5 m, heading 0), an initial left curve
 /// (R 6 m, 120 deg), a 13.9 m straight, a sharp U-turn (R 2 m), a straight, a right curve
 /// (R 2.5 m, 45 deg), a straight and a last left curve (R 2 m) stopped 0.5 m before the loop closes:
 /// 54.0 m long. The straights' lengths were solved so that the uncut loop (54.5 m) closes.

@@ -1,8 +1,8 @@
-//! Planar robot pose and angle helpers (SPEC 1).
+//! Planar robot pose and angle helpers (method.md §1).
 
 use serde::{Deserialize, Serialize};
 
-/// Robot pose chi = (x, y, phi) in the world plane (SPEC 1): at phi = 0 the robot drives along +y,
+/// Robot pose chi = (x, y, phi) in the world plane (method.md §1): at phi = 0 the robot drives along +y,
 /// omega > 0 turns left.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 pub struct Pose {
@@ -31,7 +31,7 @@ impl Pose {
     }
 
     /// Where `other` lies in this pose's frame: (lateral to the right, forward) [m]. For camera
-    /// centres this is t = (t_x, t_y) of SPEC 3.2.
+    /// centres this is t = (t_x, t_y) of method.md §3.2.
     pub fn local_of(&self, other: &Pose) -> (f64, f64) {
         let d = [other.x_m - self.x_m, other.y_m - self.y_m];
         let (r, f) = (self.right(), self.forward());
@@ -50,7 +50,7 @@ impl Pose {
     }
 }
 
-/// Wraps an angle to (-pi, pi] (SPEC 1).
+/// Wraps an angle to (-pi, pi] (method.md §1).
 pub fn wrap_angle(a_rad: f64) -> f64 {
     use std::f64::consts::PI;
     let mut w = a_rad.rem_euclid(2.0 * PI);

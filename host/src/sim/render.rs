@@ -25,7 +25,7 @@ impl Frame {
     }
 }
 
-/// The ray from the camera (on the robot's rotation axis at `camera_height_m`, SPEC 1) to a world
+/// The ray from the camera (on the robot's rotation axis at `camera_height_m`, method.md §1) to a world
 /// point, in the canonical frame: X = lateral right, Y = down, Z = forward.
 pub fn world_to_canonical(pose: &Pose, camera_height_m: f64, point_m: &[f64; 3]) -> Ray {
     let d = [point_m[0] - pose.x_m, point_m[1] - pose.y_m];

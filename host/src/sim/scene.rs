@@ -33,7 +33,7 @@ impl Rectangle {
     }
 }
 
-/// The paper's scene (figure 10, SPEC 5): three horizontal rectangles high above the 54 m loop
+/// The paper's scene (figure 10, method.md §5): three horizontal rectangles high above the 54 m loop
 /// (13.6 to 18.7 m), so that an upward-looking catadioptric camera (about 44 deg of half field along
 /// the heading) sees at least 10 of the 12 corners from every pose within 1 m of the loop, headings
 /// within 0.2 rad of the tangent. Their sizes and places were chosen by a seeded random search that

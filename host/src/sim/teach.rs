@@ -1,6 +1,6 @@
 //! The teach phase: key images rendered once along the path (with their own noise), the teach
 //! drive's wheel odometry (the taught key spacings) and the plan, m_ki per segment from the key
-//! images alone (SPEC 3.3).
+//! images alone (method.md §3.3).
 
 use super::error::SimError;
 use super::measure::MIN_POINTS;
@@ -198,7 +198,7 @@ pub fn common_pixels(current: &Frame, target: &Frame) -> (Vec<[f64; 2]>, Vec<[f6
 
 /// Renders the key images of `drive`, reads the teach odometry at each and computes m_ki of every
 /// segment: the TT form T221/T223 of (I_i, I_(i-2), I_(i-1)) from the second segment on, the EG
-/// form e_cx of (I_0, I_1) for the first (SPEC 3.3). The taught distance of a segment is the
+/// form e_cx of (I_0, I_1) for the first (method.md §3.3). The taught distance of a segment is the
 /// odometry's distance between its two key images. `key_noise` feeds the key images' pixel noise,
 /// `odometry_noise` the odometry ([`STREAM_ODOMETRY`]).
 pub fn teach<R: Rng, O: Rng>(
@@ -280,7 +280,7 @@ pub fn teach<R: Rng, O: Rng>(
 }
 
 /// True m_ki of the segment ending at key i (for checks): tan of the bearing of key i seen from
-/// key i-1 in key i-1's frame, t_x / t_y (SPEC 3.3).
+/// key i-1 in key i-1's frame, t_x / t_y (method.md §3.3).
 pub fn true_m_ki(from: &Pose, to: &Pose) -> f64 {
     let (t_x, t_y) = from.local_of(to);
     t_x / t_y

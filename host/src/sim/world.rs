@@ -62,7 +62,7 @@ impl World {
     }
 
     /// The controller parameters of a run whose teach phase gave `memory`
-    /// ([`Scenario::control_params`]: k_m by SPEC 3.3's rule where it applies).
+    /// ([`Scenario::control_params`]: k_m by method.md §3.3's rule where it applies).
     pub fn control_params(&self, memory: &Memory) -> Result<ControlParams, SimError> {
         self.scenario.control_params(memory)
     }

@@ -1,6 +1,6 @@
 //! The built-in scenarios, two families over the paper's sections 6.1-6.3:
-//! * `paper-*`: exactly the paper's form (SPEC 4/5): its cameras, keys, v_min/v_max/sigma/d_min,
-//!   k = 12.5/tau, k_t, starts; the feedforward (17) with k_m by SPEC 3.3's rule, the 1.1 tau
+//! * `paper-*`: exactly the paper's form (method.md §4.9, §5): its cameras, keys, v_min/v_max/sigma/d_min,
+//!   k = 12.5/tau, k_t, starts; the feedforward (17) with k_m by method.md §3.3's rule, the 1.1 tau
 //!   timer; no extension of the project.
 //! * `vpf-*`: the same set-ups with the project's best settings; each extension is named in a
 //!   comment of the file.
@@ -88,7 +88,7 @@ mod tests {
         assert!(Scenario::builtin("paper-6.2-ffrtw-km").is_none());
     }
 
-    /// The paper's values of one of its set-ups (SPEC 4/5).
+    /// The paper's values of one of its set-ups (method.md §4.9, §5).
     struct PaperSetup {
         mode: ControlMode,
         kind: MeasurementKind,

@@ -1,5 +1,5 @@
 //! The controller section: the firmware's parameters as a scenario sets them, merged over
-//! [`ControlParams::default`] and checked by the firmware's own validation, and SPEC 3.3's rule
+//! [`ControlParams::default`] and checked by the firmware's own validation, and method.md §3.3's rule
 //! for k_m where the scenario gives none.
 
 use crate::sim::error::SimError;
@@ -51,7 +51,7 @@ impl ScenarioName for SwitchTiming {
     }
 }
 
-/// Controller parameters (SPEC 4); unset fields take the firmware defaults
+/// Controller parameters (method.md §4); unset fields take the firmware defaults
 /// ([`ControlParams::default`], the paper's form), except k_m (see [`paper_k_m`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -68,7 +68,7 @@ pub struct ControllerSection {
     pub d_min_m: Option<f32>,
     /// sigma of (16).
     pub sigma: Option<f32>,
-    /// k_m < 0 of (17); absent: SPEC 3.3's rule -2 d_min / s_mean over the taught spacings
+    /// k_m < 0 of (17); absent: method.md §3.3's rule -2 d_min / s_mean over the taught spacings
     /// where the feedforward is the paper's, the firmware default otherwise.
     pub k_m: Option<f32>,
     /// Source of omega_bar in FF+RT (default "paper-km").
@@ -106,7 +106,7 @@ pub struct ControllerSection {
     pub link_timeout_ms: Option<u32>,
 }
 
-/// SPEC 3.3: on an arc of radius R with chord s between keys, m_ki ~ s / 2R, so the
+/// method.md §3.3: on an arc of radius R with chord s between keys, m_ki ~ s / 2R, so the
 /// feedforward (17) reproduces the arc with k_m = -2 d_min / s. With s the mean taught key
 /// spacing [m]; d_min [m].
 pub fn paper_k_m(d_min_m: f32, mean_spacing_m: f32) -> f32 {

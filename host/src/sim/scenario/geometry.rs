@@ -27,7 +27,7 @@ pub enum CameraPreset {
 pub struct CameraSection {
     /// A built-in camera (exclusive with the fields below).
     pub preset: Option<CameraPreset>,
-    /// Unified-model intrinsics (SPEC 2).
+    /// Unified-model intrinsics (method.md §2).
     pub intrinsics: Option<CameraIntrinsics>,
     /// Image width [px].
     pub width_px: Option<u32>,

@@ -173,7 +173,7 @@ impl Scenario {
 
     /// The firmware parameters that do not depend on the teach phase, checked by the firmware's
     /// validation: the controller section over the defaults, the controller rate, the drive.
-    /// Where k_m follows SPEC 3.3's rule ([`ControllerSection::k_m_by_rule`]) it holds the
+    /// Where k_m follows method.md §3.3's rule ([`ControllerSection::k_m_by_rule`]) it holds the
     /// default here; [`Scenario::control_params`] applies the rule once the spacings are taught.
     pub fn base_control_params(&self) -> Result<ControlParams, SimError> {
         let robot = self.plant.build(&self.origin)?;
@@ -198,7 +198,7 @@ impl Scenario {
             if spacings.is_empty() {
                 return Err(SimError::Plan {
                     segment: 0,
-                    problem: "k_m by SPEC 3.3's rule needs at least one taught spacing".into(),
+                    problem: "k_m by method.md §3.3's rule needs at least one taught spacing".into(),
                 });
             }
             let mean = spacings.iter().sum::<f32>() / spacings.len() as f32;

@@ -43,9 +43,9 @@ impl NoiseSection {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct EstimatorSection {
-    /// Estimate all 27 tensor elements instead of the 12 of planar motion (SPEC 3.2).
+    /// Estimate all 27 tensor elements instead of the 12 of planar motion (method.md §3.2).
     pub full_tensor: bool,
-    /// Estimate all 9 essential elements instead of the 4 of planar motion (SPEC 3.1).
+    /// Estimate all 9 essential elements instead of the 4 of planar motion (method.md §3.1).
     pub full_essential: bool,
     /// Fit with RANSAC (the simulator's matches have no outliers, so it is off by default).
     pub ransac: bool,
