@@ -198,7 +198,8 @@ impl Scenario {
             if spacings.is_empty() {
                 return Err(SimError::Plan {
                     segment: 0,
-                    problem: "k_m by method.md §3.3's rule needs at least one taught spacing".into(),
+                    problem: "k_m by method.md §3.3's rule needs at least one taught spacing"
+                        .into(),
                 });
             }
             let mean = spacings.iter().sum::<f32>() / spacings.len() as f32;
