@@ -4,79 +4,12 @@
 use super::error::SimError;
 use super::pose::{wrap_angle, Pose};
 use rand::Rng;
-use serde::{Deserialize, Serialize};
 
-/// One piece of a path.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum Primitive {
-    /// A straight line.
-    Straight {
-        /// Length [m] (> 0).
-        length_m: f64,
-    },
-    /// A circular arc; a positive angle turns left (omega > 0, method.md §1).
-    Arc {
-        /// Radius [m] (> 0).
-        radius_m: f64,
-        /// Signed turned angle [rad] (non-zero).
-        angle_rad: f64,
-    },
-}
+mod primitive;
+#[cfg(test)]
+mod tests;
 
-impl Primitive {
-    /// Arc length of the piece [m].
-    pub fn length_m(&self) -> f64 {
-        match *self {
-            Primitive::Straight { length_m } => length_m,
-            Primitive::Arc {
-                radius_m,
-                angle_rad,
-            } => radius_m * angle_rad.abs(),
-        }
-    }
-
-    /// The pose after travelling `s_m` (0 <= s_m <= length) along this piece from `start`.
-    /// Closed forms of (1) with constant curvature.
-    pub fn pose_after(&self, start: Pose, s_m: f64) -> Pose {
-        match *self {
-            Primitive::Straight { .. } => start.offset(0.0, s_m, 0.0),
-            Primitive::Arc {
-                radius_m,
-                angle_rad,
-            } => {
-                let k = angle_rad.signum() / radius_m;
-                let phi = start.phi_rad + k * s_m;
-                Pose::new(
-                    start.x_m + (phi.cos() - start.phi_rad.cos()) / k,
-                    start.y_m + (phi.sin() - start.phi_rad.sin()) / k,
-                    phi,
-                )
-            }
-        }
-    }
-
-    fn validate(&self) -> Result<(), SimError> {
-        let ok = match *self {
-            Primitive::Straight { length_m } => length_m.is_finite() && length_m > 0.0,
-            Primitive::Arc {
-                radius_m,
-                angle_rad,
-            } => {
-                radius_m.is_finite() && radius_m > 0.0 && angle_rad.is_finite() && angle_rad != 0.0
-            }
-        };
-        if ok {
-            Ok(())
-        } else {
-            Err(SimError::Path {
-                problem: format!(
-                    "invalid primitive {self:?}: lengths and radii must be > 0, angles non-zero"
-                ),
-            })
-        }
-    }
-}
+pub use primitive::{paper_loop_primitives, Primitive, PAPER_LOOP_START};
 
 /// The result of a closest-point query.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -98,40 +31,6 @@ pub struct Path {
     length_m: f64,
     poses: Vec<Pose>,
 }
-
-/// The paper's loop (Section 6, method.md §5): start at (5 m, -5 m, heading 0), an initial left curve
-/// (R 6 m, 120 deg), a 13.9 m straight, a sharp U-turn (R 2 m), a straight, a right curve
-/// (R 2.5 m, 45 deg), a straight and a last left curve (R 2 m) stopped 0.5 m before the loop closes:
-/// 54.0 m long. The straights' lengths were solved so that the uncut loop (54.5 m) closes.
-pub fn paper_loop_primitives() -> Vec<Primitive> {
-    use std::f64::consts::PI;
-    let deg = PI / 180.0;
-    vec![
-        Primitive::Arc {
-            radius_m: 6.0,
-            angle_rad: 120.0 * deg,
-        },
-        Primitive::Straight { length_m: 13.90015 },
-        Primitive::Arc {
-            radius_m: 2.0,
-            angle_rad: 180.0 * deg,
-        },
-        Primitive::Straight { length_m: 9.50029 },
-        Primitive::Arc {
-            radius_m: 2.5,
-            angle_rad: -45.0 * deg,
-        },
-        Primitive::Straight { length_m: 6.62132 },
-        // 105 deg at R 2 m would be 3.66519 m; the loop ends 0.5 m short.
-        Primitive::Arc {
-            radius_m: 2.0,
-            angle_rad: (3.66519 - 0.5) / 2.0,
-        },
-    ]
-}
-
-/// Start pose of the paper's loop: (5 m, -5 m, 0).
-pub const PAPER_LOOP_START: Pose = Pose::new(5.0, -5.0, 0.0);
 
 impl Path {
     /// Default sampling step [m].
@@ -425,119 +324,5 @@ fn check_step(step_m: f64) -> Result<(), SimError> {
         Err(SimError::Path {
             problem: format!("sample step {step_m} m must be > 0"),
         })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::SeedableRng;
-    use rand_chacha::ChaCha8Rng;
-    use std::f64::consts::PI;
-
-    #[test]
-    fn paper_loop_is_54_m_and_nearly_closes() {
-        let p = Path::paper_loop();
-        assert!((p.length_m() - 54.0).abs() < 0.01, "{}", p.length_m());
-        let a = p.pose_at(0.0);
-        assert_eq!(a, PAPER_LOOP_START);
-        let b = p.pose_at(p.length_m());
-        let gap = (b.x_m - a.x_m).hypot(b.y_m - a.y_m);
-        // 0.5 m of arc short of closing: a chord of just under 0.5 m.
-        assert!(gap > 0.45 && gap < 0.5, "gap {gap}");
-        // Total heading change just under one left turn.
-        let turned = b.phi_rad - a.phi_rad;
-        assert!(turned > 2.0 * PI - 0.3 && turned < 2.0 * PI, "{turned}");
-    }
-
-    #[test]
-    fn arc_pose_matches_circle_geometry() {
-        // Quarter left turn of radius 2 from the origin heading +y ends at (-2, 2) heading +90 deg.
-        let p = Path::from_primitives(
-            Pose::default(),
-            &[Primitive::Arc {
-                radius_m: 2.0,
-                angle_rad: PI / 2.0,
-            }],
-            0.01,
-        )
-        .unwrap();
-        let e = p.pose_at(p.length_m());
-        assert!((e.x_m + 2.0).abs() < 1e-6 && (e.y_m - 2.0).abs() < 1e-6);
-        assert!((e.phi_rad - PI / 2.0).abs() < 1e-6);
-        // Every sample lies on the circle centred at (-2, 0).
-        for q in p.samples() {
-            assert!(((q.x_m + 2.0).hypot(q.y_m) - 2.0).abs() < 1e-9);
-        }
-    }
-
-    #[test]
-    fn heading_is_continuous() {
-        let p = Path::paper_loop();
-        for w in p.samples().windows(2) {
-            // At most the curvature of the sharpest arc (1/2 m) times one step.
-            assert!((w[1].phi_rad - w[0].phi_rad).abs() <= 0.5 * 0.01 + 1e-9);
-        }
-    }
-
-    #[test]
-    fn closest_point_recovers_offsets_and_stays_on_its_lap() {
-        let p = Path::paper_loop();
-        for s in [0.3, 7.0, 20.0, 31.0, 40.0, 50.0] {
-            let q = p.pose_at(s).offset(0.4, 0.0, 0.0);
-            let c = p.closest(q.x_m, q.y_m, s - 0.5, 3.0);
-            assert!((c.s_m - s).abs() < 0.01, "s {s} -> {}", c.s_m);
-            assert!((c.distance_m - 0.4).abs() < 1e-3);
-            assert!((c.lateral_m - 0.4).abs() < 1e-3);
-        }
-        // Near the start the end of the loop is only 0.5 m away: the window keeps s near 0.
-        let q = p.pose_at(0.1);
-        let c = p.closest(q.x_m, q.y_m, 0.0, 3.0);
-        assert!(c.s_m < 0.2);
-        let end = p.length_m();
-        let q = p.pose_at(end - 0.1);
-        let c = p.closest(q.x_m, q.y_m, end - 0.2, 3.0);
-        assert!(c.s_m > end - 0.2);
-    }
-
-    #[test]
-    fn point_path_follows_polyline() {
-        let pts = [[0.0, 0.0], [0.0, 5.0], [-5.0, 5.0]];
-        let p = Path::from_points(&pts, 0.01, 0.05).unwrap();
-        assert!((p.length_m() - 10.0).abs() < 1e-9);
-        assert!(p.heading_at(2.0).abs() < 1e-9);
-        assert!((p.heading_at(8.0) - PI / 2.0).abs() < 1e-9);
-        let q = p.pose_at(7.5);
-        assert!((q.x_m + 2.5).abs() < 1e-9 && (q.y_m - 5.0).abs() < 1e-9);
-        assert!(Path::from_points(&[[1.0, 1.0]], 0.01, 0.05).is_err());
-    }
-
-    #[test]
-    fn key_positions_respect_spacing_and_path() {
-        let p = Path::paper_loop();
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let keys = p.key_positions(&mut rng, 1.42, 1.6, 36).unwrap();
-        assert_eq!(keys.len(), 36);
-        assert_eq!(keys[0], 0.0);
-        for w in keys.windows(2) {
-            let g = w[1] - w[0];
-            assert!((1.42..=1.6).contains(&g), "{g}");
-        }
-        assert!(keys[35] <= p.length_m());
-        // More keys than fit: stops at the end of the path.
-        let many = p.key_positions(&mut rng, 1.8, 2.0, 100).unwrap();
-        assert!(many.len() < 31 && many.len() > 26);
-        assert!(p.key_positions(&mut rng, 2.0, 1.0, 5).is_err());
-    }
-
-    #[test]
-    fn bad_primitives_are_rejected() {
-        assert!(Path::from_primitives(
-            Pose::default(),
-            &[Primitive::Straight { length_m: -1.0 }],
-            0.01
-        )
-        .is_err());
-        assert!(Path::from_primitives(Pose::default(), &[], 0.01).is_err());
     }
 }
