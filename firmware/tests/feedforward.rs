@@ -20,14 +20,19 @@ struct Tick {
     paper: f32,
 }
 
-fn run(feedforward_blend: bool) -> (ControlParams, Vec<Tick>) {
-    let params = ControlParams {
+/// FF+RT with k_t = 0.5, the given feedforward form and blend, the rest default.
+fn ff_rt(feedforward: Feedforward, feedforward_blend: bool) -> ControlParams {
+    ControlParams {
         mode: ControlMode::FfRt,
         k_t: 0.5,
-        feedforward: Feedforward::PaperKm,
+        feedforward,
         feedforward_blend,
         ..ControlParams::default()
-    };
+    }
+}
+
+fn run(feedforward_blend: bool) -> (ControlParams, Vec<Tick>) {
+    let params = ff_rt(Feedforward::PaperKm, feedforward_blend);
     let route = [
         segment(1, 0.0, false),
         segment(2, -0.1, false),
@@ -169,13 +174,7 @@ fn taught_forms_blend_by_distance_whatever_feedforward_blend_says() {
         taught(3, -0.2, true),
     ];
     let omega_bar = |feedforward_blend: bool| {
-        let params = ControlParams {
-            mode: ControlMode::FfRt,
-            k_t: 0.5,
-            feedforward: Feedforward::KeyRotation,
-            feedforward_blend,
-            ..ControlParams::default()
-        };
+        let params = ff_rt(Feedforward::KeyRotation, feedforward_blend);
         let mut b = Bench::new(params, &route);
         let mut log = Vec::new();
         while b.c.state() == ControllerState::Running && b.t_s() < 30.0 {

@@ -42,7 +42,24 @@ struct Stats {
     failures: usize,
 }
 
-fn stats(errors: &[f64], failures: usize) -> Stats {
+/// Error statistics of `measure` (m of one noisy view set, `None` if it fails) against each true m,
+/// over all view sets of `scene` x [`SEEDS`] seeds starting at `seed_base`.
+fn noise_stats<V>(
+    scene: &[(V, f64)],
+    seed_base: u64,
+    measure: impl Fn(&V, &mut ChaCha8Rng) -> Option<f64>,
+) -> Stats {
+    let mut errors = Vec::new();
+    let mut failures = 0;
+    for seed in 0..SEEDS {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed_base + seed);
+        for (views, m_true) in scene {
+            match measure(views, &mut rng) {
+                Some(m) => errors.push(m - m_true),
+                None => failures += 1,
+            }
+        }
+    }
     let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
     Stats {
         rms,
@@ -59,19 +76,10 @@ fn tt_noise(
     sigma_px: f64,
     opts: &MeasurementOptions,
 ) -> Stats {
-    let mut errors = Vec::new();
-    let mut failures = 0;
-    for seed in 0..SEEDS {
-        let mut rng = ChaCha8Rng::seed_from_u64(1000 + seed);
-        for ([v1, v2, v3], m_true) in scene {
-            let [a, b, c] = [v1, v2, v3].map(|v| noisy(v, project, lift, sigma_px, &mut rng));
-            match tt_measurement(&a, &b, &c, opts) {
-                Ok(tt) => errors.push(tt.m - m_true),
-                Err(_) => failures += 1,
-            }
-        }
-    }
-    stats(&errors, failures)
+    noise_stats(scene, 1000, |[v1, v2, v3], rng| {
+        let [a, b, c] = [v1, v2, v3].map(|v| noisy(v, project, lift, sigma_px, rng));
+        tt_measurement(&a, &b, &c, opts).ok().map(|tt| tt.m)
+    })
 }
 
 /// RMS error of the EG measurement m = e_cx over all vectors x seeds.
@@ -82,19 +90,10 @@ fn eg_noise(
     sigma_px: f64,
     opts: &MeasurementOptions,
 ) -> Stats {
-    let mut errors = Vec::new();
-    let mut failures = 0;
-    for seed in 0..SEEDS {
-        let mut rng = ChaCha8Rng::seed_from_u64(5000 + seed);
-        for ([cur, tgt], m_true) in scene {
-            let [a, b] = [cur, tgt].map(|v| noisy(v, project, lift, sigma_px, &mut rng));
-            match eg_measurement(&a, &b, opts) {
-                Ok(eg) => errors.push(eg.m - m_true),
-                Err(_) => failures += 1,
-            }
-        }
-    }
-    stats(&errors, failures)
+    noise_stats(scene, 5000, |[cur, tgt], rng| {
+        let [a, b] = [cur, tgt].map(|v| noisy(v, project, lift, sigma_px, rng));
+        eg_measurement(&a, &b, opts).ok().map(|eg| eg.m)
+    })
 }
 
 fn tt_scene_from_vectors() -> Vec<([Vec<Ray>; 3], f64)> {

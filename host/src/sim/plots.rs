@@ -158,8 +158,18 @@ pub fn plot_paths(
     root.present().map_err(plot_err)
 }
 
-fn over_time(records: &[TickRecord], f: impl Fn(&TickRecord) -> f64) -> Vec<(f64, f64)> {
-    records.iter().map(|r| (r.t_s, f(r))).collect()
+/// The series `name` of one quantity of the records against time.
+fn timed<'a>(
+    name: &'a str,
+    records: &[TickRecord],
+    f: impl Fn(&TickRecord) -> f64,
+    color: RGBColor,
+) -> Series<'a> {
+    Series {
+        name,
+        points: records.iter().map(|r| (r.t_s, f(r))).collect(),
+        color,
+    }
 }
 
 /// Position, angular and image error vs time (figures 12, 16).
@@ -171,31 +181,29 @@ pub fn plot_errors(file: &std::path::Path, records: &[TickRecord]) -> Result<(),
                 "Position error",
                 "t [s]",
                 "[m]",
-                vec![Series {
-                    name: "distance to path",
-                    points: over_time(records, |r| r.position_error_m),
-                    color: BLUE,
-                }],
+                vec![timed(
+                    "distance to path",
+                    records,
+                    |r| r.position_error_m,
+                    BLUE,
+                )],
             ),
             (
                 "Angular error",
                 "t [s]",
                 "[deg]",
-                vec![Series {
-                    name: "heading - tangent",
-                    points: over_time(records, |r| r.angular_error_rad.to_degrees()),
-                    color: BLUE,
-                }],
+                vec![timed(
+                    "heading - tangent",
+                    records,
+                    |r| r.angular_error_rad.to_degrees(),
+                    BLUE,
+                )],
             ),
             (
                 "Image error (19)",
                 "t [s]",
                 "[px]",
-                vec![Series {
-                    name: "image error",
-                    points: over_time(records, |r| r.image_error_px),
-                    color: BLUE,
-                }],
+                vec![timed("image error", records, |r| r.image_error_px, BLUE)],
             ),
         ],
     )
@@ -212,21 +220,9 @@ pub fn plot_velocities(file: &std::path::Path, records: &[TickRecord]) -> Result
                 "t [s]",
                 "[rad/s]",
                 vec![
-                    Series {
-                        name: "omega (wheels)",
-                        points: over_time(records, |r| r.omega_radps),
-                        color: BLUE,
-                    },
-                    Series {
-                        name: "omega of the law",
-                        points: over_time(records, |r| r.omega_law_radps),
-                        color: GREEN,
-                    },
-                    Series {
-                        name: "omega_t (RT term)",
-                        points: over_time(records, |r| r.omega_t_radps),
-                        color: RED,
-                    },
+                    timed("omega (wheels)", records, |r| r.omega_radps, BLUE),
+                    timed("omega of the law", records, |r| r.omega_law_radps, GREEN),
+                    timed("omega_t (RT term)", records, |r| r.omega_t_radps, RED),
                 ],
             ),
             (
@@ -234,16 +230,8 @@ pub fn plot_velocities(file: &std::path::Path, records: &[TickRecord]) -> Result
                 "t [s]",
                 "[m/s]",
                 vec![
-                    Series {
-                        name: "v (wheels)",
-                        points: over_time(records, |r| r.v_mps),
-                        color: BLUE,
-                    },
-                    Series {
-                        name: "v of the law",
-                        points: over_time(records, |r| r.v_law_mps),
-                        color: GREEN,
-                    },
+                    timed("v (wheels)", records, |r| r.v_mps, BLUE),
+                    timed("v of the law", records, |r| r.v_law_mps, GREEN),
                 ],
             ),
         ],
@@ -259,16 +247,8 @@ pub fn plot_measurement(file: &std::path::Path, records: &[TickRecord]) -> Resul
             "t [s]",
             "[-]",
             vec![
-                Series {
-                    name: "m",
-                    points: over_time(records, |r| r.m),
-                    color: BLUE,
-                },
-                Series {
-                    name: "m_d (13)",
-                    points: over_time(records, |r| r.m_d),
-                    color: RED,
-                },
+                timed("m", records, |r| r.m, BLUE),
+                timed("m_d (13)", records, |r| r.m_d, RED),
             ],
         )],
     )

@@ -143,14 +143,7 @@ pub fn mcu_samples() -> Vec<McuToHost> {
             faults: 0,
         }));
     }
-    for code in [
-        FaultCode::LinkTimeout,
-        FaultCode::MeasurementTimeout,
-        FaultCode::PlanStarved,
-        FaultCode::BadConfig,
-        FaultCode::VersionMismatch,
-        FaultCode::BadFrames,
-    ] {
+    for code in FaultCode::ALL {
         v.push(McuToHost::Fault { code });
     }
     v
@@ -281,14 +274,7 @@ fn any_state() -> impl Strategy<Value = ControllerState> {
 }
 
 fn any_fault() -> impl Strategy<Value = FaultCode> {
-    prop_oneof![
-        Just(FaultCode::LinkTimeout),
-        Just(FaultCode::MeasurementTimeout),
-        Just(FaultCode::PlanStarved),
-        Just(FaultCode::BadConfig),
-        Just(FaultCode::VersionMismatch),
-        Just(FaultCode::BadFrames),
-    ]
+    proptest::sample::select(FaultCode::ALL.to_vec())
 }
 
 /// Arbitrary valid MCU -> host messages.
