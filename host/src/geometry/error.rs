@@ -26,6 +26,16 @@ pub enum GeometryError {
     NonFinite,
 }
 
+impl GeometryError {
+    /// [`GeometryError::TooFewPoints`] unless `got` correspondences reach the `needed` ones.
+    pub(crate) fn check_count(got: usize, needed: usize) -> Result<(), GeometryError> {
+        if got < needed {
+            return Err(GeometryError::TooFewPoints { needed, got });
+        }
+        Ok(())
+    }
+}
+
 impl core::fmt::Display for GeometryError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {

@@ -89,13 +89,7 @@ impl<'a> EssentialProblem<'a> {
         if current.len() != target.len() {
             return Err(GeometryError::LengthMismatch);
         }
-        let needed = min_pairs(kind);
-        if current.len() < needed {
-            return Err(GeometryError::TooFewPoints {
-                needed,
-                got: current.len(),
-            });
-        }
+        GeometryError::check_count(current.len(), min_pairs(kind))?;
         Ok(EssentialProblem {
             kind,
             current,

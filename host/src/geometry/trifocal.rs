@@ -185,13 +185,7 @@ impl<'a> TrifocalProblem<'a> {
         if v1.len() != v2.len() || v1.len() != v3.len() {
             return Err(GeometryError::LengthMismatch);
         }
-        let needed = min_triplets(kind);
-        if v1.len() < needed {
-            return Err(GeometryError::TooFewPoints {
-                needed,
-                got: v1.len(),
-            });
-        }
+        GeometryError::check_count(v1.len(), min_triplets(kind))?;
         Ok(TrifocalProblem {
             kind,
             views: [v1, v2, v3],
