@@ -6,6 +6,7 @@ use super::error::SimError;
 use super::metrics::TickRecord;
 use super::path::Path;
 use super::pose::Pose;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -37,6 +38,51 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// A chart of f64 x and y on an SVG drawing area.
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The spacing around a chart.
+struct Frame {
+    /// Margin around the chart [px].
+    margin_px: u32,
+    /// Width of the y label area [px].
+    y_label_area_px: u32,
+}
+
+/// A chart on `area` with its caption, axis ranges and the mesh with the axis labels drawn.
+fn framed_chart<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    caption: &str,
+    frame: Frame,
+    (x, y): (std::ops::Range<f64>, std::ops::Range<f64>),
+    (x_label, y_label): (&str, &str),
+) -> Result<Chart<'a, 'b>, SimError> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 18))
+        .margin(frame.margin_px)
+        .x_label_area_size(32)
+        .y_label_area_size(frame.y_label_area_px)
+        .build_cartesian_2d(x, y)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .draw()
+        .map_err(plot_err)?;
+    Ok(chart)
+}
+
+/// Draws the legend of the labelled series of `chart`.
+fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> Result<(), SimError> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_err)
+}
+
 /// Draws line series in one panel.
 fn panel(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
@@ -47,19 +93,16 @@ fn panel(
 ) -> Result<(), SimError> {
     let (x0, x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
     let (y0, y1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", 18))
-        .margin(8)
-        .x_label_area_size(32)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .draw()
-        .map_err(plot_err)?;
+    let mut chart = framed_chart(
+        area,
+        caption,
+        Frame {
+            margin_px: 8,
+            y_label_area_px: 60,
+        },
+        (x0..x1, y0..y1),
+        (x_label, y_label),
+    )?;
     for s in series {
         let color = s.color;
         chart
@@ -75,12 +118,7 @@ fn panel(
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
     }
     if series.len() > 1 {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
+        draw_legend(&mut chart)?;
     }
     Ok(())
 }
@@ -118,19 +156,16 @@ pub fn plot_paths(
     let px_h = ((f64::from(px_w) * h / w).round() as u32).clamp(300, 1200) + 60;
     let root = SVGBackend::new(file, (px_w, px_h)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(32)
-        .y_label_area_size(50)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("x [m]")
-        .y_desc("y [m]")
-        .draw()
-        .map_err(plot_err)?;
+    let mut chart = framed_chart(
+        &root,
+        title,
+        Frame {
+            margin_px: 10,
+            y_label_area_px: 50,
+        },
+        (x0..x1, y0..y1),
+        ("x [m]", "y [m]"),
+    )?;
     chart
         .draw_series(LineSeries::new(taught, BLUE.stroke_width(2)))
         .map_err(plot_err)?
@@ -149,12 +184,7 @@ pub fn plot_paths(
         .map_err(plot_err)?
         .label("key images")
         .legend(|(x, y)| Circle::new((x + 8, y), 4, BLACK));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_err)?;
+    draw_legend(&mut chart)?;
     root.present().map_err(plot_err)
 }
 
