@@ -3,7 +3,7 @@
 use super::CameraKind;
 
 /// Why a camera description is rejected. Each variant names the field of the camera description
-/// ([`CameraConfig`], as in a scenario's `[camera]` section) it is about: see [`CameraError::field`].
+/// ([`CameraConfig`](super::CameraConfig), as in a scenario's `[camera]` section) it is about: see [`CameraError::field`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum CameraError {
     /// A parameter is NaN or infinite.

@@ -68,7 +68,7 @@ impl Default for LineConfig {
     }
 }
 
-/// Configuration of a [`SimLink`].
+/// Configuration of a [`SimLink`](super::SimLink).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimLinkConfig {
     /// The host -> MCU direction.
