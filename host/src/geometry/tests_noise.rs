@@ -42,7 +42,24 @@ struct Stats {
     failures: usize,
 }
 
-fn stats(errors: &[f64], failures: usize) -> Stats {
+/// Error statistics of `measure` (m of one noisy view set, `None` if it fails) against each true m,
+/// over all view sets of `scene` x [`SEEDS`] seeds starting at `seed_base`.
+fn noise_stats<V>(
+    scene: &[(V, f64)],
+    seed_base: u64,
+    measure: impl Fn(&V, &mut ChaCha8Rng) -> Option<f64>,
+) -> Stats {
+    let mut errors = Vec::new();
+    let mut failures = 0;
+    for seed in 0..SEEDS {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed_base + seed);
+        for (views, m_true) in scene {
+            match measure(views, &mut rng) {
+                Some(m) => errors.push(m - m_true),
+                None => failures += 1,
+            }
+        }
+    }
     let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
     Stats {
         rms,
@@ -59,19 +76,10 @@ fn tt_noise(
     sigma_px: f64,
     opts: &MeasurementOptions,
 ) -> Stats {
-    let mut errors = Vec::new();
-    let mut failures = 0;
-    for seed in 0..SEEDS {
-        let mut rng = ChaCha8Rng::seed_from_u64(1000 + seed);
-        for ([v1, v2, v3], m_true) in scene {
-            let [a, b, c] = [v1, v2, v3].map(|v| noisy(v, project, lift, sigma_px, &mut rng));
-            match tt_measurement(&a, &b, &c, opts) {
-                Ok(tt) => errors.push(tt.m - m_true),
-                Err(_) => failures += 1,
-            }
-        }
-    }
-    stats(&errors, failures)
+    noise_stats(scene, 1000, |[v1, v2, v3], rng| {
+        let [a, b, c] = [v1, v2, v3].map(|v| noisy(v, project, lift, sigma_px, rng));
+        tt_measurement(&a, &b, &c, opts).ok().map(|tt| tt.m)
+    })
 }
 
 /// RMS error of the EG measurement m = e_cx over all vectors x seeds.
@@ -82,19 +90,10 @@ fn eg_noise(
     sigma_px: f64,
     opts: &MeasurementOptions,
 ) -> Stats {
-    let mut errors = Vec::new();
-    let mut failures = 0;
-    for seed in 0..SEEDS {
-        let mut rng = ChaCha8Rng::seed_from_u64(5000 + seed);
-        for ([cur, tgt], m_true) in scene {
-            let [a, b] = [cur, tgt].map(|v| noisy(v, project, lift, sigma_px, &mut rng));
-            match eg_measurement(&a, &b, opts) {
-                Ok(eg) => errors.push(eg.m - m_true),
-                Err(_) => failures += 1,
-            }
-        }
-    }
-    stats(&errors, failures)
+    noise_stats(scene, 5000, |[cur, tgt], rng| {
+        let [a, b] = [cur, tgt].map(|v| noisy(v, project, lift, sigma_px, rng));
+        eg_measurement(&a, &b, opts).ok().map(|eg| eg.m)
+    })
 }
 
 fn tt_scene_from_vectors() -> Vec<([Vec<Ray>; 3], f64)> {
@@ -266,7 +265,7 @@ fn planar_tt_beats_full_in_the_62_setup() {
         SIGMAS_PX.iter().zip(&planar).collect::<Vec<_>>()
     );
     println!("TT full at 1 px, same: {full:?}");
-    // Measured at 1 px: RMS 0.0031 planar, 0.021 full (SPEC 3.2's independent model: 0.0073 and 0.051).
+    // Measured at 1 px: RMS 0.0031 planar, 0.021 full (method.md §3.2's independent model: 0.0073 and 0.051).
     assert_smooth_growth("TT planar 6.2", &planar);
     assert!(planar[2].rms < 0.006, "{planar:?}");
     assert!(
@@ -279,7 +278,7 @@ fn planar_tt_beats_full_in_the_62_setup() {
 #[test]
 fn short_baseline_shows_in_the_eg_conditioning() {
     // Current camera approaching the target along the path: the EG's null space opens up as the
-    // baseline shrinks (SPEC 3.1, paper 3.3.1); the TT of the same views stays determined until the
+    // baseline shrinks (method.md §3.1, paper 3.3.1); the TT of the same views stays determined until the
     // current camera is at the target.
     let world: Vec<[f64; 3]> = tt_vectors()[0].points.iter().map(|p| p.world).collect();
     let view = |pose: [f64; 3]| {
@@ -311,7 +310,7 @@ fn short_baseline_shows_in_the_eg_conditioning() {
             "{dist} m: {:?}",
             eg.conditioning
         );
-        // At the target itself (views 1 and 3 coincide) the TT degenerates too: f2 = 0 there (SPEC 3.2).
+        // At the target itself (views 1 and 3 coincide) the TT degenerates too: f2 = 0 there (method.md §3.2).
         assert_eq!(
             tt.conditioning.is_degenerate(1e-4),
             dist == 0.0,

@@ -28,7 +28,7 @@ pub fn host_samples() -> Vec<HostToMcu> {
         k_t_recovery_deviation: 0.12,
         reference_fraction: 0.6,
         measurement_filter_s: 0.08,
-        gain_k_tau: 11.0,
+        k_times_tau: 11.0,
         f2_guard: 0.07,
         rt_fade_fraction: 0.25,
         rt_fade_in_fraction: 0.1,
@@ -71,7 +71,7 @@ pub fn host_samples() -> Vec<HostToMcu> {
             target_index: 9,
             m: -0.0125,
             f2: 1.75,
-            f1_d: 0.031,
+            f1_times_d: 0.031,
             image_error_px: 12.5,
             inliers: 87,
             age_us: 41_000,
@@ -82,7 +82,7 @@ pub fn host_samples() -> Vec<HostToMcu> {
             target_index: u16::MAX,
             m: f32::NEG_INFINITY,
             f2: f32::MIN_POSITIVE,
-            f1_d: -0.0,
+            f1_times_d: -0.0,
             image_error_px: f32::MAX,
             inliers: 3,
             age_us: 7,
@@ -143,14 +143,7 @@ pub fn mcu_samples() -> Vec<McuToHost> {
             faults: 0,
         }));
     }
-    for code in [
-        FaultCode::LinkTimeout,
-        FaultCode::MeasurementTimeout,
-        FaultCode::PlanStarved,
-        FaultCode::BadConfig,
-        FaultCode::VersionMismatch,
-        FaultCode::BadFrames,
-    ] {
+    for code in FaultCode::ALL {
         v.push(McuToHost::Fault { code });
     }
     v
@@ -206,7 +199,7 @@ fn any_params() -> impl Strategy<Value = ControlParams> {
                 k_t_recovery_deviation: f[7],
                 reference_fraction: f[3],
                 measurement_filter_s: f[10],
-                gain_k_tau: f[6],
+                k_times_tau: f[6],
                 f2_guard: f[7],
                 rt_fade_fraction: f[8],
                 rt_fade_in_fraction: f[8],
@@ -256,7 +249,7 @@ pub fn any_host_msg() -> impl Strategy<Value = HostToMcu> {
                     target_index,
                     m: f[0],
                     f2: f[1],
-                    f1_d: f[2],
+                    f1_times_d: f[2],
                     image_error_px: f[3],
                     inliers,
                     age_us,
@@ -281,14 +274,7 @@ fn any_state() -> impl Strategy<Value = ControllerState> {
 }
 
 fn any_fault() -> impl Strategy<Value = FaultCode> {
-    prop_oneof![
-        Just(FaultCode::LinkTimeout),
-        Just(FaultCode::MeasurementTimeout),
-        Just(FaultCode::PlanStarved),
-        Just(FaultCode::BadConfig),
-        Just(FaultCode::VersionMismatch),
-        Just(FaultCode::BadFrames),
-    ]
+    proptest::sample::select(FaultCode::ALL.to_vec())
 }
 
 /// Arbitrary valid MCU -> host messages.
