@@ -95,19 +95,15 @@ pub struct ClosedLoop<'a, M: Mcu> {
     recorder: Recorder<'a>,
 }
 
-fn loop_err(what: &str, e: impl std::fmt::Display) -> SimError {
-    SimError::Loop(format!("{what}: {e}"))
-}
-
 impl<'a, M: Mcu> ClosedLoop<'a, M> {
     /// The loop of `setup` in `world` with `mcu` behind the link; the host opens the session.
     pub fn new(world: &'a World, setup: &'a RunSetup, mcu: M) -> Result<Self, SimError> {
         let sc = &world.scenario;
-        let mut link = SimLink::new(setup.link).map_err(|e| loop_err("link", e))?;
+        let mut link = SimLink::new(setup.link).map_err(SimError::Link)?;
         let mut session = HostSession::new(setup.params, setup.memory.segments.clone());
         session
             .open(&mut link.host(), 0)
-            .map_err(|e| loop_err("host", e))?;
+            .map_err(SimError::Session)?;
         Ok(Self {
             world,
             setup,
@@ -218,7 +214,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         self.host
             .session
             .poll(&mut self.link.host(), t_us)
-            .map_err(|e| loop_err("host", e))
+            .map_err(SimError::Session)
     }
 
     /// A camera frame from the true pose, measured against the controller's target and queued
@@ -256,7 +252,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                 self.host
                     .session
                     .send_measurement(&mut self.link.host(), m)
-                    .map_err(|e| loop_err("host", e))?;
+                    .map_err(SimError::Session)?;
                 if m.flags.is_valid() {
                     self.recorder.frames.sent_valid();
                 }

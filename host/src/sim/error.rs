@@ -66,10 +66,18 @@ pub enum SimError {
         /// What failed.
         problem: String,
     },
-    /// The closed loop could not run (link, firmware, protocol).
-    Loop(String),
-    /// Writing the outputs (JSON, CSV, plots) failed.
-    Output(String),
+    /// The simulated link cannot be built from its configuration.
+    Link(crate::link::SimLinkConfigError),
+    /// The host session could not write to the link.
+    Session(std::io::Error),
+    /// Metrics or a summary could not be turned into JSON.
+    Json(serde_json::Error),
+    /// A plot could not be drawn (the plotting library's error, kept as its text: its type is
+    /// generic over the drawing backend).
+    Plot {
+        /// The plotting library's message.
+        problem: String,
+    },
 }
 
 impl SimError {
@@ -123,8 +131,10 @@ impl fmt::Display for SimError {
             SimError::Plan { segment, problem } => {
                 write!(f, "plan of segment {segment}: {problem}")
             }
-            SimError::Loop(m) => write!(f, "simulation loop: {m}"),
-            SimError::Output(m) => write!(f, "output: {m}"),
+            SimError::Link(e) => write!(f, "simulated link: {e}"),
+            SimError::Session(e) => write!(f, "host session: {e}"),
+            SimError::Json(e) => write!(f, "JSON: {e}"),
+            SimError::Plot { problem } => write!(f, "plot: {problem}"),
         }
     }
 }

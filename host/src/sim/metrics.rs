@@ -287,7 +287,7 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
 
 /// Pretty JSON of any serialisable value.
 pub fn to_json<T: Serialize>(value: &T) -> Result<String, SimError> {
-    serde_json::to_string_pretty(value).map_err(|e| SimError::Output(format!("JSON: {e}")))
+    serde_json::to_string_pretty(value).map_err(SimError::Json)
 }
 
 #[cfg(test)]

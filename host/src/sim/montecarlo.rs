@@ -197,7 +197,7 @@ fn collect_numbers(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<Strin
 /// Numeric fields of a metrics record (booleans as 0/1, nested as `link.host_to_mcu.bytes_sent`),
 /// by name; the seed is not a metric.
 fn numeric_fields(m: &Metrics) -> Result<BTreeMap<String, f64>, SimError> {
-    let v = serde_json::to_value(m).map_err(|e| SimError::Output(format!("JSON: {e}")))?;
+    let v = serde_json::to_value(m).map_err(SimError::Json)?;
     let mut out = BTreeMap::new();
     collect_numbers("", &v, &mut out);
     out.remove("seed");

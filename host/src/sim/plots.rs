@@ -21,7 +21,9 @@ pub struct Series<'a> {
 }
 
 fn plot_err<E: std::fmt::Debug>(e: E) -> SimError {
-    SimError::Output(format!("plot: {e:?}"))
+    SimError::Plot {
+        problem: format!("{e:?}"),
+    }
 }
 
 /// Range of finite values with a margin; a flat range is widened.
