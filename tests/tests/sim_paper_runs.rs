@@ -67,7 +67,7 @@ fn paper_6_3_ffrts_converges_from_far_off_the_path() {
     assert_completed(m);
     assert!(out.records[0].position_error_m > 0.75);
     // From the 6th key image on the robot stays near the path (full route: see
-    // sim_paper_full.rs).
+    // family_vpf.rs).
     assert_eq!(m.settled_from_key, 6);
     assert!(
         m.settled_mean_position_error_m < 0.15,

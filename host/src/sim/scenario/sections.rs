@@ -288,7 +288,7 @@ impl TeachSection {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MetricsSection {
-    /// Half width of the window around a switch for `max_omega_step_at_switch_radps` [s]
+    /// Half width of the window around a switch for the `*_omega_step_at_switch_radps` figures [s]
     /// (default 0.1: the last ticks of the old segment and the new segment's first measurements).
     pub switch_window_s: f64,
     /// Settled errors are taken once the target key image is at least this one.
