@@ -281,7 +281,7 @@ impl Controller {
             self.begin_stop(ControllerState::Stopped);
             return LawOutput::default();
         };
-        let ds_m = seg.advance(&params, dt_us, self.drive.body());
+        let ds_m = seg.advance(&params, dt_us, now_us, self.drive.body());
         self.omega_bar.advance(ds_m, &params, &self.plan);
         let switched = seg.ended(&params);
         if switched {

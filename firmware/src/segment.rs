@@ -44,6 +44,9 @@ struct HeldMeasurement {
     f1_times_d: f32,
     /// When it was received [us].
     received_us: u64,
+    /// The instant `m` refers to [us]: the filter predicts it from there on, so no stretch of
+    /// time is predicted twice.
+    valid_at_us: u64,
 }
 
 /// The RT part of one tick.
@@ -100,16 +103,20 @@ impl SegmentRuntime {
         self.held.map(|held| held.m)
     }
 
-    /// Advances the segment by `dt_us` of running with the body speeds `driven` (the filter's
-    /// prediction, the distance driven); returns the distance driven on this step [m].
-    pub fn advance(&mut self, params: &ControlParams, dt_us: u64, driven: BodySpeeds) -> f32 {
+    /// Advances the segment by `dt_us` of running up to `now_us` with the body speeds `driven`
+    /// (the filter's prediction to `now_us`, the distance driven); returns the distance driven
+    /// on this step [m].
+    pub fn advance(
+        &mut self,
+        params: &ControlParams,
+        dt_us: u64,
+        now_us: u64,
+        driven: BodySpeeds,
+    ) -> f32 {
         let dt_s = us_to_seconds(dt_us);
         self.t_us = self.t_us.saturating_add(dt_us);
-        if law::filter_enabled(params.measurement_filter_s) {
-            if let Some(held) = self.held {
-                let m = self.predict(params, held.m, held.f1_times_d, held.f2, driven, dt_s);
-                self.held = Some(HeldMeasurement { m, ..held });
-            }
+        if let Some(held) = self.held {
+            self.held = Some(self.predicted_to(params, held, now_us, driven));
         }
         let ds_m = driven.v_mps * dt_s;
         self.driven_m += ds_m;
@@ -158,9 +165,11 @@ impl SegmentRuntime {
         }
         let m_used = match self.held {
             Some(previous) => {
+                // The estimate at the same instant as the new measurement, then the correction.
+                let estimate_m = self.predicted_to(params, previous, now_us, driven).m;
                 let dt_s = us_to_seconds(now_us.saturating_sub(previous.received_us));
                 let g = law::filter_gain(dt_s, params.measurement_filter_s);
-                previous.m + g * (m_now - previous.m)
+                estimate_m + g * (m_now - estimate_m)
             }
             None => m_now,
         };
@@ -169,12 +178,33 @@ impl SegmentRuntime {
             f2: m.f2,
             f1_times_d: m.f1_times_d,
             received_us: now_us,
+            valid_at_us: now_us,
         });
         self.image_error_rises.observe(
             m.image_error_px,
             t_s > self.plan.tau_s,
             params.switch_rise_px,
         );
+    }
+
+    /// `held` predicted with (12) from the instant it refers to up to `now_us` when the filter
+    /// is on; as it is otherwise (the paper's form holds m between frames).
+    fn predicted_to(
+        &self,
+        params: &ControlParams,
+        held: HeldMeasurement,
+        now_us: u64,
+        driven: BodySpeeds,
+    ) -> HeldMeasurement {
+        if !law::filter_enabled(params.measurement_filter_s) {
+            return held;
+        }
+        let dt_s = us_to_seconds(now_us.saturating_sub(held.valid_at_us));
+        HeldMeasurement {
+            m: self.predict(params, held.m, held.f1_times_d, held.f2, driven, dt_s),
+            valid_at_us: now_us.max(held.valid_at_us),
+            ..held
+        }
     }
 
     /// f1 of (12): 0 for TT, f1_times_d / d_hat for EG ([`law::eg_distance_m`]).

@@ -15,7 +15,7 @@ use crate::law::SegmentPlan;
 pub const IMAGE_ERROR_RISES_TO_SWITCH: u8 = 2;
 
 /// Counts consecutive increases of the image error over the measurements of a segment.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImageErrorRises {
     last_image_error_px: Option<f32>,
     /// Smallest image error of the segment so far [px].

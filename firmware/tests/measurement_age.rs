@@ -51,11 +51,11 @@ fn filter_predicts_the_measurement_forward_by_its_age() {
         m_law,
         omega_radps: omega,
     } = turn_then_measure(0.1);
-    // (12) for TT: m' = f2 omega, over the age, then over the tick the filter predicts through.
+    // (12) for TT: m' = f2 omega, over the age; the tick at the instant of reception predicts
+    // no further (nothing is predicted twice).
     let f2 = -0.5;
     let age_s = AGE_US as f32 * 1e-6;
-    let tick_s = TICK_US as f32 * 1e-6;
-    let expected = 0.1 + f2 * omega * (age_s + tick_s);
+    let expected = 0.1 + f2 * omega * age_s;
     eprintln!(
         "aged measurement: held m {m_law:.6}, (12) predicts {expected:.6} (omega {omega:.4})"
     );

@@ -8,7 +8,7 @@ use postcard::experimental::max_size::MaxSize;
 use serde::{Deserialize, Serialize};
 
 /// Version of this protocol. A peer that answers `Hello` with another version must not be driven.
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// Which control law runs (method.md §4, paper (14) and (15)).
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
@@ -261,7 +261,9 @@ pub struct Segment {
     /// Key-image curvature m_ki of method.md §3.3 [-].
     pub m_ki: f32,
     /// Distance from key i-1 to key i measured by odometry while teaching [m]; 0 when unknown.
-    /// Used by [`Feedforward::TaughtArc`] and as the EG distance estimate.
+    /// Used by the taught feedforward forms ([`Feedforward::TaughtArc`], [`Feedforward::KeyRotation`],
+    /// [`Feedforward::KeyRotationRamp`]), [`SwitchTiming::TaughtDistance`] and the EG distance
+    /// estimate.
     pub taught_distance_m: f32,
     /// Heading change from key i-1 to key i estimated from the key images [rad] (positive = left);
     /// used by [`Feedforward::KeyRotation`].
@@ -367,7 +369,8 @@ pub struct Telemetry {
     pub omega_radps: f32,
     /// v of the control law (16) with its transition, before the drive limits [m/s].
     pub v_law_mps: f32,
-    /// omega of the control law (15), omega_bar + k_t omega_t, before the drive limits [rad/s].
+    /// omega of the control law, before the drive limits [rad/s]: (15) omega_bar + k_t omega_t
+    /// in FF+RT, omega_t (14) in RT.
     pub omega_law_radps: f32,
     /// RT term omega_t (14) [rad/s].
     pub omega_t_radps: f32,

@@ -171,3 +171,15 @@ fn one_shot_decode_classifies_errors() {
     let mut f = frame_of(&Raw(&[0x05]));
     assert_eq!(decode::<HostToMcu>(&mut f), Ok(HostToMcu::Stop));
 }
+
+#[test]
+fn every_fault_code_is_listed_once_with_its_own_bit() {
+    // A code missing from `FaultCode::ALL` would never be turned back from its bit.
+    let bits: Vec<u16> = FaultCode::ALL.iter().map(|c| c.bit()).collect();
+    let all = bits.iter().fold(0u16, |acc, b| acc | b);
+    assert_eq!(all.count_ones() as usize, bits.len(), "{bits:?}");
+    assert!(bits.iter().all(|b| b.count_ones() == 1), "{bits:?}");
+    // The bits are the low ones, in order: ALL lists the codes in bit order.
+    assert_eq!(all, (1u16 << bits.len()) - 1, "{bits:?}");
+    assert!(bits.windows(2).all(|w| w[0] < w[1]), "{bits:?}");
+}
