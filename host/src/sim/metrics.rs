@@ -90,10 +90,12 @@ pub struct Metrics {
     pub max_law_omega_step_radps: f64,
     /// The same within `switch_window_s` of a key-image switch [rad/s].
     pub max_law_omega_step_at_switch_radps: f64,
-    /// Largest step of the law's omega on the tick where the RT term of a new segment starts
-    /// (its first measurement is used), within `switch_window_s` after a switch [rad/s]: the
-    /// discontinuity a switch leaves in omega, apart from the measurement noise of the frames
-    /// that follow (which `max_law_omega_step_at_switch_radps` includes).
+    /// The discontinuity a switch leaves in the law's omega, apart from the measurement noise of
+    /// the frames that follow (which `max_law_omega_step_at_switch_radps` includes) [rad/s]: per
+    /// switch the larger of the step into the switch tick (the feedforward of the new segment)
+    /// and the step on the tick where the new segment's RT term starts (its first measurement
+    /// is used); where the RT term does not start within `switch_window_s`, the largest step of
+    /// that window.
     pub max_law_omega_step_at_rt_start_radps: f64,
     /// Root mean square of the law's tick-to-tick omega steps [rad/s].
     pub rms_law_omega_step_radps: f64,
@@ -176,24 +178,31 @@ fn max_step_near(steps: &[f64], switch_ticks: &[usize], half: usize) -> f64 {
     max
 }
 
-/// Largest step into the first tick after each switch (within `half` ticks) on which the RT
-/// term is non-zero: where the new segment's reference starts.
+/// Per switch, the larger of the step into the switch tick and the step into the first tick
+/// after it (within `half` ticks) on which the RT term is non-zero, where the new segment's
+/// reference starts; the largest step of the window when the RT term does not start in it.
 fn max_step_at_rt_start(
     records: &[TickRecord],
     steps: &[f64],
     switch_ticks: &[usize],
     half: usize,
 ) -> f64 {
+    let finite_step = |n: usize| {
+        n.checked_sub(1)
+            .and_then(|i| steps.get(i))
+            .copied()
+            .filter(|s| s.is_finite())
+            .unwrap_or(0.0)
+    };
     let mut max = 0.0f64;
     for &k in switch_ticks {
         let hi = (k + half).min(records.len().saturating_sub(1));
-        let start = (k.max(1)..=hi).find(|&n| records[n].omega_t_radps != 0.0);
-        if let Some(s) = start
-            .and_then(|n| steps.get(n - 1))
-            .filter(|s| s.is_finite())
-        {
-            max = max.max(*s);
-        }
+        let window = k.max(1)..=hi;
+        let at_rt_start = match window.clone().find(|&n| records[n].omega_t_radps != 0.0) {
+            Some(n) => finite_step(n),
+            None => window.map(finite_step).fold(0.0, f64::max),
+        };
+        max = max.max(finite_step(k)).max(at_rt_start);
     }
     max
 }
@@ -364,6 +373,19 @@ mod tests {
             (m.max_law_omega_step_at_switch_radps - 0.7).abs() < 1e-12,
             "{m:?}"
         );
+        // A feedforward step of 0.5 into the switch tick counts too.
+        r[3].omega_law_radps = 0.6;
+        r[4].omega_law_radps = 0.6;
+        let m = summarise(&r, &i);
+        let at_start = m.max_law_omega_step_at_rt_start_radps;
+        assert!((at_start - 0.5).abs() < 1e-12, "{m:?}");
+        // An RT term that never starts within the window: the window's largest step counts.
+        for rec in r.iter_mut() {
+            rec.omega_t_radps = 0.0;
+        }
+        let m = summarise(&r, &i);
+        let at_start = m.max_law_omega_step_at_rt_start_radps;
+        assert!((at_start - 0.7).abs() < 1e-12, "{m:?}");
     }
 
     #[test]
