@@ -18,7 +18,7 @@ use super::plant::Plant;
 use super::pose::Pose;
 pub use super::recorder::SwitchEvent;
 use super::scenario::Scenario;
-use super::teach::{teach, Memory, TeachDrive, STREAM_ODOMETRY};
+use super::teach::{teach, Memory, TeachDrive};
 pub use super::world::World;
 use crate::geometry::{EstimatorKind, MeasurementOptions};
 use crate::link::SimLinkConfig;
@@ -28,11 +28,23 @@ use vpf_firmware::law::speed_mps;
 use vpf_firmware::Node;
 use vpf_protocol::{ControlParams, Segment};
 
-/// Seed streams, one per purpose.
-const STREAM_KEYS: u64 = 1;
-const STREAM_KEY_NOISE: u64 = 2;
-const STREAM_FRAME_NOISE: u64 = 3;
-const STREAM_WHEEL_NOISE: u64 = 4;
+// The seed streams of a run, one per random purpose (ChaCha8 stream numbers on the run's seed).
+// Every stream number a run uses is here; no two purposes share one.
+
+/// Seed stream of the key spacing (where the key images are taken).
+pub const STREAM_KEYS: u64 = 1;
+/// Seed stream of the key images' pixel noise.
+pub const STREAM_KEY_NOISE: u64 = 2;
+/// Seed stream of the current images' pixel noise.
+pub const STREAM_FRAME_NOISE: u64 = 3;
+/// Seed stream of the plant's wheel noise.
+pub const STREAM_WHEEL_NOISE: u64 = 4;
+/// Seed stream of the teach odometry's noise.
+pub const STREAM_ODOMETRY: u64 = 5;
+/// Seed stream of the simulated link's host -> MCU faults.
+pub const STREAM_LINK_HOST_TO_MCU: u64 = 6;
+/// Seed stream of the simulated link's MCU -> host faults.
+pub const STREAM_LINK_MCU_TO_HOST: u64 = 7;
 
 /// Simulated time allowed for the session set-up on top of the route's limit [s].
 const SETUP_ALLOWANCE_S: f64 = 5.0;

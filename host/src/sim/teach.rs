@@ -47,15 +47,19 @@ impl KeyImage {
     }
 }
 
-/// Seed stream of the teach odometry's noise (one stream per random purpose; the run's other
-/// streams are numbered 1 to 4).
-pub const STREAM_ODOMETRY: u64 = 5;
+/// Seed stream of the teach odometry's noise; the number is in the run's table of streams.
+pub use super::run::STREAM_ODOMETRY;
+
+/// Distance over which a wheel's random walk reaches `noise_fraction` metres [m].
+const WALK_UNIT_M: f64 = 1.0;
 
 /// The teach drive's wheel odometry.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OdometryModel {
-    /// Standard deviation of each wheel's distance scale error, drawn once per run, and of the
-    /// relative noise of each wheel's increment over one path sample step [-].
+    /// Standard deviation of each wheel's distance scale error, drawn once per run [-]; and of
+    /// each wheel's distance random walk after 1 m driven [m per sqrt(m), i.e. sqrt(m)]: after
+    /// L metres the walk's standard deviation is `noise_fraction * sqrt(L * 1 m)`, whatever the
+    /// path's sample step.
     pub noise_fraction: f64,
     /// Drift of the odometry heading per metre driven [rad/m].
     pub heading_drift_radpm: f64,
@@ -86,17 +90,36 @@ pub struct OdometryReading {
 /// Integrates the wheel odometry of a drive along `path` and reads it at the arc lengths
 /// `key_s_m` (increasing). The true wheel increments follow the path's heading change over each
 /// sample step: d_left = ds - b dphi / 2, d_right = ds + b dphi / 2. Each wheel's measured
-/// increment is d (1 + e_wheel + n), e_wheel ~ N(0, noise_fraction) drawn once, n ~ N(0,
-/// noise_fraction) per step; ds = (d_left + d_right) / 2, dphi = (d_right - d_left) / b plus the
-/// heading drift times ds. `rng` is the odometry's own stream ([`STREAM_ODOMETRY`]).
+/// increment is d (1 + e_wheel) + n, e_wheel ~ N(0, noise_fraction) drawn once, n ~ N(0,
+/// noise_fraction sqrt(|d| * 1 m)) per step: a random walk of standard deviation noise_fraction
+/// sqrt(L * 1 m) after L metres of the wheel, independent of the sample step. Then ds = (d_left +
+/// d_right) / 2, dphi = (d_right - d_left) / b plus the heading drift times ds. `rng` is the
+/// odometry's own stream ([`STREAM_ODOMETRY`]).
 pub fn integrate_odometry<R: Rng>(
     path: &Path,
     key_s_m: &[f64],
     model: &OdometryModel,
     rng: &mut R,
 ) -> Vec<OdometryReading> {
-    let mut normal = || -> f64 { rng.sample::<f64, _>(StandardNormal) * model.noise_fraction };
-    let (scale_left, scale_right) = (1.0 + normal(), 1.0 + normal());
+    let scale_left = 1.0 + model.noise_fraction * rng.sample::<f64, _>(StandardNormal);
+    let scale_right = 1.0 + model.noise_fraction * rng.sample::<f64, _>(StandardNormal);
+    integrate_with_scales(path, key_s_m, model, [scale_left, scale_right], rng)
+}
+
+/// [`integrate_odometry`] with the wheels' distance scales `[left, right]` given.
+fn integrate_with_scales<R: Rng>(
+    path: &Path,
+    key_s_m: &[f64],
+    model: &OdometryModel,
+    [scale_left, scale_right]: [f64; 2],
+    rng: &mut R,
+) -> Vec<OdometryReading> {
+    // Random-walk increment of a wheel that truly moved `d_m` [m].
+    let mut walk = |d_m: f64| -> f64 {
+        model.noise_fraction
+            * (d_m.abs() * WALK_UNIT_M).sqrt()
+            * rng.sample::<f64, _>(StandardNormal)
+    };
     let b = model.track_width_m;
     let start = key_s_m.first().map_or(0.0, |&s| s);
     let mut pose = path.pose_at(start);
@@ -109,8 +132,10 @@ pub fn integrate_odometry<R: Rng>(
             let next = (s + step).min(key_s);
             let ds_true = next - s;
             let dphi_true = wrap_angle(path.heading_at(next) - path.heading_at(s));
-            let left = (ds_true - 0.5 * b * dphi_true) * (scale_left + normal());
-            let right = (ds_true + 0.5 * b * dphi_true) * (scale_right + normal());
+            let left_true = ds_true - 0.5 * b * dphi_true;
+            let right_true = ds_true + 0.5 * b * dphi_true;
+            let left = left_true * scale_left + walk(left_true);
+            let right = right_true * scale_right + walk(right_true);
             let ds = 0.5 * (left + right);
             let dphi = (right - left) / b + model.heading_drift_radpm * ds.abs();
             // Midpoint heading; forward is (-sin phi, cos phi) (1).
@@ -390,7 +415,8 @@ mod tests {
     fn noisy_odometry_is_off_by_about_the_noise_fraction_and_reproducible() {
         // Per-wheel scale errors of std 1 % give a distance scale error of std 0.71 %; the RMS
         // over seeds of the total's relative error must be near that (it would be 0 with the
-        // noise ignored and about 7 % with it ten times too big).
+        // noise ignored and about 7 % with it ten times too big). The random walk adds only
+        // 0.01 / sqrt(2 L), about 0.1 % over the ~50 m route.
         let seeds = 1..=40u64;
         let n = seeds.clone().count() as f64;
         let rms = (seeds
@@ -405,6 +431,43 @@ mod tests {
         assert!(rms > 0.004 && rms < 0.012, "rms relative error {rms}");
         assert_eq!(odometry_errors(0.01, 7), odometry_errors(0.01, 7));
         assert_ne!(odometry_errors(0.01, 7), odometry_errors(0.01, 8));
+    }
+
+    /// Standard deviation over seeds of the odometry distance after 5 m of a straight path
+    /// sampled every `step_m`, the wheel scale errors removed (only the random walk left).
+    fn walk_spread_m(step_m: f64) -> f64 {
+        let path = Path::from_points(&[[0.0, 0.0], [0.0, 6.0]], step_m, 0.05).unwrap();
+        let model = OdometryModel {
+            noise_fraction: 0.01,
+            ..OdometryModel::exact(0.3)
+        };
+        let runs = 300;
+        let errors: Vec<f64> = (0..runs)
+            .map(|seed| {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                let r = integrate_with_scales(&path, &[0.0, 5.0], &model, [1.0, 1.0], &mut rng);
+                r[1].distance_m - 5.0
+            })
+            .collect();
+        let mean = errors.iter().sum::<f64>() / runs as f64;
+        (errors.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (runs - 1) as f64).sqrt()
+    }
+
+    #[test]
+    fn odometry_random_walk_does_not_depend_on_the_sample_step() {
+        // Each wheel walks 0.01 sqrt(5) m after 5 m, the mean of the two 0.01 sqrt(5 / 2) =
+        // 1.58 cm, at any step. Noise drawn relative to each step's increment would give
+        // 0.01 sqrt(5 step / 2): 0.16 cm at 1 cm steps, 0.35 cm at 5 cm.
+        let expected = 0.01 * (5.0f64 / 2.0).sqrt();
+        let fine = walk_spread_m(0.01);
+        let coarse = walk_spread_m(0.05);
+        for spread in [fine, coarse] {
+            assert!(
+                (spread / expected - 1.0).abs() < 0.15,
+                "spread {spread} m, expected {expected} m"
+            );
+        }
+        assert!((fine / coarse - 1.0).abs() < 0.2, "{fine} vs {coarse}");
     }
 
     #[test]

@@ -7,6 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::{Direction, FaultConfig, LineConfig, SimLinkConfigError};
+use crate::sim::run::{STREAM_LINK_HOST_TO_MCU, STREAM_LINK_MCU_TO_HOST};
 
 /// Line time of one byte in units of `1/baud` microseconds: 10 bits (start, 8 data, stop) times
 /// 10^6 microseconds per second.
@@ -61,6 +62,15 @@ impl Faults {
     }
 }
 
+/// The seed stream of a direction's faults, one of the run's table of streams (so the link's
+/// faults never draw the numbers of another random purpose on the same seed).
+const fn fault_stream(direction: Direction) -> u64 {
+    match direction {
+        Direction::HostToMcu => STREAM_LINK_HOST_TO_MCU,
+        Direction::McuToHost => STREAM_LINK_MCU_TO_HOST,
+    }
+}
+
 /// One direction: the transmitter's queue, the wire and the bytes awaiting the reader.
 #[derive(Clone, Debug)]
 pub(super) struct Line {
@@ -88,7 +98,7 @@ impl Line {
         }
         let ticks_per_us = u64::from(cfg.baud);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(direction.index() as u64);
+        rng.set_stream(fault_stream(direction));
         Ok(Self {
             ticks_per_us,
             latency_ticks: cfg.latency_us.saturating_mul(ticks_per_us),
@@ -185,5 +195,47 @@ impl Line {
     ) -> Result<(), SimLinkConfigError> {
         self.faults = Faults::new(direction, faults)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::run::{
+        STREAM_FRAME_NOISE, STREAM_KEYS, STREAM_KEY_NOISE, STREAM_ODOMETRY, STREAM_WHEEL_NOISE,
+    };
+    use rand::Rng;
+
+    fn first_draws<R: Rng>(rng: &mut R) -> [u64; 4] {
+        [(); 4].map(|()| rng.random::<u64>())
+    }
+
+    #[test]
+    fn fault_streams_are_their_own_and_not_the_key_spacing() {
+        let seed = 42;
+        let mut keys = ChaCha8Rng::seed_from_u64(seed);
+        keys.set_stream(STREAM_KEYS);
+        let key_draws = first_draws(&mut keys);
+        let mut line_draws = Vec::new();
+        for direction in [Direction::HostToMcu, Direction::McuToHost] {
+            let mut line = Line::new(direction, &LineConfig::default(), seed).unwrap();
+            let draws = first_draws(&mut line.rng);
+            assert_ne!(
+                draws, key_draws,
+                "{direction:?} draws the key-spacing numbers"
+            );
+            line_draws.push(draws);
+        }
+        assert_ne!(line_draws[0], line_draws[1]);
+        let others = [
+            STREAM_KEYS,
+            STREAM_KEY_NOISE,
+            STREAM_FRAME_NOISE,
+            STREAM_WHEEL_NOISE,
+            STREAM_ODOMETRY,
+        ];
+        for direction in [Direction::HostToMcu, Direction::McuToHost] {
+            assert!(!others.contains(&fault_stream(direction)), "{direction:?}");
+        }
     }
 }
