@@ -328,6 +328,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             records: recorder.records,
             key_poses: setup.memory.keys.iter().map(|k| k.pose).collect(),
             segments: setup.memory.segments.clone(),
+            key_odometry: setup.memory.odometry.clone(),
             switches: recorder.switches,
         }
     }

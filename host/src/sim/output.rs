@@ -6,6 +6,7 @@ use super::metrics::{to_json, trajectory_csv};
 use super::montecarlo::{JobResult, Summary};
 use super::plots::{plot_noise_sweep, plot_run};
 use super::run::{RunOutput, World};
+use super::teach::OdometryReading;
 use std::path::{Path, PathBuf};
 
 fn write(path: &Path, text: &str) -> Result<(), SimError> {
@@ -45,21 +46,35 @@ pub fn write_run(dir: &Path, world: &World, out: &RunOutput) -> Result<Vec<PathB
     }
     write(&sw, &text)?;
     let keys = dir.join("keys.csv");
-    let mut text = String::from("key_index,s_m,x_m,y_m,closest_m,reached\n");
+    write(&keys, &keys_csv(out))?;
+    let mut files = vec![metrics, traj, sw, keys];
+    files.extend(super::plots::RUN_PLOTS.iter().map(|f| dir.join(f)));
+    Ok(files)
+}
+
+/// `keys.csv`: per key image where it was taught, the robot's closest approach, whether that is
+/// within the reach radius, and the teach odometry's reading there (distance, pose).
+pub fn keys_csv(out: &RunOutput) -> String {
+    let mut text = String::from(
+        "key_index,s_m,x_m,y_m,closest_m,reached,odometry_distance_m,odometry_x_m,odometry_y_m,odometry_phi_rad\n",
+    );
     for (i, (pose, closest)) in out.key_poses.iter().zip(&out.key_closest_m).enumerate() {
+        let odometry = out.key_odometry.get(i);
+        let field = |f: fn(&OdometryReading) -> f64| odometry.map_or(f64::NAN, f);
         text.push_str(&format!(
-            "{i},{:.4},{:.4},{:.4},{:.4},{}\n",
+            "{i},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.4},{:.4},{:.5}\n",
             out.key_s_m.get(i).copied().unwrap_or(f64::NAN),
             pose.x_m,
             pose.y_m,
             closest,
-            *closest <= out.metrics.reach_radius_m
+            *closest <= out.metrics.reach_radius_m,
+            field(|r| r.distance_m),
+            field(|r| r.pose.x_m),
+            field(|r| r.pose.y_m),
+            field(|r| r.pose.phi_rad),
         ));
     }
-    write(&keys, &text)?;
-    let mut files = vec![metrics, traj, sw, keys];
-    files.extend(super::plots::RUN_PLOTS.iter().map(|f| dir.join(f)));
-    Ok(files)
+    text
 }
 
 /// Writes `runs/noise<level>-seed<seed>.json` for every run (the metrics, or for a failed run
@@ -103,4 +118,49 @@ pub fn write_monte_carlo(
         plot_noise_sweep(&dir.join("noise_sweep.svg"), &rows)?;
     }
     Ok(file)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::run::{run, RunOptions};
+    use crate::sim::scenario::Scenario;
+
+    fn keys_rows(heading_drift_radpm: f64) -> Vec<Vec<String>> {
+        let scenario = Scenario::builtin("paper-6.2-rt").unwrap().unwrap();
+        let mut world = World::build(&scenario, Path::new(".")).unwrap();
+        world.odometry.heading_drift_radpm = heading_drift_radpm;
+        let opts = RunOptions {
+            max_keys: Some(3),
+            ..RunOptions::default()
+        };
+        let text = keys_csv(&run(&world, &opts).unwrap());
+        text.lines()
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect()
+    }
+
+    #[test]
+    fn keys_csv_carries_the_teach_odometry_and_its_heading_drift() {
+        let (exact, drifted) = (keys_rows(0.0), keys_rows(0.05));
+        assert_eq!(
+            exact[0][6..],
+            [
+                "odometry_distance_m",
+                "odometry_x_m",
+                "odometry_y_m",
+                "odometry_phi_rad"
+            ]
+        );
+        assert_eq!(exact.len(), 4);
+        let num = |rows: &[Vec<String>], r: usize, c: usize| rows[r][c].parse::<f64>().unwrap();
+        // Same odometry stream: the distance is unchanged, the heading turned by drift times it.
+        let distance = num(&drifted, 3, 6);
+        assert!(distance > 2.0 && (distance - num(&exact, 3, 6)).abs() < 1e-4);
+        let turn = num(&drifted, 3, 9) - num(&exact, 3, 9);
+        assert!(
+            (turn - 0.05 * distance).abs() < 1e-3,
+            "{turn} over {distance} m"
+        );
+    }
 }

@@ -18,7 +18,7 @@ use super::plant::Plant;
 use super::pose::Pose;
 pub use super::recorder::SwitchEvent;
 use super::scenario::Scenario;
-use super::teach::{teach, Memory, TeachDrive};
+use super::teach::{teach, Memory, OdometryReading, TeachDrive};
 pub use super::world::World;
 use crate::geometry::{EstimatorKind, MeasurementOptions};
 use crate::link::SimLinkConfig;
@@ -77,6 +77,8 @@ pub struct RunOutput {
     pub key_poses: Vec<Pose>,
     /// The plan.
     pub segments: Vec<Segment>,
+    /// The teach odometry's reading at each key image, key 0 first.
+    pub key_odometry: Vec<OdometryReading>,
     /// Every switch, in order.
     pub switches: Vec<SwitchEvent>,
 }
