@@ -190,21 +190,30 @@ impl Scenario {
     pub fn control_params(&self, memory: &Memory) -> Result<ControlParams, SimError> {
         let mut params = self.base_control_params()?;
         if self.controller.k_m_by_rule() {
-            let spacings: Vec<f32> = memory
-                .segments
-                .iter()
-                .map(|s| s.taught_distance_m)
-                .collect();
-            if spacings.is_empty() {
+            let Some(mean_m) = memory.mean_taught_spacing_m() else {
                 return Err(SimError::Plan {
                     segment: 0,
                     problem: "k_m by method.md §3.3's rule needs at least one taught spacing"
                         .into(),
                 });
-            }
-            let mean = spacings.iter().sum::<f32>() / spacings.len() as f32;
-            params.k_m = paper_k_m(params.d_min_m, mean);
-            params = controller::checked(&self.origin, params)?;
+            };
+            params.k_m = paper_k_m(params.d_min_m, mean_m as f32);
+            let d_min_m = params.d_min_m;
+            params = controller::checked(&self.origin, params).map_err(|e| match e {
+                SimError::Field {
+                    origin,
+                    field,
+                    problem,
+                } if field == "controller.k_m" => SimError::Field {
+                    origin,
+                    field: format!(
+                        "controller.k_m (by the rule -2 d_min / s_mean = -2 * {d_min_m} m / \
+                         {mean_m} m, s_mean the mean taught key spacing)"
+                    ),
+                    problem,
+                },
+                other => other,
+            })?;
         }
         Ok(params)
     }
@@ -212,3 +221,33 @@ impl Scenario {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod k_m_rule_tests {
+    use super::*;
+    use vpf_protocol::Segment;
+
+    #[test]
+    fn a_refused_k_m_of_the_rule_names_the_rule_and_the_mean_spacing() {
+        let s = Scenario::builtin("paper-6.2-ffrtw").unwrap().unwrap();
+        let segment = |index: u16, taught_distance_m: f32| Segment {
+            index,
+            m_ki: 0.0,
+            taught_distance_m,
+            rotation_rad: 0.0,
+            last: index == 2,
+        };
+        // Taught spacings of mean -0.5 m give k_m > 0, which the firmware refuses.
+        let memory = Memory {
+            keys: Vec::new(),
+            segments: vec![segment(1, -1.0), segment(2, 0.0)],
+            odometry: Vec::new(),
+        };
+        let e = s.control_params(&memory).unwrap_err().to_string();
+        assert!(
+            e.contains("controller.k_m (by the rule -2 d_min / s_mean = -2 * 1.4 m / -0.5 m"),
+            "{e}"
+        );
+        assert!(e.ends_with("must be < 0 in FF+RT"), "{e}");
+    }
+}
