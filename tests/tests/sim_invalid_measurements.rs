@@ -58,7 +58,7 @@ fn a_lossy_link_still_completes_and_every_lost_frame_is_accounted_for() {
     let out = run(
         &world,
         &RunOptions {
-            seed: Some(2),
+            seed: Some(1),
             max_keys: Some(6),
             pixel_sigma_px: None,
         },
@@ -68,6 +68,7 @@ fn a_lossy_link_still_completes_and_every_lost_frame_is_accounted_for() {
     assert!(m.completed, "{m:?}");
     assert!(m.mean_position_error_m < 0.1);
     // Every camera frame is used or dropped for one cause, and the causes add up.
+    assert!(m.frames_accounting_consistent, "{m:?}");
     assert_eq!(m.frames, m.frames_used + m.frames_dropped, "{m:?}");
     assert_eq!(
         m.frames_dropped,
@@ -130,6 +131,7 @@ fn a_clean_link_loses_no_frame() {
         assert_eq!(d.frames_sent, d.frames_decoded, "{d:?}");
     }
     assert_eq!(m.frames_lost_on_link, 0);
+    assert!(m.frames_accounting_consistent, "{m:?}");
     assert_eq!(m.frames, m.frames_used + m.frames_dropped);
 }
 

@@ -130,10 +130,24 @@ impl FrameAccounting {
         }
     }
 
-    /// Valid frames sent but never decoded by the controller.
-    pub fn lost_on_link(&self) -> u64 {
+    /// Valid frames sent but never decoded by the controller; `None` when the controller decoded
+    /// more valid frames than were sent (counts that do not add up).
+    pub fn checked_lost_on_link(&self) -> Option<u64> {
         self.valid_sent
-            .saturating_sub(self.used + self.rejected.total())
+            .checked_sub(self.used + self.rejected.total())
+    }
+
+    /// Valid frames sent but never decoded by the controller; 0 when the counts do not add up,
+    /// which [`FrameAccounting::consistent`] reports.
+    pub fn lost_on_link(&self) -> u64 {
+        self.checked_lost_on_link().unwrap_or(0)
+    }
+
+    /// Whether the counts add up: the controller decoded no more valid frames than were sent,
+    /// and every valid frame taken was sent or is still waiting (so `frames = used + dropped`).
+    pub fn consistent(&self) -> bool {
+        self.checked_lost_on_link().is_some()
+            && self.invalid_at_host + self.valid_sent + self.not_sent == self.frames
     }
 
     /// Frames that did not reach the controller as a valid measurement, whatever the cause:
@@ -163,6 +177,27 @@ mod tests {
         assert_eq!(a.lost_on_link(), 2);
         assert_eq!(a.dropped(), 5);
         assert_eq!(a.frames, a.used + a.dropped());
+        assert!(a.consistent());
+    }
+
+    #[test]
+    fn counts_that_do_not_add_up_are_reported() {
+        let mut a = FrameAccounting::default();
+        a.taken(true);
+        a.sent_valid();
+        a.decoded(MeasurementFate::Used);
+        assert!(a.consistent());
+        // The controller decoded a valid frame more than was sent.
+        a.decoded(MeasurementFate::Old);
+        assert_eq!(a.checked_lost_on_link(), None);
+        assert!(!a.consistent());
+        // A valid frame taken but neither sent nor waiting.
+        let mut b = FrameAccounting::default();
+        b.taken(true);
+        b.taken(true);
+        b.sent_valid();
+        assert_eq!(b.checked_lost_on_link(), Some(1));
+        assert!(!b.consistent());
     }
 
     #[test]

@@ -120,6 +120,9 @@ pub struct Metrics {
     pub frames_rejected_by_controller: u64,
     /// `frames_rejected_by_controller` by reason.
     pub frames_rejected: ControllerRejections,
+    /// Whether the frame counts add up (`frames = frames_used + frames_dropped`, and the
+    /// controller decoded no more valid frames than were sent); false is a counting error.
+    pub frames_accounting_consistent: bool,
     /// Bytes and frames of the serial link, per direction.
     pub link: LinkAccounting,
     /// Controller ticks while running.
@@ -282,6 +285,7 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         frames_lost_on_link: f.lost_on_link(),
         frames_rejected_by_controller: f.rejected.total(),
         frames_rejected: f.rejected,
+        frames_accounting_consistent: f.consistent(),
         link: info.link,
         ticks: records.len() as u64,
         seed: info.seed,
