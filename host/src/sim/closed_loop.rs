@@ -159,6 +159,8 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             self.mcu_tick(t);
         }
         self.host_poll(t)?;
+        // The host's view first; the controller's own state when the host has not heard yet
+        // (its Finished telemetry lost or still on the line).
         let finished = match self.host.session.controller_state() {
             Some(ControllerState::Finished) => true,
             Some(ControllerState::Stopped) if self.recorder.started() => return Ok(Flow::Stopped),

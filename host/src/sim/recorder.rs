@@ -83,6 +83,11 @@ impl<'a> Recorder<'a> {
         } else {
             self.start_us.unwrap_or(t_us)
         };
+        // The controller's own state, on every tick: the ticks after the last switch (Stopping,
+        // then Finished) are not recorded.
+        if p.state == ControllerState::Finished {
+            self.finished = true;
+        }
         // The approach counts on every tick from the start on (the stop after the last switch too).
         if self.start_us.is_some() {
             self.reach.observe(&pose, p.target_index);
@@ -134,9 +139,6 @@ impl<'a> Recorder<'a> {
                 }),
             });
         }
-        if p.state == ControllerState::Finished {
-            self.finished = true;
-        }
     }
 
     /// A camera frame was measured.
@@ -154,8 +156,52 @@ impl<'a> Recorder<'a> {
         self.start_us.is_some()
     }
 
-    /// A recorded tick ended in Finished.
+    /// The controller reached Finished on a tick (its own state, whether or not the host has
+    /// heard of it yet).
     pub fn finished(&self) -> bool {
         self.finished
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::mcu::ControllerProbe;
+
+    fn tick(state: ControllerState) -> McuTick {
+        McuTick {
+            left_radps: 0.0,
+            right_radps: 0.0,
+            probe: ControllerProbe {
+                state,
+                target_index: 1,
+                switched: false,
+                v_law_mps: 0.0,
+                omega_law_radps: 0.0,
+                omega_t_radps: 0.0,
+                m_d: 0.0,
+                v_mps: 0.0,
+                omega_radps: 0.0,
+            },
+        }
+    }
+
+    #[test]
+    fn finished_is_seen_after_the_unrecorded_stop() {
+        let path = Path::paper_loop();
+        let mut recorder = Recorder::new(&path, &[], 0.0);
+        let states = [
+            ControllerState::Running,
+            ControllerState::Stopping,
+            ControllerState::Stopping,
+            ControllerState::Finished,
+        ];
+        for (k, state) in states.into_iter().enumerate() {
+            assert!(!recorder.finished());
+            recorder.tick(10_000 * k as u64, Pose::default(), &tick(state));
+        }
+        // Running and the first Stopping tick are recorded; the Finished tick is not, and counts.
+        assert_eq!(recorder.records.len(), 2);
+        assert!(recorder.finished());
     }
 }
