@@ -239,8 +239,9 @@ impl PlantSection {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TeachSection {
-    /// Standard deviation of each wheel's distance scale error (drawn once per run) and of
-    /// the relative noise of each wheel's increment over one path sample step [-].
+    /// Standard deviation of each wheel's distance scale error, drawn once per run [-]; and of
+    /// each wheel's distance random walk after 1 m [sqrt(m)]: `odometry_noise_fraction *
+    /// sqrt(L * 1 m)` after L metres, whatever the path's sample step.
     pub odometry_noise_fraction: f64,
     /// Drift of the odometry heading per metre driven [rad/m] (a gyro or wheel-radius bias;
     /// it moves the odometry pose, not the taught distances).
