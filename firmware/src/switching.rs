@@ -23,6 +23,13 @@ pub struct ImageErrorRises {
     count: u8,
 }
 
+impl Default for ImageErrorRises {
+    /// No measurement seen yet (the minimum starts at infinity, so the hysteresis holds).
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl ImageErrorRises {
     /// No measurement seen yet.
     pub const fn new() -> Self {

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::bench::{measurement, segment, Bench, TICK_US};
+use common::bench::{measurement, segment, Bench};
 use vpf_firmware::MeasurementUse;
 use vpf_protocol::{ControlMode, ControlParams, FaultCode};
 

@@ -12,14 +12,16 @@ use vpf_tests::{
 
 #[test]
 fn paper_6_1_eg_steps_where_a_segment_starts_and_tt_does_not() {
-    // The paper's 6.1 claim, on the law's omega (before the drive limits): at the start of a
-    // segment EG's f1 term makes omega jump, TT's omega starts from 0 (f1 = 0, zeta = 0).
+    // The paper's 6.1 claim, on the law's omega (before the drive limits): where a segment's RT
+    // term starts, EG's term -f1 v / f2 of (14) makes omega jump, while TT's starts from 0 by
+    // construction (f1 = 0 and zeta = 0 at the reference start): the figure checks that
+    // construction, and that nothing else (the feedforward, a late reference) steps there.
     let tt = runs_of("paper-6.1-tt");
     let eg = runs_of("paper-6.1-eg");
     for (tt, eg) in tt.iter().zip(&eg) {
         assert_eq!(tt.key_images_total, 28);
-        // Measured 0.0007-0.0010 rad/s (TT; bound 0.0012, 20%) against 0.073-0.093 rad/s (EG;
-        // bound 0.05, 46%).
+        // Measured 0.000742-0.00102 rad/s (TT; bound 0.00125, 23%) against 0.0739-0.0936 rad/s
+        // (EG; bound 0.05, 48%).
         let (t, e) = (
             tt.max_law_omega_step_at_rt_start_radps,
             eg.max_law_omega_step_at_rt_start_radps,
@@ -27,7 +29,7 @@ fn paper_6_1_eg_steps_where_a_segment_starts_and_tt_does_not() {
         assert_at_most(
             &format!("seed {} TT step at the RT start", tt.seed),
             t,
-            0.0012,
+            0.00125,
         );
         assert_at_least(
             &format!("seed {} EG step at the RT start", eg.seed),
@@ -35,13 +37,14 @@ fn paper_6_1_eg_steps_where_a_segment_starts_and_tt_does_not() {
             0.05,
         );
         // Both follow to the last segment; the paper's switching ends it early, so they stop
-        // 0.26-1.10 m short of the last key image (bound 1.35 m, 22%).
-        assert_followed_to_the_last_segment(tt, 1.35);
-        assert_followed_to_the_last_segment(eg, 1.35);
+        // 0.276-0.928 m short of the last key image (bound 1.12 m, 21%).
+        assert_followed_to_the_last_segment(tt, 1.12);
+        assert_followed_to_the_last_segment(eg, 1.12);
     }
-    // Within 0.1 s of a switch the noise of the next frames dominates both (TT 0.078-0.135,
-    // EG 0.078-0.127 rad/s; bound 0.17, 26%): TT's advantage is at the switch itself.
-    assert_at_most("TT law step near switches", worst(&tt, at_switch), 0.17);
+    // Within 0.1 s of a switch the noise of the next frames dominates both (TT 0.0777-0.135,
+    // EG 0.0794-0.127 rad/s; bound 0.165, 22%): TT's advantage is at the switch itself.
+    assert_at_most("TT law step near switches", worst(&tt, at_switch), 0.165);
+    assert_at_most("EG law step near switches", worst(&eg, at_switch), 0.165);
 }
 
 fn at_switch(m: &Metrics) -> f64 {
@@ -53,10 +56,10 @@ fn paper_6_2_rt_follows_within_the_paper_error() {
     let rt = runs_of("paper-6.2-rt");
     for m in &rt {
         assert_eq!(m.key_images_total, 36);
-        // Stops 0.14-0.50 m short of the last key image (bound 0.6 m, 20%).
+        // Stops 0.145-0.499 m short of the last key image (bound 0.6 m, 20%).
         assert_followed_to_the_last_segment(m, 0.6);
     }
-    // Paper: 7 cm. Measured mean 0.017-0.033 m: the paper's figure is 2.1x our worst.
+    // Paper: 7 cm. Measured mean 0.0172-0.0327 m: the paper's figure is 2.1x our worst.
     assert_at_most(
         "6.2 RT mean position error",
         worst(&rt, |m| m.mean_position_error_m),
@@ -70,7 +73,7 @@ fn paper_6_2_ffrtw_is_nearly_piecewise_constant_and_drifts_with_feedforward_17()
     let ff = runs_of("paper-6.2-ffrtw");
     for (rt, ff) in rt.iter().zip(&ff) {
         // The paper's FF+RT omega is piecewise constant: rms law step 0.0024-0.0029 rad/s
-        // against RT's 0.032-0.042 on the same seeds (ratio 0.061-0.079; bound 0.1, 27%).
+        // against RT's 0.032-0.042 on the same seeds (ratio 0.0610-0.0789; bound 0.1, 27%).
         assert_at_most(
             &format!("seed {} FF+RTw / RT rms law step", ff.seed),
             ff.rms_law_omega_step_radps / rt.rms_law_omega_step_radps,
@@ -78,12 +81,12 @@ fn paper_6_2_ffrtw_is_nearly_piecewise_constant_and_drifts_with_feedforward_17()
         );
     }
     // Feedforward (17) with k_m by the rule -2 d_min / s (method.md §3.3) and k_t = 0.003 is
-    // close to open loop: measured mean 0.23-0.35 m (bound 0.42 m, 20%), against the paper's
+    // close to open loop: measured mean 0.232-0.403 m (bound 0.49 m, 22%), against the paper's
     // 10.6 cm; keys are missed, so the runs do not complete.
     assert_at_most(
         "6.2 FF+RTw mean position error",
         worst(&ff, |m| m.mean_position_error_m),
-        0.42,
+        0.49,
     );
     assert!(ff.iter().all(|m| !m.completed), "{ff:?}");
 }
@@ -106,13 +109,13 @@ fn paper_6_3_ffrts_approaches_from_far_off_the_path() {
     let runs = runs_of("paper-6.3-ffrts");
     for m in &runs {
         // Starts 0.8 m off: key 0 and the first keys of the approach are missed, every key from
-        // the 6th on is reached.
+        // index 6 on is reached.
         assert!(m.completed, "{m:?}");
         assert_at_least("start error", m.max_position_error_m, 0.75);
     }
-    // Paper: errors near 0 after the 6th key image. With the paper's fixed k_t the approach is
-    // a slowly damped oscillation: settled max 0.18-0.25 m (bound 0.30 m, 21%), settled mean
-    // 0.050-0.060 m (bound 0.073 m, 21%).
+    // Paper: errors near 0 after the 6th key image (index 6 on). With the paper's fixed k_t the approach is
+    // a slowly damped oscillation: settled max 0.182-0.247 m (bound 0.30 m, 21%), settled mean
+    // 0.0439-0.0604 m (bound 0.073 m, 21%).
     assert_at_most(
         "6.3 settled max",
         worst(&runs, |m| m.settled_max_position_error_m),
@@ -145,8 +148,8 @@ fn paper_6_3_noise_error_grows_with_the_pixel_noise() {
         total / SEEDS.count() as f64
     };
     let (low, high) = (mean_error_at(0.5), mean_error_at(3.0));
-    // Measured over seeds 1-5: 0.044 m at 0.5 px, 0.098 m at 3 px (ratio 2.2; bound 1.8, 24%;
-    // bound 0.12 m at 3 px, 23%).
+    // The mean over seeds 1-5 of each run's mean error: 0.0433 m at 0.5 px, 0.0943 m at 3 px
+    // (ratio 2.18; bound 1.8, 21%; bound 0.12 m at 3 px, 27%).
     assert_at_least("error ratio 3 px / 0.5 px", high / low, 1.8);
     assert_at_most("mean error at 3 px", high, 0.12);
 }

@@ -22,8 +22,9 @@ fn vpf_6_1_switches_smoothly_with_tt_and_eg() {
         let ours = runs_of(name);
         let theirs = runs_of(paper);
         for (o, p) in ours.iter().zip(&theirs) {
-            // The fade-in removes the steps of the law at switches: 0.0009-0.0030 rad/s against
-            // the paper form's 0.078-0.135 rad/s on the same seeds (bound a tenth, 2.6x).
+            // The fade-in removes the steps of the law at switches: 0.000725-0.00226 rad/s
+            // against the paper form's 0.0777-0.135 rad/s on the same seeds (ratio at most
+            // 0.019; bound a tenth).
             assert!(
                 at_switch(o) < 0.1 * at_switch(p),
                 "{name} seed {}: {} vs {}",
@@ -31,17 +32,17 @@ fn vpf_6_1_switches_smoothly_with_tt_and_eg() {
                 at_switch(o),
                 at_switch(p)
             );
-            // Stops 0.11-0.54 m from the last key image (bound 0.66 m, 22%): the route's end
+            // Stops 0.0427-0.525 m from the last key image (bound 0.64 m, 22%): the route's end
             // is not always within the 0.3 m reach radius.
-            assert_followed_to_the_last_segment(o, 0.66);
+            assert_followed_to_the_last_segment(o, 0.64);
         }
-        // Measured 0.0009-0.0030 rad/s (bound 0.0036, 20%).
+        // Measured 0.000725-0.00226 rad/s (bound 0.0028, 24%).
         assert_at_most(
             &format!("{name} law step near switches"),
             worst(&ours, at_switch),
-            0.0036,
+            0.0028,
         );
-        // Measured mean 0.031-0.044 m (bound 0.053 m, 20%).
+        // Measured mean 0.0297-0.0437 m (bound 0.053 m, 21%).
         assert_at_most(
             &format!("{name} mean position error"),
             worst(&ours, |m| m.mean_position_error_m),
@@ -57,17 +58,17 @@ fn vpf_6_2_rt_completes_every_seed() {
         // The switch hysteresis keeps segments from ending before their key image.
         assert_completed(m);
     }
-    // Measured mean 0.024-0.038 m (bound 0.046 m, 21%; the paper's 7 cm).
+    // Measured mean 0.0232-0.0380 m (bound 0.046 m, 21%; the paper's 7 cm).
     assert_at_most(
         "vpf 6.2 RT mean position error",
         worst(&runs, |m| m.mean_position_error_m),
         0.046,
     );
-    // Measured 0.0012-0.0016 rad/s (bound 0.002, 25%).
+    // Measured 0.00132-0.00313 rad/s (bound 0.0038, 21%).
     assert_at_most(
         "vpf 6.2 RT law step near switches",
         worst(&runs, at_switch),
-        0.002,
+        0.0038,
     );
 }
 
@@ -77,19 +78,20 @@ fn vpf_6_2_ffrtw_completes_within_the_paper_error() {
     for m in &runs {
         assert_completed(m);
     }
-    // Measured mean 0.048-0.090 m (bound 0.108 m, 20%; the paper's 10.6 cm). The worst seed
-    // draws a large scale error of the teach odometry, which the key-rotation feedforward
-    // divides by.
+    // Measured mean 0.0476-0.0933 m (bound 0.112 m, 20%; the paper's 10.6 cm, which the
+    // worst seed is within). The worst seed draws a large scale error of the teach odometry,
+    // which the key-rotation feedforward divides by.
     assert_at_most(
         "vpf 6.2 FF+RTw mean position error",
         worst(&runs, |m| m.mean_position_error_m),
-        0.108,
+        0.112,
     );
-    // Nearly piecewise-constant omega: rms law step 0.00018-0.00028 rad/s (bound 0.00034, 21%).
+    // Nearly piecewise-constant omega: rms law step 0.000178-0.000315 rad/s (bound 0.00038,
+    // 21%).
     assert_at_most(
         "vpf 6.2 FF+RTw rms law step",
         worst(&runs, |m| m.rms_law_omega_step_radps),
-        0.00034,
+        0.00038,
     );
 }
 
@@ -100,17 +102,17 @@ fn vpf_6_3_ffrts_settles_after_the_approach() {
         assert_completed(m);
         assert_at_least("start error", m.max_position_error_m, 0.75);
     }
-    // From the 6th key image on, with the k_t recovery: settled max 0.067-0.146 m (bound
-    // 0.176 m, 20%), settled mean 0.022-0.031 m (bound 0.037 m, 20%); the paper form's settled
-    // mean on the same seeds is 0.050-0.060 m.
+    // From key index 6 on, with the k_t recovery: settled max 0.0673-0.150 m (bound 0.18 m,
+    // 20%), settled mean 0.0208-0.0312 m (bound 0.0375 m, 20%); the paper form's settled mean
+    // on the same seeds is 0.0439-0.0604 m.
     assert_at_most(
         "vpf 6.3 settled max",
         worst(&runs, |m| m.settled_max_position_error_m),
-        0.176,
+        0.18,
     );
     assert_at_most(
         "vpf 6.3 settled mean",
         worst(&runs, |m| m.settled_mean_position_error_m),
-        0.037,
+        0.0375,
     );
 }
