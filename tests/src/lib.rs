@@ -95,6 +95,15 @@ pub fn best(runs: &[Metrics], figure: impl Fn(&Metrics) -> f64) -> f64 {
     runs.iter().map(figure).fold(f64::INFINITY, f64::min)
 }
 
+/// Asserts that the worst settled maximum and the worst settled mean position error of `runs`
+/// are within their bounds [m].
+pub fn assert_settled_within(name: &str, runs: &[Metrics], max_bound_m: f64, mean_bound_m: f64) {
+    let settled_max = worst(runs, |m| m.settled_max_position_error_m);
+    let settled_mean = worst(runs, |m| m.settled_mean_position_error_m);
+    assert_at_most(&format!("{name} settled max"), settled_max, max_bound_m);
+    assert_at_most(&format!("{name} settled mean"), settled_mean, mean_bound_m);
+}
+
 /// Asserts `value <= bound`, naming the figure and the runs.
 pub fn assert_at_most(what: &str, value: f64, bound: f64) {
     assert!(value <= bound, "{what} = {value} above its bound {bound}");

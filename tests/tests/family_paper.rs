@@ -6,8 +6,8 @@
 use vpf_host::sim::metrics::Metrics;
 use vpf_host::sim::run::{run, RunOptions};
 use vpf_tests::{
-    assert_at_least, assert_at_most, assert_followed_to_the_last_segment, builtin_world, runs_of,
-    worst, ALL_KEYS, SEEDS,
+    assert_at_least, assert_at_most, assert_followed_to_the_last_segment, assert_settled_within,
+    builtin_world, runs_of, worst, ALL_KEYS, SEEDS,
 };
 
 #[test]
@@ -113,19 +113,10 @@ fn paper_6_3_ffrts_approaches_from_far_off_the_path() {
         assert!(m.completed, "{m:?}");
         assert_at_least("start error", m.max_position_error_m, 0.75);
     }
-    // Paper: errors near 0 after the 6th key image (index 6 on). With the paper's fixed k_t the approach is
-    // a slowly damped oscillation: settled max 0.182-0.247 m (bound 0.30 m, 21%), settled mean
-    // 0.0439-0.0604 m (bound 0.073 m, 21%).
-    assert_at_most(
-        "6.3 settled max",
-        worst(&runs, |m| m.settled_max_position_error_m),
-        0.30,
-    );
-    assert_at_most(
-        "6.3 settled mean",
-        worst(&runs, |m| m.settled_mean_position_error_m),
-        0.073,
-    );
+    // Paper: errors near 0 after the 6th key image (index 6 on). With the paper's fixed k_t the
+    // approach is a slowly damped oscillation: settled max 0.182-0.247 m (bound 0.30 m, 21%),
+    // settled mean 0.0439-0.0604 m (bound 0.073 m, 21%).
+    assert_settled_within("6.3", &runs, 0.30, 0.073);
 }
 
 #[test]

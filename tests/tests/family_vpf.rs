@@ -6,7 +6,7 @@
 use vpf_host::sim::metrics::Metrics;
 use vpf_tests::{
     assert_at_least, assert_at_most, assert_completed, assert_followed_to_the_last_segment,
-    runs_of, worst,
+    assert_settled_within, runs_of, worst,
 };
 
 fn at_switch(m: &Metrics) -> f64 {
@@ -105,14 +105,5 @@ fn vpf_6_3_ffrts_settles_after_the_approach() {
     // From key index 6 on, with the k_t recovery: settled max 0.0673-0.150 m (bound 0.18 m,
     // 20%), settled mean 0.0208-0.0312 m (bound 0.0375 m, 20%); the paper form's settled mean
     // on the same seeds is 0.0439-0.0604 m.
-    assert_at_most(
-        "vpf 6.3 settled max",
-        worst(&runs, |m| m.settled_max_position_error_m),
-        0.18,
-    );
-    assert_at_most(
-        "vpf 6.3 settled mean",
-        worst(&runs, |m| m.settled_mean_position_error_m),
-        0.0375,
-    );
+    assert_settled_within("vpf 6.3", &runs, 0.18, 0.0375);
 }
