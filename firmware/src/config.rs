@@ -1,6 +1,9 @@
-//! Validation of `Configure` parameters: a controller only ever runs with a set that passes.
+//! Validation of `Configure` parameters: a controller only ever runs with a set that passes
+//! (the method's rules here, the plausibility ranges in [`crate::plausibility`]).
 
 use vpf_protocol::{ControlMode, ControlParams};
+
+use crate::plausibility::check_config;
 
 /// Slowest and fastest accepted controller rate [Hz].
 pub const TICK_HZ_RANGE: core::ops::RangeInclusive<u16> = 20..=1000;
@@ -145,7 +148,8 @@ impl core::fmt::Display for ConfigError {
 impl core::error::Error for ConfigError {}
 
 /// Checks every parameter; `Ok` means the controller can run with `p`. The first rule broken
-/// is reported.
+/// is reported: finiteness, the method's own rules (signs, order, fractions), then the
+/// plausibility ranges of [`crate::plausibility::CONFIG_RANGES`].
 pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
     let d = &p.drive;
     let floats = [
@@ -231,7 +235,7 @@ pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
             field: "link_timeout_ms",
         });
     }
-    Ok(())
+    check_config(p)
 }
 
 fn positive(field: &'static str, value: f32) -> Result<(), ConfigError> {

@@ -29,7 +29,8 @@
 //! | Switch: next segment, or route end, or plan starved | `Controller::switch` |
 //! | Link timeout: stop | [`crate::failsafe::LinkWatchdog`] in [`Controller::tick`] |
 //! | Measurement timeout: omega_t = 0, feedforward only | [`crate::failsafe::MeasurementWatchdog`] in [`Controller::tick`] |
-//! | Drive stage: wheel speeds, saturation, acceleration limit | [`crate::drive::DiffDrive::command`] |
+//! | Drive stage: wheel speeds, saturation, acceleration limit | [`crate::drive::DiffDrive::try_command`] |
+//! | Output check: finite law outputs and wheel commands within the limits, else `InvalidOutput` and stop | `law_output_valid`, `Controller::drive_command` |
 //!
 //! Segment time t counts running time since the switch (it pauses while stopped, so a resumed
 //! segment continues where it was). For t > tau: m_d = 0 and omega_t = 0 (feedforward only).
@@ -40,7 +41,7 @@
 use vpf_protocol::{ControlMode, ControlParams, ControllerState, FaultCode, Measurement, Segment};
 
 use crate::config::{validate, ConfigError};
-use crate::drive::DiffDrive;
+use crate::drive::{DiffDrive, NonFiniteRequest, WheelSpeeds};
 use crate::failsafe::{LinkWatchdog, MeasurementWatchdog};
 use crate::law::{self, SegmentPlan};
 use crate::omega_bar::OmegaBar;
@@ -55,6 +56,23 @@ pub use crate::switching::IMAGE_ERROR_RISES_TO_SWITCH;
 /// The wheel acceleration limit uses at most this many tick periods as its time step, so a late
 /// tick cannot make the wheel command jump.
 const MAX_LIMITER_TICKS: f32 = 4.0;
+
+/// Relative slack of the output check's speed limits (rounding of the sigmoid and the scaling).
+const WHEEL_LIMIT_TOLERANCE: f32 = 1.0e-4;
+
+/// The output check on the law (method.md §7.11): every output is finite and v is within
+/// [0, v_max_mps] (the v sigmoid blends between speeds of (16) and the speed driven, all within
+/// it). A finite omega beyond what the wheels can do is not a fault: saturation scales it down,
+/// curvature kept.
+fn law_output_valid(out: &LawOutput, params: &ControlParams) -> bool {
+    let finite = out.v_mps.is_finite()
+        && out.omega_radps.is_finite()
+        && out.omega_t_radps.is_finite()
+        && out.omega_bar_radps.is_finite()
+        && out.m_d.is_finite();
+    let v_limit_mps = params.v_max_mps * (1.0 + WHEEL_LIMIT_TOLERANCE);
+    finite && out.v_mps.abs() <= v_limit_mps
+}
 
 /// Law outputs of one tick, before the drive stage.
 #[derive(Clone, Copy, Debug, Default)]
@@ -133,7 +151,10 @@ impl Controller {
             return result;
         }
         // Not moving (checked above), so the wheels are at rest: start from a fresh controller.
-        let faults = self.faults & !(FaultCode::BadConfig.bit() | FaultCode::PlanStarved.bit());
+        let cleared = FaultCode::BadConfig.bit()
+            | FaultCode::PlanStarved.bit()
+            | FaultCode::InvalidOutput.bit();
+        let faults = self.faults & !cleared;
         *self = Self::new();
         self.params = params;
         self.configured = true;
@@ -184,6 +205,8 @@ impl Controller {
             self.params.v_transition_s,
         );
         self.state = ControllerState::Running;
+        // A new attempt: the output check raises `InvalidOutput` again if the cause remains.
+        self.set_fault(FaultCode::InvalidOutput, false);
         self.link = LinkWatchdog::new(now_us);
         self.measurement_watchdog = MeasurementWatchdog::new(now_us);
         self.refresh_status();
@@ -252,9 +275,23 @@ impl Controller {
         } else {
             LawOutput::default()
         };
-
         let limiter_dt_s = us_to_seconds(dt_us).min(MAX_LIMITER_TICKS * us_to_seconds(period_us));
-        let wheels = self.drive.command(out.v_mps, out.omega_radps, limiter_dt_s);
+        self.output(out, limiter_dt_s)
+    }
+
+    /// The end of a tick: the output check on the law's `out` (a failed one raises
+    /// `InvalidOutput`, stops, and the drive gets (0, 0)), the drive stage and the status.
+    fn output(&mut self, out: LawOutput, limiter_dt_s: f32) -> WheelCommand {
+        let out = if law_output_valid(&out, &self.params) {
+            out
+        } else {
+            self.invalid_output();
+            LawOutput {
+                switched: out.switched,
+                ..LawOutput::default()
+            }
+        };
+        let wheels = self.drive_command(&out, limiter_dt_s);
         if self.state == ControllerState::Stopping && self.drive.is_stopped() {
             self.state = self.stop_into;
         }
@@ -271,6 +308,37 @@ impl Controller {
             v_mps: self.status.v_mps,
             omega_radps: self.status.omega_radps,
             switched: out.switched,
+        }
+    }
+
+    /// The drive stage of a tick, with the output check: a non-finite request, or a command
+    /// beyond the wheel speed limit (which saturation rules out), raises `InvalidOutput` and
+    /// stops; what is sent is always finite and within the limit.
+    fn drive_command(&mut self, out: &LawOutput, limiter_dt_s: f32) -> WheelSpeeds {
+        let wheels = match self
+            .drive
+            .try_command(out.v_mps, out.omega_radps, limiter_dt_s)
+        {
+            Ok(wheels) => wheels,
+            Err(NonFiniteRequest { wheels }) => {
+                self.invalid_output();
+                wheels
+            }
+        };
+        let drive = self.params.drive;
+        if wheels.within(drive.max_wheel_radps * (1.0 + WHEEL_LIMIT_TOLERANCE)) {
+            return wheels;
+        }
+        self.invalid_output();
+        self.drive.clamp_to_limits();
+        self.drive.wheels()
+    }
+
+    /// Raises `InvalidOutput` and, while running, stops within the deceleration limit.
+    fn invalid_output(&mut self) {
+        self.set_fault(FaultCode::InvalidOutput, true);
+        if self.state == ControllerState::Running {
+            self.begin_stop(ControllerState::Stopped);
         }
     }
 
@@ -428,3 +496,6 @@ impl Controller {
         }
     }
 }
+
+#[cfg(test)]
+mod output_check_tests;

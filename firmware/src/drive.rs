@@ -24,6 +24,16 @@ impl WheelSpeeds {
         right_radps: 0.0,
     };
 
+    /// True when both wheel speeds are finite numbers.
+    pub fn is_finite(&self) -> bool {
+        self.left_radps.is_finite() && self.right_radps.is_finite()
+    }
+
+    /// True when both are finite and neither magnitude exceeds `max_radps`.
+    pub fn within(&self, max_radps: f32) -> bool {
+        self.is_finite() && self.max_abs_radps() <= max_radps
+    }
+
     /// The larger of the two magnitudes [rad/s].
     pub fn max_abs_radps(&self) -> f32 {
         fabsf(self.left_radps).max(fabsf(self.right_radps))
@@ -69,8 +79,13 @@ pub fn body_from_wheels(params: &DriveParams, wheels: WheelSpeeds) -> BodySpeeds
 }
 
 /// Scales both wheels by one factor so neither exceeds `max_wheel_radps`: the curvature
-/// omega / v is kept (only the speed along the path drops).
+/// omega / v is kept (only the speed along the path drops). A non-finite wheel speed (NaN, or
+/// infinite after an overflow) has no direction to keep: both wheels are 0 then (scaling an
+/// infinity would give 0 * inf = NaN).
 pub fn saturate(params: &DriveParams, wheels: WheelSpeeds) -> WheelSpeeds {
+    if !wheels.is_finite() {
+        return WheelSpeeds::ZERO;
+    }
     let peak_radps = wheels.max_abs_radps();
     if peak_radps > params.max_wheel_radps && peak_radps > 0.0 {
         wheels.scaled(params.max_wheel_radps / peak_radps)
@@ -104,6 +119,13 @@ pub fn limit_acceleration(
     }
 }
 
+/// A request (v, omega) that is not finite, or whose wheel speeds overflow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NonFiniteRequest {
+    /// The command sent instead: the deceleration towards 0.
+    pub wheels: WheelSpeeds,
+}
+
 /// The drive stage of the controller: holds the last wheel command and applies both limits.
 #[derive(Clone, Copy, Debug)]
 pub struct DiffDrive {
@@ -126,14 +148,51 @@ impl DiffDrive {
     }
 
     /// Next wheel command for (v, omega): inverse kinematics, speed saturation (curvature kept),
-    /// then the acceleration limit over `dt_s`.
+    /// then the acceleration limit over `dt_s`. A non-finite request is not followed: see
+    /// [`DiffDrive::try_command`]; the command is then the deceleration towards 0.
     pub fn command(&mut self, v_mps: f32, omega_radps: f32, dt_s: f32) -> WheelSpeeds {
-        let target = saturate(
-            &self.params,
-            wheels_from_body(&self.params, v_mps, omega_radps),
-        );
-        self.wheels = limit_acceleration(&self.params, self.wheels, target, dt_s);
-        self.wheels
+        match self.try_command(v_mps, omega_radps, dt_s) {
+            Ok(wheels) => wheels,
+            Err(NonFiniteRequest { wheels }) => wheels,
+        }
+    }
+
+    /// [`DiffDrive::command`], telling a non-finite request apart: when v or omega is NaN or
+    /// infinite, or their wheel speeds overflow, the wheels decelerate towards 0 within the
+    /// acceleration limit and the error carries that command. The command is always finite.
+    pub fn try_command(
+        &mut self,
+        v_mps: f32,
+        omega_radps: f32,
+        dt_s: f32,
+    ) -> Result<WheelSpeeds, NonFiniteRequest> {
+        let raw = wheels_from_body(&self.params, v_mps, omega_radps);
+        let finite = v_mps.is_finite() && omega_radps.is_finite() && raw.is_finite();
+        let target = if finite {
+            saturate(&self.params, raw)
+        } else {
+            WheelSpeeds::ZERO
+        };
+        let next = limit_acceleration(&self.params, self.wheels, target, dt_s);
+        // The held command is finite by construction; never let anything else be held.
+        self.wheels = if next.is_finite() {
+            next
+        } else {
+            WheelSpeeds::ZERO
+        };
+        if finite {
+            Ok(self.wheels)
+        } else {
+            Err(NonFiniteRequest {
+                wheels: self.wheels,
+            })
+        }
+    }
+
+    /// Scales the held command into the wheel speed limit (curvature kept); a non-finite one
+    /// becomes 0.
+    pub fn clamp_to_limits(&mut self) {
+        self.wheels = saturate(&self.params, self.wheels);
     }
 
     /// The last wheel command.

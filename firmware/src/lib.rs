@@ -7,6 +7,7 @@
 //! * [`law`]: the formulas (11)-(18) and the extensions' weights.
 //! * [`smooth`]: smooth weights and transitions (guard, RT fade-out, v blending).
 //! * [`config`]: validation of `Configure`.
+//! * [`plausibility`]: the plausible range of every value the host sends.
 //! * [`plan`]: the streamed plan window.
 //! * [`feedforward`]: the taught, distance-indexed feedforward of FF+RT.
 //! * [`controller`]: the controller (its module doc maps Algorithm 1 to the code).
@@ -34,6 +35,7 @@ pub mod motor;
 pub mod node;
 mod omega_bar;
 pub mod plan;
+pub mod plausibility;
 mod segment;
 pub mod smooth;
 pub mod speed_loop;

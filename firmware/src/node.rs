@@ -13,7 +13,7 @@ use vpf_protocol::{
 };
 
 use crate::controller::{Controller, MeasurementUse, WheelCommand};
-use crate::plan::PLAN_CAPACITY;
+use crate::plan::{PlanError, PLAN_CAPACITY};
 
 /// Messages the TX queue holds (at most one `Telemetry` and one `NeedSegments` among them).
 pub const TX_QUEUE_LEN: usize = 8;
@@ -26,7 +26,8 @@ pub const TELEMETRY_HZ: u16 = 10;
 const CONDITION_FAULTS: u16 = FaultCode::LinkTimeout.bit()
     | FaultCode::MeasurementTimeout.bit()
     | FaultCode::PlanStarved.bit()
-    | FaultCode::BadFrames.bit();
+    | FaultCode::BadFrames.bit()
+    | FaultCode::InvalidOutput.bit();
 
 /// What became of the measurements the node decoded, by [`MeasurementUse`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -39,7 +40,8 @@ pub struct MeasurementStats {
     pub other_target: u32,
     /// Not newer than the newest one seen.
     pub old: u32,
-    /// Flagged invalid, or carrying a non-finite value.
+    /// Flagged invalid, or carrying a value outside its plausible range (NaN and infinities
+    /// included).
     pub invalid: u32,
 }
 
@@ -65,6 +67,29 @@ impl MeasurementStats {
     }
 }
 
+/// What became of the segments the node decoded.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SegmentStats {
+    /// Taken into the plan window.
+    pub accepted: u32,
+    /// Refused for a value that is not finite or outside its plausible range
+    /// ([`PlanError::BadValue`], [`PlanError::OutOfRange`]).
+    pub implausible: u32,
+    /// Refused by the window's order or room (full, duplicate, gap, after the last).
+    pub refused: u32,
+}
+
+impl SegmentStats {
+    fn count(&mut self, result: Result<(), PlanError>) {
+        let n = match result {
+            Ok(()) => &mut self.accepted,
+            Err(PlanError::BadValue | PlanError::OutOfRange { .. }) => &mut self.implausible,
+            Err(_) => &mut self.refused,
+        };
+        *n = n.saturating_add(1);
+    }
+}
+
 /// The MCU side of the link.
 pub struct Node {
     decoder: HostToMcuDecoder,
@@ -80,6 +105,7 @@ pub struct Node {
     conditions_seen: u16,
     tx_dropped: u32,
     measurements: MeasurementStats,
+    segments: SegmentStats,
 }
 
 impl Default for Node {
@@ -102,6 +128,7 @@ impl Node {
             conditions_seen: 0,
             tx_dropped: 0,
             measurements: MeasurementStats::default(),
+            segments: SegmentStats::default(),
         }
     }
 
@@ -137,7 +164,8 @@ impl Node {
             },
             HostToMcu::Segment(segment) => {
                 // Duplicates and gaps are dropped; the next NeedSegments asks again.
-                let _ = self.controller.push_segment(segment);
+                let result = self.controller.push_segment(segment);
+                self.segments.count(result);
             }
             HostToMcu::Measurement(m) => {
                 let used = self.controller.measurement(&m, now_us);
@@ -257,6 +285,11 @@ impl Node {
     /// What became of the measurements decoded so far.
     pub fn measurement_stats(&self) -> MeasurementStats {
         self.measurements
+    }
+
+    /// What became of the segments decoded so far.
+    pub fn segment_stats(&self) -> SegmentStats {
+        self.segments
     }
 
     /// Messages dropped because the TX queue was full.

@@ -7,6 +7,8 @@
 use heapless::Deque;
 use vpf_protocol::Segment;
 
+use crate::plausibility::check_segment;
+
 /// How many segments the window holds (reported in `HelloAck` as `plan_capacity`).
 pub const PLAN_CAPACITY: usize = 16;
 
@@ -26,6 +28,11 @@ pub enum PlanError {
     AfterLast,
     /// `m_ki`, `taught_distance_m` or `rotation_rad` is not finite, or `taught_distance_m` < 0.
     BadValue,
+    /// `field` is finite but outside its plausible range ([`crate::plausibility`]).
+    OutOfRange {
+        /// The segment field.
+        field: &'static str,
+    },
 }
 
 impl core::fmt::Display for PlanError {
@@ -40,6 +47,10 @@ impl core::fmt::Display for PlanError {
             PlanError::BadValue => write!(
                 f,
                 "segment refused: m_ki, taught_distance_m and rotation_rad must be finite, taught_distance_m >= 0"
+            ),
+            PlanError::OutOfRange { field } => write!(
+                f,
+                "segment refused: {field} is outside its plausible range"
             ),
         }
     }
@@ -87,6 +98,7 @@ impl PlanWindow {
         {
             return Err(PlanError::BadValue);
         }
+        check_segment(&segment)?;
         if let Some(expected) = self.next_index {
             if segment.index < expected {
                 return Err(PlanError::Duplicate);

@@ -4,6 +4,7 @@
 use vpf_protocol::{ControllerState, Measurement};
 
 use crate::drive::WheelSpeeds;
+use crate::plausibility::measurement_plausible;
 
 /// One tick's output: wheel speed commands and the body speeds they make.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -66,7 +67,8 @@ pub enum MeasurementUse {
     OtherTarget,
     /// Its `seq` is not newer than the newest seen: ignored.
     Old,
-    /// Not valid (flags, or a non-finite value): ignored.
+    /// Not valid (flags, or a value outside its plausible range, NaN and infinities
+    /// included: [`crate::plausibility`]): ignored.
     Invalid,
 }
 
@@ -105,7 +107,7 @@ impl MeasurementGate {
     }
 
     /// `Ok` for a measurement newer (by `seq`, in serial-number order, robust to the u32
-    /// wrapping) than every one seen, flagged valid and with finite values; else why not. A
+    /// wrapping) than every one seen, flagged valid and with plausible values; else why not. A
     /// newer but invalid one still becomes the newest seen.
     pub fn admit(&mut self, m: &Measurement) -> Result<(), MeasurementUse> {
         if let Some(newest) = self.newest_seq {
@@ -114,11 +116,7 @@ impl MeasurementGate {
             }
         }
         self.newest_seq = Some(m.seq);
-        let finite = m.m.is_finite()
-            && m.f2.is_finite()
-            && m.f1_times_d.is_finite()
-            && m.image_error_px.is_finite();
-        if m.flags.is_valid() && finite {
+        if m.flags.is_valid() && measurement_plausible(m) {
             Ok(())
         } else {
             Err(MeasurementUse::Invalid)

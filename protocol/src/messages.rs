@@ -326,17 +326,22 @@ pub enum FaultCode {
     VersionMismatch,
     /// Frames were dropped by the decoder (CRC, COBS, unknown, oversize).
     BadFrames,
+    /// The control law or the drive stage produced a non-finite value or a wheel command beyond
+    /// the drive limits: the controller stopped within the deceleration limit (state `Stopping`,
+    /// then `Stopped`) and holds until the next `Start` or `Configure`.
+    InvalidOutput,
 }
 
 impl FaultCode {
     /// Every fault code, in bit order.
-    pub const ALL: [FaultCode; 6] = [
+    pub const ALL: [FaultCode; 7] = [
         FaultCode::LinkTimeout,
         FaultCode::MeasurementTimeout,
         FaultCode::PlanStarved,
         FaultCode::BadConfig,
         FaultCode::VersionMismatch,
         FaultCode::BadFrames,
+        FaultCode::InvalidOutput,
     ];
 
     /// The bit of this fault in `Telemetry::faults`.
@@ -348,6 +353,7 @@ impl FaultCode {
             FaultCode::BadConfig => 1 << 3,
             FaultCode::VersionMismatch => 1 << 4,
             FaultCode::BadFrames => 1 << 5,
+            FaultCode::InvalidOutput => 1 << 6,
         }
     }
 }
