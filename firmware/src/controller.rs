@@ -57,8 +57,8 @@ pub use crate::switching::IMAGE_ERROR_RISES_TO_SWITCH;
 /// tick cannot make the wheel command jump.
 const MAX_LIMITER_TICKS: f32 = 4.0;
 
-/// Relative slack of the output check's speed limits (rounding of the sigmoid and the scaling).
-const WHEEL_LIMIT_TOLERANCE: f32 = 1.0e-4;
+/// Relative slack of the output check's limits (rounding of the sigmoid and of the scaling).
+const OUTPUT_LIMIT_TOLERANCE: f32 = 1.0e-4;
 
 /// The output check on the law (method.md §7.11): every output is finite and v is within
 /// [0, v_max_mps] (the v sigmoid blends between speeds of (16) and the speed driven, all within
@@ -70,8 +70,8 @@ fn law_output_valid(out: &LawOutput, params: &ControlParams) -> bool {
         && out.omega_t_radps.is_finite()
         && out.omega_bar_radps.is_finite()
         && out.m_d.is_finite();
-    let v_limit_mps = params.v_max_mps * (1.0 + WHEEL_LIMIT_TOLERANCE);
-    finite && out.v_mps.abs() <= v_limit_mps
+    let slack_mps = params.v_max_mps * OUTPUT_LIMIT_TOLERANCE;
+    finite && -slack_mps <= out.v_mps && out.v_mps <= params.v_max_mps + slack_mps
 }
 
 /// Law outputs of one tick, before the drive stage.
@@ -326,7 +326,7 @@ impl Controller {
             }
         };
         let drive = self.params.drive;
-        if wheels.within(drive.max_wheel_radps * (1.0 + WHEEL_LIMIT_TOLERANCE)) {
+        if wheels.within(drive.max_wheel_radps * (1.0 + OUTPUT_LIMIT_TOLERANCE)) {
             return wheels;
         }
         self.invalid_output();

@@ -1,8 +1,10 @@
-//! Differential drive: kinematics round trip, saturation keeping the curvature, acceleration limit.
+//! Differential drive: kinematics round trip, saturation keeping the curvature, acceleration limit,
+//! and a non-finite or overflowing request decelerating to 0 instead of commanding NaN.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use vpf_firmware::drive::{
-    body_from_wheels, limit_acceleration, saturate, wheels_from_body, DiffDrive, WheelSpeeds,
+    body_from_wheels, limit_acceleration, saturate, wheels_from_body, DiffDrive, NonFiniteRequest,
+    WheelSpeeds,
 };
 use vpf_protocol::DriveParams;
 
@@ -68,4 +70,47 @@ fn acceleration_limit_respected_and_target_reached() {
         }
     }
     assert_eq!(w, WheelSpeeds::ZERO);
+}
+
+#[test]
+fn the_drive_stage_never_turns_an_overflow_into_nan() {
+    let p = DriveParams::default();
+    // max / inf = 0 and 0 * inf = NaN was the old saturation of an overflowed request.
+    let inf = WheelSpeeds {
+        left_radps: f32::INFINITY,
+        right_radps: 1.0,
+    };
+    assert_eq!(saturate(&p, inf), WheelSpeeds::ZERO);
+    let nan = WheelSpeeds {
+        left_radps: 1.0,
+        right_radps: f32::NAN,
+    };
+    assert_eq!(saturate(&p, nan), WheelSpeeds::ZERO);
+    let mut drive = DiffDrive::new(p);
+    for _ in 0..100 {
+        drive.command(0.4, 0.3, 0.01);
+    }
+    let moving = drive.wheels();
+    let step = p.max_wheel_accel_radps2 * 0.01 * 1.0001;
+    for (v, omega) in [
+        (0.3, 3.0e38),
+        (f32::MAX, f32::MAX),
+        (f32::NAN, 0.0),
+        (0.0, f32::INFINITY),
+    ] {
+        let mut d = drive;
+        let Err(NonFiniteRequest { wheels }) = d.try_command(v, omega, 0.01) else {
+            panic!("({v}, {omega}) accepted");
+        };
+        assert!(wheels.within(p.max_wheel_radps), "{wheels:?}");
+        // Decelerating from where the wheels were, within the limit.
+        assert!((wheels.left_radps - moving.left_radps).abs() <= step);
+        assert!((wheels.right_radps - moving.right_radps).abs() <= step);
+        assert!(wheels.max_abs_radps() < moving.max_abs_radps());
+        assert_eq!(d.command(v, omega, 0.01), d.wheels());
+        assert!(d.wheels().is_finite());
+    }
+    // A huge finite request with finite wheel speeds is saturated, curvature kept.
+    let mut d = DiffDrive::new(p);
+    assert!(d.try_command(1.0e30, 0.0, 0.01).is_ok());
 }
