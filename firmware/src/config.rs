@@ -235,7 +235,16 @@ pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
             field: "link_timeout_ms",
         });
     }
-    check_config(p)
+    check_config(p)?;
+    // The stop for lost measurements comes at or after the switch to feedforward only.
+    if p.measurement_stop_ms < p.measurement_timeout_ms {
+        return Err(ConfigError::BelowMinimum {
+            field: "measurement_stop_ms",
+            value: p.measurement_stop_ms as f32,
+            min: p.measurement_timeout_ms as f32,
+        });
+    }
+    Ok(())
 }
 
 fn positive(field: &'static str, value: f32) -> Result<(), ConfigError> {
@@ -274,7 +283,7 @@ mod tests {
         assert_eq!(validate(&ok), Ok(()));
         type Edit = fn(&mut ControlParams);
         // (edit, field named, message)
-        let cases: [(Edit, &str, &str); 24] = [
+        let cases: [(Edit, &str, &str); 25] = [
             (
                 |p| p.tick_hz = 19,
                 "tick_hz",
@@ -392,6 +401,11 @@ mod tests {
                 |p| p.measurement_timeout_ms = 0,
                 "measurement_timeout_ms",
                 "measurement_timeout_ms = 0 must be > 0",
+            ),
+            (
+                |p| p.measurement_stop_ms = 249,
+                "measurement_stop_ms",
+                "measurement_stop_ms = 249 must be >= 250",
             ),
         ];
         for (edit, field, message) in cases {

@@ -29,6 +29,8 @@
 //! | Switch: next segment, or route end, or plan starved | `Controller::switch` |
 //! | Link timeout: stop | [`crate::failsafe::LinkWatchdog`] in [`Controller::tick`] |
 //! | Measurement timeout: omega_t = 0, feedforward only | [`crate::failsafe::MeasurementWatchdog`] in [`Controller::tick`] |
+//! | Measurements lost: stop and hold, resume with the reference restarted | `Controller::lose_measurements`, [`Controller::measurement`] |
+//! | Clock contract: monotonic `now_us`, else `ClockBackwards` and stop | [`crate::failsafe::MonotonicClock`] |
 //! | Drive stage: wheel speeds, saturation, acceleration limit | [`crate::drive::DiffDrive::try_command`] |
 //! | Output check: finite law outputs and wheel commands within the limits, else `InvalidOutput` and stop | `law_output_valid`, `Controller::drive_command` |
 //!
@@ -42,7 +44,7 @@ use vpf_protocol::{ControlMode, ControlParams, ControllerState, FaultCode, Measu
 
 use crate::config::{validate, ConfigError};
 use crate::drive::{DiffDrive, NonFiniteRequest, WheelSpeeds};
-use crate::failsafe::{LinkWatchdog, MeasurementWatchdog};
+use crate::failsafe::{LinkWatchdog, MeasurementWatchdog, MonotonicClock};
 use crate::law::{self, SegmentPlan};
 use crate::omega_bar::OmegaBar;
 use crate::plan::{PlanError, PlanWindow};
@@ -52,39 +54,11 @@ use crate::smooth::{us_to_seconds, Transition};
 use crate::status::MeasurementGate;
 pub use crate::status::{MeasurementUse, Status, WheelCommand};
 pub use crate::switching::IMAGE_ERROR_RISES_TO_SWITCH;
+use law_output::{law_output_valid, LawOutput, OUTPUT_LIMIT_TOLERANCE};
 
 /// The wheel acceleration limit uses at most this many tick periods as its time step, so a late
 /// tick cannot make the wheel command jump.
 const MAX_LIMITER_TICKS: f32 = 4.0;
-
-/// Relative slack of the output check's limits (rounding of the sigmoid and of the scaling).
-const OUTPUT_LIMIT_TOLERANCE: f32 = 1.0e-4;
-
-/// The output check on the law (method.md §7.11): every output is finite and v is within
-/// [0, v_max_mps] (the v sigmoid blends between speeds of (16) and the speed driven, all within
-/// it). A finite omega beyond what the wheels can do is not a fault: saturation scales it down,
-/// curvature kept.
-fn law_output_valid(out: &LawOutput, params: &ControlParams) -> bool {
-    let finite = out.v_mps.is_finite()
-        && out.omega_radps.is_finite()
-        && out.omega_t_radps.is_finite()
-        && out.omega_bar_radps.is_finite()
-        && out.m_d.is_finite();
-    let slack_mps = params.v_max_mps * OUTPUT_LIMIT_TOLERANCE;
-    finite && -slack_mps <= out.v_mps && out.v_mps <= params.v_max_mps + slack_mps
-}
-
-/// Law outputs of one tick, before the drive stage.
-#[derive(Clone, Copy, Debug, Default)]
-struct LawOutput {
-    v_mps: f32,
-    omega_radps: f32,
-    omega_t_radps: f32,
-    omega_bar_radps: f32,
-    m_d: f32,
-    /// The segment ended on this tick.
-    switched: bool,
-}
 
 /// The path-following controller: plan window, segment state machine, law and drive stage.
 #[derive(Clone, Debug)]
@@ -103,6 +77,9 @@ pub struct Controller {
     last_tick_us: Option<u64>,
     link: LinkWatchdog,
     measurement_watchdog: MeasurementWatchdog,
+    /// Stopped for lost measurements: the next valid one for the target resumes.
+    held_for_measurements: bool,
+    clock: MonotonicClock,
     gate: MeasurementGate,
     faults: u16,
     status: Status,
@@ -131,6 +108,8 @@ impl Controller {
             last_tick_us: None,
             link: LinkWatchdog::new(0),
             measurement_watchdog: MeasurementWatchdog::new(0),
+            held_for_measurements: false,
+            clock: MonotonicClock::new(),
             gate: MeasurementGate::new(),
             faults: 0,
             status: Status::idle(),
@@ -153,7 +132,8 @@ impl Controller {
         // Not moving (checked above), so the wheels are at rest: start from a fresh controller.
         let cleared = FaultCode::BadConfig.bit()
             | FaultCode::PlanStarved.bit()
-            | FaultCode::InvalidOutput.bit();
+            | FaultCode::InvalidOutput.bit()
+            | FaultCode::ClockBackwards.bit();
         let faults = self.faults & !cleared;
         *self = Self::new();
         self.params = params;
@@ -176,8 +156,13 @@ impl Controller {
     }
 
     /// Starts (from `Ready`) or resumes (from `Stopping`/`Stopped`) following the plan.
-    /// Returns false when it cannot run: not configured, no plan, or `Finished`.
+    /// Returns false when it cannot run: not configured, no plan, or `Finished`. A resumed
+    /// segment keeps its time and switching state but drops the measurement held from before the
+    /// stop: the reference (13) restarts from the next valid measurement.
     pub fn start(&mut self, now_us: u64) -> bool {
+        if !self.observe_clock(now_us) {
+            return false;
+        }
         match self.state {
             ControllerState::Running => return true,
             ControllerState::Finished | ControllerState::Idle => return false,
@@ -186,7 +171,9 @@ impl Controller {
         if !self.configured {
             return false;
         }
-        if self.segment.is_none() {
+        if let Some(seg) = self.segment.as_mut() {
+            seg.restart_reference();
+        } else {
             let Some(front) = self.plan.front() else {
                 return false;
             };
@@ -205,8 +192,11 @@ impl Controller {
             self.params.v_transition_s,
         );
         self.state = ControllerState::Running;
+        self.held_for_measurements = false;
         // A new attempt: the output check raises `InvalidOutput` again if the cause remains.
         self.set_fault(FaultCode::InvalidOutput, false);
+        self.set_fault(FaultCode::ClockBackwards, false);
+        self.set_fault(FaultCode::MeasurementLost, false);
         self.link = LinkWatchdog::new(now_us);
         self.measurement_watchdog = MeasurementWatchdog::new(now_us);
         self.refresh_status();
@@ -215,6 +205,7 @@ impl Controller {
 
     /// Decelerates to a stop within the wheel acceleration limit (state `Stopping`, then `Stopped`).
     pub fn stop(&mut self) {
+        self.held_for_measurements = false;
         if self.state == ControllerState::Running {
             self.begin_stop(ControllerState::Stopped);
         }
@@ -222,26 +213,38 @@ impl Controller {
 
     /// Any valid frame from the host: refreshes the link timer and clears `LinkTimeout`.
     pub fn link_activity(&mut self, now_us: u64) {
+        self.observe_clock(now_us);
         self.link.frame(now_us);
         self.set_fault(FaultCode::LinkTimeout, false);
     }
 
     /// Offers one measurement; it is held (used until the next one) if it is valid, newer than
     /// every one seen and taken against the current target. Its capture time (`now_us` minus
-    /// `age_us`) refreshes the measurement timeout.
+    /// `age_us`) refreshes the measurement timeout. While stopped for lost measurements, one
+    /// that would be held resumes following the segment, with the reference restarted at it.
     pub fn measurement(&mut self, m: &Measurement, now_us: u64) -> MeasurementUse {
-        if self.state != ControllerState::Running {
+        if !self.observe_clock(now_us) {
             return MeasurementUse::NotRunning;
         }
-        let Some(seg) = self.segment.as_mut() else {
+        let resumes = self.held_for_measurements && self.state != ControllerState::Running;
+        if self.state != ControllerState::Running && !resumes {
+            return MeasurementUse::NotRunning;
+        }
+        let Some(index) = self.segment.map(|s| s.index) else {
             return MeasurementUse::NotRunning;
         };
-        if m.target_index != seg.index {
+        if m.target_index != index {
             return MeasurementUse::OtherTarget;
         }
         if let Err(ignored) = self.gate.admit(m) {
             return ignored;
         }
+        if resumes && !self.start(now_us) {
+            return MeasurementUse::NotRunning;
+        }
+        let Some(seg) = self.segment.as_mut() else {
+            return MeasurementUse::NotRunning;
+        };
         self.measurement_watchdog
             .valid_measurement(now_us, m.age_us);
         seg.take_measurement(&self.params, m, now_us, self.drive.body());
@@ -249,13 +252,23 @@ impl Controller {
     }
 
     /// One control period at `now_us`: timers, failsafes, switching, law and drive stage.
+    ///
+    /// Clock contract: `now_us` of every tick and every message ([`Controller::measurement`],
+    /// [`Controller::link_activity`], [`Controller::start`]) is one monotonic clock in
+    /// microseconds (it may stand still, never go back; it does not wrap in u64). A time earlier
+    /// than the latest one seen raises `ClockBackwards` and stops within the deceleration limit
+    /// (the timeouts could not expire on such a clock); the stop holds until `Start` or `Configure`.
     pub fn tick(&mut self, now_us: u64) -> WheelCommand {
+        self.observe_clock(now_us);
         let period_us = 1_000_000 / u64::from(self.params.tick_hz.max(1));
         let dt_us = match self.last_tick_us {
             Some(last_us) => now_us.saturating_sub(last_us),
             None => period_us,
         };
-        self.last_tick_us = Some(now_us);
+        self.last_tick_us = Some(
+            self.last_tick_us
+                .map_or(now_us, |last_us| last_us.max(now_us)),
+        );
 
         let running = self.state == ControllerState::Running;
         if running && self.link.expired(now_us, self.params.link_timeout_ms) {
@@ -269,6 +282,7 @@ impl Controller {
             FaultCode::MeasurementTimeout,
             self.state == ControllerState::Running && !fresh,
         );
+        self.lose_measurements(now_us);
 
         let out = if self.state == ControllerState::Running {
             self.run(now_us, dt_us, fresh)
@@ -410,6 +424,7 @@ impl Controller {
     }
 
     fn begin_stop(&mut self, into: ControllerState) {
+        self.held_for_measurements = false;
         self.state = ControllerState::Stopping;
         self.stop_into = into;
     }
@@ -497,5 +512,7 @@ impl Controller {
     }
 }
 
+mod failsafes;
+mod law_output;
 #[cfg(test)]
 mod output_check_tests;

@@ -6,7 +6,12 @@
 //! * [`MeasurementWatchdog`]: no valid measurement for `measurement_timeout_ms`: the controller
 //!   raises `MeasurementTimeout` and drops the RT term (omega_t = 0, feedforward only). A
 //!   measurement counts from its capture time (received time minus `age_us`), so a frame that
-//!   spent long in the estimator or on the link is not taken as fresher than it is.
+//!   spent long in the estimator or on the link is not taken as fresher than it is. No valid
+//!   measurement for `measurement_stop_ms`: the controller raises `MeasurementLost`, stops within
+//!   the deceleration limit and holds; the next valid measurement for the target resumes it with
+//!   the reference (13) restarted at that measurement.
+//! * [`MonotonicClock`]: the clock contract. `now_us` of every tick and message is monotonic
+//!   microseconds; a time earlier than the latest one seen raises `ClockBackwards` and stops.
 
 /// Milliseconds to microseconds.
 pub fn ms_to_us(t_ms: u32) -> u64 {
@@ -66,9 +71,43 @@ impl MeasurementWatchdog {
     }
 }
 
+/// The latest time the controller was given, to check that its clock never goes back.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MonotonicClock {
+    latest_us: Option<u64>,
+}
+
+impl MonotonicClock {
+    /// A clock that has seen no time yet.
+    pub const fn new() -> Self {
+        Self { latest_us: None }
+    }
+
+    /// Takes `now_us`; false when it is earlier than the latest time seen (which is kept).
+    pub fn observe(&mut self, now_us: u64) -> bool {
+        let forward = self.latest_us.is_none_or(|latest_us| now_us >= latest_us);
+        if forward {
+            self.latest_us = Some(now_us);
+        }
+        forward
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_clock_may_stand_still_but_not_go_back() {
+        let mut clock = MonotonicClock::new();
+        assert!(clock.observe(5));
+        assert!(clock.observe(5));
+        assert!(clock.observe(9));
+        assert!(!clock.observe(8));
+        // The latest time is kept: 8 is still behind it.
+        assert!(!clock.observe(8));
+        assert!(clock.observe(9));
+    }
 
     #[test]
     fn link_expires_only_after_the_timeout_and_a_frame_rearms_it() {

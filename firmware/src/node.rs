@@ -27,7 +27,9 @@ const CONDITION_FAULTS: u16 = FaultCode::LinkTimeout.bit()
     | FaultCode::MeasurementTimeout.bit()
     | FaultCode::PlanStarved.bit()
     | FaultCode::BadFrames.bit()
-    | FaultCode::InvalidOutput.bit();
+    | FaultCode::InvalidOutput.bit()
+    | FaultCode::MeasurementLost.bit()
+    | FaultCode::ClockBackwards.bit();
 
 /// What became of the measurements the node decoded, by [`MeasurementUse`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

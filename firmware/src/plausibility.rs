@@ -156,7 +156,7 @@ pub const CONFIG_RANGES: [ConfigRange; 20] = [
     ),
 ];
 
-/// Longest accepted `measurement_timeout_ms` and `link_timeout_ms` [ms]: a minute; a robot
+/// Longest accepted `measurement_timeout_ms`, `measurement_stop_ms` and `link_timeout_ms` [ms]: a minute; a robot
 /// that drives blind or unheard for longer is not supervised.
 pub const TIMEOUT_MS_MAX: u32 = 60_000;
 
@@ -206,6 +206,7 @@ pub fn check_config(p: &ControlParams) -> Result<(), ConfigError> {
     }
     for (field, timeout_ms) in [
         ("measurement_timeout_ms", p.measurement_timeout_ms),
+        ("measurement_stop_ms", p.measurement_stop_ms),
         ("link_timeout_ms", p.link_timeout_ms),
     ] {
         if timeout_ms > TIMEOUT_MS_MAX {

@@ -93,6 +93,14 @@ impl SegmentRuntime {
         }
     }
 
+    /// Drops the held measurement and the reference start: the reference (13) restarts from the
+    /// next valid measurement (m(0) = that m, t0 = the segment time then), with omega_t = 0 until
+    /// then; segment time, distance driven and the switching rule's state are kept.
+    pub fn restart_reference(&mut self) {
+        self.reference = None;
+        self.held = None;
+    }
+
     /// Segment time t [s].
     pub fn t_s(&self) -> f32 {
         us_to_seconds(self.t_us)

@@ -132,8 +132,13 @@ fn single_rises_do_not_switch() {
         t_switch > 1.1 * tau,
         "switched early at {t_switch} (tau {tau})"
     );
-    // Same with the rises carried by invalid or foreign measurements: they are ignored.
-    let mut b = Bench::new(ControlParams::default(), &two_segments());
+    // Same with the rises carried by invalid or foreign measurements: they are ignored (the stop
+    // for lost measurements is put beyond the segment here).
+    let params = ControlParams {
+        measurement_stop_ms: 60_000,
+        ..ControlParams::default()
+    };
+    let mut b = Bench::new(params, &two_segments());
     let mut seq = 1000;
     let tau = b.c.segment_plan().unwrap().tau_s;
     while b.c.status().t_segment_s <= tau + 0.2 {

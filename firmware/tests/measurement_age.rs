@@ -19,13 +19,15 @@ struct AgedMeasurement {
     omega_radps: f32,
 }
 
-/// FF+RT on a curved segment without camera until the robot turns steadily at omega_bar, then
+/// FF+RT on a curved segment without camera (the stop for lost measurements put off) until the robot turns steadily at omega_bar, then
 /// one measurement m = 0.1, f2 = -0.5 aged 100 ms, then one tick.
 fn turn_then_measure(measurement_filter_s: f32) -> AgedMeasurement {
     let params = ControlParams {
         mode: ControlMode::FfRt,
         k_t: 0.5,
         measurement_filter_s,
+        // Long enough to drive the 2 s without camera.
+        measurement_stop_ms: 5_000,
         ..ControlParams::default()
     };
     let mut b = Bench::new(params, &[segment(1, -0.3, false), segment(2, 0.0, true)]);

@@ -96,22 +96,34 @@ fn a_measurement_with_m_3e37_is_invalid_and_the_wheels_stay_finite() {
     // The fuzzing case: m = 3e37 overflowed omega_t to infinity with the default parameters.
     let (mut node, mut seq, mut now_us) = running_node(ControlParams::default());
     let before = node.measurement_stats();
-    for _ in 0..100 {
-        let m = Measurement {
-            m: 3.0e37,
-            ..measurement(seq, node.controller().target_index())
-        };
-        seq += 1;
-        node.handle(HostToMcu::Measurement(m), now_us);
-        tick_checked(&mut node, now_us);
-        now_us += PERIOD_US;
-    }
+    let mut offer = |node: &mut Node, count: u32| {
+        for _ in 0..count {
+            let m = Measurement {
+                m: 3.0e37,
+                ..measurement(seq, node.controller().target_index())
+            };
+            seq += 1;
+            node.handle(HostToMcu::Measurement(m), now_us);
+            tick_checked(node, now_us);
+            now_us += PERIOD_US;
+        }
+    };
+    offer(&mut node, 50);
     let after = node.measurement_stats();
-    assert_eq!(after.invalid - before.invalid, 100);
+    assert_eq!(after.invalid - before.invalid, 50);
     assert_eq!(after.used, before.used);
-    // Without a valid measurement it drives on feedforward and reports the timeout.
+    // Without a valid measurement it drives on feedforward and reports the timeout ...
     assert_eq!(node.controller().state(), ControllerState::Running);
     assert_ne!(node.faults() & FaultCode::MeasurementTimeout.bit(), 0);
+    assert_eq!(node.faults() & FaultCode::InvalidOutput.bit(), 0);
+    // ... and past `measurement_stop_ms` (1 s) it stops for lost measurements.
+    offer(&mut node, 60);
+    let state = node.controller().state();
+    assert!(
+        matches!(state, ControllerState::Stopping | ControllerState::Stopped),
+        "{state:?}"
+    );
+    assert_ne!(node.faults() & FaultCode::MeasurementLost.bit(), 0);
     assert_eq!(node.faults() & FaultCode::InvalidOutput.bit(), 0);
 }
 
@@ -257,9 +269,13 @@ fn every_config_float_outside_its_range_is_refused_naming_the_field() {
             "measurement_timeout_ms",
             (|p, t| p.measurement_timeout_ms = t) as fn(&mut ControlParams, u32),
         ),
+        ("measurement_stop_ms", |p, t| p.measurement_stop_ms = t),
         ("link_timeout_ms", |p, t| p.link_timeout_ms = t),
     ] {
-        let mut p = ControlParams::default();
+        let mut p = ControlParams {
+            measurement_stop_ms: TIMEOUT_MS_MAX,
+            ..ControlParams::default()
+        };
         edit(&mut p, TIMEOUT_MS_MAX);
         assert_eq!(validate(&p), Ok(()), "{field}");
         edit(&mut p, TIMEOUT_MS_MAX + 1);
@@ -536,7 +552,17 @@ fn an_idle_node_refuses_a_start_after_a_refused_configure() {
 }
 
 #[test]
-fn invalid_output_is_a_known_fault_with_the_next_bit() {
-    assert_eq!(FaultCode::ALL.last(), Some(&FaultCode::InvalidOutput));
+fn the_newer_faults_are_known_with_the_next_bits() {
+    let n = FaultCode::ALL.len();
+    assert_eq!(
+        FaultCode::ALL[n - 3..],
+        [
+            FaultCode::InvalidOutput,
+            FaultCode::MeasurementLost,
+            FaultCode::ClockBackwards
+        ]
+    );
     assert_eq!(FaultCode::InvalidOutput.bit(), 1 << 6);
+    assert_eq!(FaultCode::MeasurementLost.bit(), 1 << 7);
+    assert_eq!(FaultCode::ClockBackwards.bit(), 1 << 8);
 }

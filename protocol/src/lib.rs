@@ -8,7 +8,7 @@
 //! * [`decoder`]: a streaming decoder that takes arbitrary chunks, yields whole valid messages and
 //!   drops and counts bad frames.
 //!
-//! Largest frames, delimiter included: [`HOST_TO_MCU_MAX_FRAME`] = 105 bytes (a `Configure`),
+//! Largest frames, delimiter included: [`HOST_TO_MCU_MAX_FRAME`] = 110 bytes (a `Configure`),
 //! [`MCU_TO_HOST_MAX_FRAME`] = 55 bytes (a `Telemetry`); checked at compile time to fit 256.
 //!
 //! `no_std`, allocation-free, never panics on any input.

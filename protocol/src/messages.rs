@@ -156,6 +156,10 @@ pub struct ControlParams {
     pub drive: DriveParams,
     /// No valid measurement for this long: omega_t = 0, feedforward only [ms].
     pub measurement_timeout_ms: u32,
+    /// No valid measurement for this long: stop within the deceleration limit and hold until valid
+    /// measurements return, then resume with the reference restarted there [ms]
+    /// (> `measurement_timeout_ms`).
+    pub measurement_stop_ms: u32,
     /// No message at all for this long: stop within the deceleration limit, report a fault [ms].
     pub link_timeout_ms: u32,
 }
@@ -167,7 +171,8 @@ impl Default for ControlParams {
     /// the fade-out of omega_t over the last 0.2 tau. k_m = -2 is method.md §3.3's rule
     /// -2 d_min / s for a key spacing s = d_min (the simulator applies the rule to the taught
     /// spacing). No extension is on: no fade-in, no measurement filter, no k_t recovery, full
-    /// reference, no feedforward blend. 100 Hz, 250 ms measurement timeout, 200 ms link timeout.
+    /// reference, no feedforward blend. 100 Hz, 250 ms measurement timeout, a stop after 1 s without measurements, 200 ms link
+    /// timeout.
     fn default() -> Self {
         Self {
             mode: ControlMode::Rt,
@@ -194,6 +199,7 @@ impl Default for ControlParams {
             tick_hz: 100,
             drive: DriveParams::default(),
             measurement_timeout_ms: 250,
+            measurement_stop_ms: 1000,
             link_timeout_ms: 200,
         }
     }
@@ -330,11 +336,17 @@ pub enum FaultCode {
     /// the drive limits: the controller stopped within the deceleration limit (state `Stopping`,
     /// then `Stopped`) and holds until the next `Start` or `Configure`.
     InvalidOutput,
+    /// No valid measurement for `measurement_stop_ms`: the controller stopped within the
+    /// deceleration limit and holds; it resumes by itself when valid measurements return.
+    MeasurementLost,
+    /// The controller's clock (`now_us` of a tick or a message) went back: it stopped within the
+    /// deceleration limit and holds until the next `Start` or `Configure`.
+    ClockBackwards,
 }
 
 impl FaultCode {
     /// Every fault code, in bit order.
-    pub const ALL: [FaultCode; 7] = [
+    pub const ALL: [FaultCode; 9] = [
         FaultCode::LinkTimeout,
         FaultCode::MeasurementTimeout,
         FaultCode::PlanStarved,
@@ -342,6 +354,8 @@ impl FaultCode {
         FaultCode::VersionMismatch,
         FaultCode::BadFrames,
         FaultCode::InvalidOutput,
+        FaultCode::MeasurementLost,
+        FaultCode::ClockBackwards,
     ];
 
     /// The bit of this fault in `Telemetry::faults`.
@@ -354,6 +368,8 @@ impl FaultCode {
             FaultCode::VersionMismatch => 1 << 4,
             FaultCode::BadFrames => 1 << 5,
             FaultCode::InvalidOutput => 1 << 6,
+            FaultCode::MeasurementLost => 1 << 7,
+            FaultCode::ClockBackwards => 1 << 8,
         }
     }
 }

@@ -23,9 +23,9 @@ impl Serialize for Raw<'_> {
 
 #[test]
 fn max_frame_sizes_are_the_documented_numbers() {
-    assert_eq!(HostToMcu::POSTCARD_MAX_SIZE, 99);
+    assert_eq!(HostToMcu::POSTCARD_MAX_SIZE, 104);
     assert_eq!(McuToHost::POSTCARD_MAX_SIZE, 49);
-    assert_eq!(HOST_TO_MCU_MAX_FRAME, 105);
+    assert_eq!(HOST_TO_MCU_MAX_FRAME, 110);
     assert_eq!(MCU_TO_HOST_MAX_FRAME, 55);
 }
 
@@ -35,6 +35,7 @@ fn the_largest_messages_fill_the_max_frame_exactly() {
     let p = ControlParams {
         tick_hz: u16::MAX,
         measurement_timeout_ms: u32::MAX,
+        measurement_stop_ms: u32::MAX,
         link_timeout_ms: u32::MAX,
         ..ControlParams::default()
     };

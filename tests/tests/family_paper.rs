@@ -93,12 +93,14 @@ fn paper_6_2_ffrtw_is_nearly_piecewise_constant_and_drifts_with_feedforward_17()
 
 #[test]
 fn a_run_that_leaves_the_path_is_not_completed() {
-    // The paper's feedforward (17) with a wrong k_m: the robot leaves the path while the
-    // switching timer still runs the plan to its end.
+    // The paper's feedforward (17) with a wrong k_m: the robot leaves the path, the estimator
+    // loses the scene (invalid measurements) and the controller stops for lost measurements
+    // instead of running the plan to its end blind.
     let mut world = builtin_world("paper-6.2-ffrtw");
     world.scenario.controller.k_m = Some(-4.0);
     let m = vpf_tests::run_world(&world, ALL_KEYS, 1).metrics;
-    assert!(m.controller_finished, "{m:?}");
+    assert!(!m.controller_finished, "{m:?}");
+    assert!(m.frames_invalid > 0, "{m:?}");
     assert!(!m.completed, "{m:?}");
     assert!(m.key_images_missed > 30, "{:?}", m.missed_key_images);
     assert!(m.final_distance_to_last_key_m > 1.0, "{m:?}");

@@ -44,6 +44,7 @@ pub fn host_samples() -> Vec<HostToMcu> {
             max_wheel_accel_radps2: 6.25,
         },
         measurement_timeout_ms: 300,
+        measurement_stop_ms: 1200,
         link_timeout_ms: 150,
     };
     vec![
@@ -214,6 +215,7 @@ fn any_params() -> impl Strategy<Value = ControlParams> {
                 tick_hz,
                 drive,
                 measurement_timeout_ms: meas_ms,
+                measurement_stop_ms: meas_ms.saturating_mul(4),
                 link_timeout_ms: link_ms,
             },
         )

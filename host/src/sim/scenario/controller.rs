@@ -102,6 +102,8 @@ pub struct ControllerSection {
     pub v_transition_s: Option<f32>,
     /// Measurement timeout [ms].
     pub measurement_timeout_ms: Option<u32>,
+    /// No valid measurement for this long: stop and hold until they return [ms].
+    pub measurement_stop_ms: Option<u32>,
     /// Link timeout [ms].
     pub link_timeout_ms: Option<u32>,
 }
@@ -163,6 +165,7 @@ impl ControllerSection {
             measurement_timeout_ms: self
                 .measurement_timeout_ms
                 .unwrap_or(d.measurement_timeout_ms),
+            measurement_stop_ms: self.measurement_stop_ms.unwrap_or(d.measurement_stop_ms),
             link_timeout_ms: self.link_timeout_ms.unwrap_or(d.link_timeout_ms),
         }
     }
