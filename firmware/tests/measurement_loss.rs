@@ -9,8 +9,8 @@ mod common;
 
 use common::bench::{measurement, segment, Bench, TICK_US};
 use vpf_firmware::law;
-use vpf_firmware::MeasurementUse;
-use vpf_protocol::{ControlMode, ControlParams, ControllerState, FaultCode};
+use vpf_firmware::{MeasurementUse, Node};
+use vpf_protocol::{ControlMode, ControlParams, ControllerState, FaultCode, HostToMcu, McuToHost};
 
 const DT_S: f32 = TICK_US as f32 * 1e-6;
 
@@ -250,4 +250,40 @@ fn a_clock_that_goes_back_faults_and_stops() {
     b.c.link_activity(b.now_us - 2 * TICK_US);
     assert!(has(&b, FaultCode::ClockBackwards));
     assert_eq!(b.c.state(), ControllerState::Stopping);
+}
+
+#[test]
+fn the_node_reports_the_loss_and_the_resume_in_its_messages() {
+    let mut node = Node::new();
+    node.handle(HostToMcu::Configure(ControlParams::default()), 0);
+    node.handle(HostToMcu::Segment(segment(1, 0.0, false)), 0);
+    node.handle(HostToMcu::Segment(segment(2, 0.0, true)), 0);
+    node.handle(HostToMcu::Start, 0);
+    // Heartbeats only for 1.5 s: the link is alive, the measurements are lost.
+    let mut now_us = 0;
+    let mut faults = Vec::new();
+    while now_us < 1_500_000 {
+        node.handle(HostToMcu::Heartbeat, now_us);
+        node.tick(now_us);
+        while let Some(msg) = node.pop_message() {
+            if let McuToHost::Fault { code } = msg {
+                faults.push(code);
+            }
+        }
+        now_us += TICK_US;
+    }
+    assert!(faults.contains(&FaultCode::MeasurementLost), "{faults:?}");
+    assert!(!faults.contains(&FaultCode::LinkTimeout), "{faults:?}");
+    let telemetry = node.telemetry();
+    assert_ne!(telemetry.faults & FaultCode::MeasurementLost.bit(), 0);
+    assert_ne!(telemetry.state, ControllerState::Running);
+    // A valid measurement resumes it and clears the fault.
+    node.handle(
+        HostToMcu::Measurement(measurement(1, 1, 0.02, 100.0)),
+        now_us,
+    );
+    node.tick(now_us);
+    let telemetry = node.telemetry();
+    assert_eq!(telemetry.state, ControllerState::Running);
+    assert_eq!(telemetry.faults & FaultCode::MeasurementLost.bit(), 0);
 }

@@ -309,7 +309,7 @@ pub enum ControllerState {
     Ready,
     /// Following the plan.
     Running,
-    /// Decelerating to a stop (Stop, link loss, end of plan starvation).
+    /// Decelerating to a stop (Stop, link loss, lost measurements, plan starvation, a fault).
     Stopping,
     /// Standing still after a stop or a fault.
     Stopped,
