@@ -43,7 +43,7 @@
 use vpf_protocol::{ControlMode, ControlParams, ControllerState, FaultCode, Measurement, Segment};
 
 use crate::config::{validate, ConfigError};
-use crate::drive::{DiffDrive, NonFiniteRequest, WheelSpeeds};
+use crate::drive::DiffDrive;
 use crate::failsafe::{LinkWatchdog, MeasurementWatchdog, MonotonicClock};
 use crate::law::{self, SegmentPlan};
 use crate::omega_bar::OmegaBar;
@@ -54,7 +54,7 @@ use crate::smooth::{us_to_seconds, Transition};
 use crate::status::MeasurementGate;
 pub use crate::status::{MeasurementUse, Status, WheelCommand};
 pub use crate::switching::IMAGE_ERROR_RISES_TO_SWITCH;
-use law_output::{law_output_valid, LawOutput, OUTPUT_LIMIT_TOLERANCE};
+use law_output::{law_output_valid, LawOutput};
 
 /// The wheel acceleration limit uses at most this many tick periods as its time step, so a late
 /// tick cannot make the wheel command jump.
@@ -322,37 +322,6 @@ impl Controller {
             v_mps: self.status.v_mps,
             omega_radps: self.status.omega_radps,
             switched: out.switched,
-        }
-    }
-
-    /// The drive stage of a tick, with the output check: a non-finite request, or a command
-    /// beyond the wheel speed limit (which saturation rules out), raises `InvalidOutput` and
-    /// stops; what is sent is always finite and within the limit.
-    fn drive_command(&mut self, out: &LawOutput, limiter_dt_s: f32) -> WheelSpeeds {
-        let wheels = match self
-            .drive
-            .try_command(out.v_mps, out.omega_radps, limiter_dt_s)
-        {
-            Ok(wheels) => wheels,
-            Err(NonFiniteRequest { wheels }) => {
-                self.invalid_output();
-                wheels
-            }
-        };
-        let drive = self.params.drive;
-        if wheels.within(drive.max_wheel_radps * (1.0 + OUTPUT_LIMIT_TOLERANCE)) {
-            return wheels;
-        }
-        self.invalid_output();
-        self.drive.clamp_to_limits();
-        self.drive.wheels()
-    }
-
-    /// Raises `InvalidOutput` and, while running, stops within the deceleration limit.
-    fn invalid_output(&mut self) {
-        self.set_fault(FaultCode::InvalidOutput, true);
-        if self.state == ControllerState::Running {
-            self.begin_stop(ControllerState::Stopped);
         }
     }
 

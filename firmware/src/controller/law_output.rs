@@ -1,9 +1,13 @@
-//! The law's outputs of one tick and the output check on them (method.md §7.11).
+//! The law's outputs of one tick and the output check on them and on the drive stage
+//! (method.md §7.11).
 
-use vpf_protocol::ControlParams;
+use vpf_protocol::{ControlParams, ControllerState, FaultCode};
+
+use super::Controller;
+use crate::drive::{NonFiniteRequest, WheelSpeeds};
 
 /// Relative slack of the output check's limits (rounding of the sigmoid and of the scaling).
-pub(super) const OUTPUT_LIMIT_TOLERANCE: f32 = 1.0e-4;
+const OUTPUT_LIMIT_TOLERANCE: f32 = 1.0e-4;
 
 /// The output check on the law (method.md §7.11): every output is finite and v is within
 /// [0, v_max_mps] (the v sigmoid blends between speeds of (16) and the speed driven, all within
@@ -29,4 +33,37 @@ pub(super) struct LawOutput {
     pub m_d: f32,
     /// The segment ended on this tick.
     pub switched: bool,
+}
+
+impl Controller {
+    /// The drive stage of a tick, with the output check: a non-finite request, or a command
+    /// beyond the wheel speed limit (which saturation rules out), raises `InvalidOutput` and
+    /// stops; what is sent is always finite and within the limit.
+    pub(super) fn drive_command(&mut self, out: &LawOutput, limiter_dt_s: f32) -> WheelSpeeds {
+        let wheels = match self
+            .drive
+            .try_command(out.v_mps, out.omega_radps, limiter_dt_s)
+        {
+            Ok(wheels) => wheels,
+            Err(NonFiniteRequest { wheels }) => {
+                self.invalid_output();
+                wheels
+            }
+        };
+        let drive = self.params.drive;
+        if wheels.within(drive.max_wheel_radps * (1.0 + OUTPUT_LIMIT_TOLERANCE)) {
+            return wheels;
+        }
+        self.invalid_output();
+        self.drive.clamp_to_limits();
+        self.drive.wheels()
+    }
+
+    /// Raises `InvalidOutput` and, while running, stops within the deceleration limit.
+    pub(super) fn invalid_output(&mut self) {
+        self.set_fault(FaultCode::InvalidOutput, true);
+        if self.state == ControllerState::Running {
+            self.begin_stop(ControllerState::Stopped);
+        }
+    }
 }

@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use super::*;
+use crate::drive::WheelSpeeds;
 use vpf_protocol::{MeasurementFlags, Segment};
 
 const PERIOD_S: f32 = 0.01;
