@@ -3,7 +3,7 @@
 
 use vpf_protocol::{ControlMode, ControlParams};
 
-use crate::plausibility::check_config;
+use crate::plausibility::{check_config, CONFIG_RANGES};
 
 /// Slowest and fastest accepted controller rate [Hz].
 pub const TICK_HZ_RANGE: core::ops::RangeInclusive<u16> = 20..=1000;
@@ -152,30 +152,11 @@ impl core::error::Error for ConfigError {}
 /// plausibility ranges of [`crate::plausibility::CONFIG_RANGES`].
 pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
     let d = &p.drive;
-    let floats = [
-        ("v_min_mps", p.v_min_mps),
-        ("v_max_mps", p.v_max_mps),
-        ("d_min_m", p.d_min_m),
-        ("sigma", p.sigma),
-        ("k_m", p.k_m),
-        ("k_t", p.k_t),
-        ("k_t_recovery_deviation", p.k_t_recovery_deviation),
-        ("reference_fraction", p.reference_fraction),
-        ("measurement_filter_s", p.measurement_filter_s),
-        ("k_times_tau", p.k_times_tau),
-        ("f2_guard", p.f2_guard),
-        ("rt_fade_fraction", p.rt_fade_fraction),
-        ("rt_fade_in_fraction", p.rt_fade_in_fraction),
-        ("switch_timeout_factor", p.switch_timeout_factor),
-        ("switch_rise_px", p.switch_rise_px),
-        ("v_transition_s", p.v_transition_s),
-        ("drive.wheel_radius_m", d.wheel_radius_m),
-        ("drive.track_width_m", d.track_width_m),
-        ("drive.max_wheel_radps", d.max_wheel_radps),
-        ("drive.max_wheel_accel_radps2", d.max_wheel_accel_radps2),
-    ];
-    for (field, value) in floats {
+    // Every float field, in the order of the plausibility table.
+    for entry in &CONFIG_RANGES {
+        let value = (entry.value)(p);
         if !value.is_finite() {
+            let field = entry.field;
             return Err(ConfigError::NotFinite { field, value });
         }
     }

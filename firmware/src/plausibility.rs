@@ -156,8 +156,8 @@ pub const CONFIG_RANGES: [ConfigRange; 20] = [
     ),
 ];
 
-/// Longest accepted `measurement_timeout_ms`, `measurement_stop_ms` and `link_timeout_ms` [ms]: a minute; a robot
-/// that drives blind or unheard for longer is not supervised.
+/// Longest accepted `measurement_timeout_ms`, `measurement_stop_ms` and `link_timeout_ms` [ms]:
+/// a minute; a robot that drives blind or unheard for longer is not supervised.
 pub const TIMEOUT_MS_MAX: u32 = 60_000;
 
 /// |m| of a measurement [-]: about 1 on the paper's routes (m is close to a tangent of the bearing
