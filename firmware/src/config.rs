@@ -206,6 +206,7 @@ pub fn validate(p: &ControlParams) -> Result<(), ConfigError> {
     positive("drive.track_width_m", d.track_width_m)?;
     positive("drive.max_wheel_radps", d.max_wheel_radps)?;
     positive("drive.max_wheel_accel_radps2", d.max_wheel_accel_radps2)?;
+    positive("drive.link_loss_decel_radps2", d.link_loss_decel_radps2)?;
     if p.measurement_timeout_ms == 0 {
         return Err(ConfigError::ZeroTimeout {
             field: "measurement_timeout_ms",

@@ -80,6 +80,8 @@ pub struct Controller {
     /// Stopped for lost measurements: the next valid one for the target resumes.
     held_for_measurements: bool,
     clock: MonotonicClock,
+    /// When the latest stop began [us]: measurements captured before it are stale.
+    stop_began_us: Option<u64>,
     gate: MeasurementGate,
     faults: u16,
     status: Status,
@@ -110,6 +112,7 @@ impl Controller {
             measurement_watchdog: MeasurementWatchdog::new(0),
             held_for_measurements: false,
             clock: MonotonicClock::new(),
+            stop_began_us: None,
             gate: MeasurementGate::new(),
             faults: 0,
             status: Status::idle(),
@@ -193,6 +196,7 @@ impl Controller {
         );
         self.state = ControllerState::Running;
         self.held_for_measurements = false;
+        self.drive.set_link_loss_stop(false);
         // A new attempt: the output check raises `InvalidOutput` again if the cause remains.
         self.set_fault(FaultCode::InvalidOutput, false);
         self.set_fault(FaultCode::ClockBackwards, false);
@@ -211,6 +215,12 @@ impl Controller {
         }
     }
 
+    /// A new host session: measurement sequence numbers start again (a restarted host numbers
+    /// from 1), while configuration, plan, segment and state are kept for the host to resume.
+    pub fn new_session(&mut self) {
+        self.gate = MeasurementGate::new();
+    }
+
     /// Any valid frame from the host: refreshes the link timer and clears `LinkTimeout`.
     pub fn link_activity(&mut self, now_us: u64) {
         self.observe_clock(now_us);
@@ -219,8 +229,9 @@ impl Controller {
     }
 
     /// Offers one measurement; it is held (used until the next one) if it is valid, newer than
-    /// every one seen and taken against the current target. Its capture time (`now_us` minus
-    /// `age_us`) refreshes the measurement timeout. While stopped for lost measurements, one
+    /// every one seen, taken against the current target, captured after the latest stop began
+    /// and at most `measurement_timeout_ms` old. Its capture time (`now_us` minus `age_us`)
+    /// refreshes the measurement timeout. While stopped for lost measurements, one
     /// that would be held resumes following the segment, with the reference restarted at it.
     pub fn measurement(&mut self, m: &Measurement, now_us: u64) -> MeasurementUse {
         if !self.observe_clock(now_us) {
@@ -238,6 +249,9 @@ impl Controller {
         }
         if let Err(ignored) = self.gate.admit(m) {
             return ignored;
+        }
+        if self.is_stale(m, now_us) {
+            return MeasurementUse::Stale;
         }
         if resumes && !self.start(now_us) {
             return MeasurementUse::NotRunning;
@@ -274,6 +288,7 @@ impl Controller {
         if running && self.link.expired(now_us, self.params.link_timeout_ms) {
             self.set_fault(FaultCode::LinkTimeout, true);
             self.begin_stop(ControllerState::Stopped);
+            self.drive.set_link_loss_stop(true);
         }
         let fresh = self
             .measurement_watchdog
@@ -394,6 +409,9 @@ impl Controller {
 
     fn begin_stop(&mut self, into: ControllerState) {
         self.held_for_measurements = false;
+        if self.state != ControllerState::Stopping {
+            self.stop_began_us = Some(self.clock.latest_us());
+        }
         self.state = ControllerState::Stopping;
         self.stop_into = into;
     }

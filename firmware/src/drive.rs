@@ -131,6 +131,9 @@ pub struct NonFiniteRequest {
 pub struct DiffDrive {
     params: DriveParams,
     wheels: WheelSpeeds,
+    /// Stopping after a link loss: the acceleration limit is the larger of
+    /// `max_wheel_accel_radps2` and `link_loss_decel_radps2`.
+    link_loss_stop: bool,
 }
 
 impl DiffDrive {
@@ -139,6 +142,23 @@ impl DiffDrive {
         Self {
             params,
             wheels: WheelSpeeds::ZERO,
+            link_loss_stop: false,
+        }
+    }
+
+    /// Switches the emergency deceleration of a link-loss stop on or off.
+    pub fn set_link_loss_stop(&mut self, on: bool) {
+        self.link_loss_stop = on;
+    }
+
+    /// The acceleration limit in force [rad/s^2].
+    pub fn accel_limit_radps2(&self) -> f32 {
+        if self.link_loss_stop {
+            self.params
+                .max_wheel_accel_radps2
+                .max(self.params.link_loss_decel_radps2)
+        } else {
+            self.params.max_wheel_accel_radps2
         }
     }
 
@@ -173,7 +193,11 @@ impl DiffDrive {
         } else {
             WheelSpeeds::ZERO
         };
-        let next = limit_acceleration(&self.params, self.wheels, target, dt_s);
+        let limits = DriveParams {
+            max_wheel_accel_radps2: self.accel_limit_radps2(),
+            ..self.params
+        };
+        let next = limit_acceleration(&limits, self.wheels, target, dt_s);
         // The held command is finite by construction; never let anything else be held.
         self.wheels = if next.is_finite() {
             next

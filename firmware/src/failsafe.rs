@@ -2,7 +2,8 @@
 //! safety part; like a command timeout in a robot driver):
 //!
 //! * [`LinkWatchdog`]: no frame at all from the host for `link_timeout_ms` while running: the
-//!   controller raises `LinkTimeout` and stops within the deceleration limit.
+//!   controller raises `LinkTimeout` and stops with the emergency deceleration
+//!   (`link_loss_decel_radps2`); the host resumes with `Start` when the link returns.
 //! * [`MeasurementWatchdog`]: no valid measurement for `measurement_timeout_ms`: the controller
 //!   raises `MeasurementTimeout` and drops the RT term (omega_t = 0, feedforward only). A
 //!   measurement counts from its capture time (received time minus `age_us`), so a frame that
@@ -81,6 +82,11 @@ impl MonotonicClock {
     /// A clock that has seen no time yet.
     pub const fn new() -> Self {
         Self { latest_us: None }
+    }
+
+    /// The latest time seen [us] (0 before any).
+    pub fn latest_us(&self) -> u64 {
+        self.latest_us.unwrap_or(0)
     }
 
     /// Takes `now_us`; false when it is earlier than the latest time seen (which is kept).

@@ -3,13 +3,18 @@
 //!
 //! A board calls [`Node::receive`] with whatever the UART delivered, [`Node::tick`] at
 //! `tick_hz` and sends what [`Node::poll_tx`] writes. Session: `Hello` (answered by `HelloAck`
-//! with [`PLAN_CAPACITY`]), `Configure`, `Segment`s (the node asks for more with
-//! `NeedSegments`), `Start`, then `Measurement`s (and `Heartbeat`s when there is nothing else).
+//! with [`PLAN_CAPACITY`] and where the controller is), `Configure`, `Segment`s (the node asks
+//! for more with `NeedSegments`), `Start`, then `Measurement`s (and `Heartbeat`s when there is
+//! nothing else). A `Hello` with a new session id (a restarted host) starts a new session
+//! without touching the route: the host reads the state from `HelloAck` and resumes. The boot id
+//! a board gives [`Node::with_boot_id`] is in `HelloAck` and every `Telemetry`, so a host sees
+//! an MCU reset.
 
 use heapless::Deque;
 use vpf_protocol::frame::{encode, MCU_TO_HOST_MAX_FRAME};
 use vpf_protocol::{
-    DecodeStats, FaultCode, HostToMcu, HostToMcuDecoder, McuToHost, Telemetry, PROTOCOL_VERSION,
+    params_digest, DecodeStats, FaultCode, HelloAck, HostToMcu, HostToMcuDecoder, McuToHost,
+    Telemetry, PROTOCOL_VERSION,
 };
 
 use crate::controller::{Controller, MeasurementUse, WheelCommand};
@@ -42,6 +47,8 @@ pub struct MeasurementStats {
     pub other_target: u32,
     /// Not newer than the newest one seen.
     pub old: u32,
+    /// Captured before the last stop, or older than the measurement timeout.
+    pub stale: u32,
     /// Flagged invalid, or carrying a value outside its plausible range (NaN and infinities
     /// included).
     pub invalid: u32,
@@ -54,6 +61,7 @@ impl MeasurementStats {
             .saturating_add(self.not_running)
             .saturating_add(self.other_target)
             .saturating_add(self.old)
+            .saturating_add(self.stale)
             .saturating_add(self.invalid)
     }
 
@@ -63,6 +71,7 @@ impl MeasurementStats {
             MeasurementUse::NotRunning => &mut self.not_running,
             MeasurementUse::OtherTarget => &mut self.other_target,
             MeasurementUse::Old => &mut self.old,
+            MeasurementUse::Stale => &mut self.stale,
             MeasurementUse::Invalid => &mut self.invalid,
         };
         *n = n.saturating_add(1);
@@ -108,6 +117,10 @@ pub struct Node {
     tx_dropped: u32,
     measurements: MeasurementStats,
     segments: SegmentStats,
+    boot_id: u32,
+    /// The current host session (0: none yet).
+    session_id: u32,
+    sessions: u32,
 }
 
 impl Default for Node {
@@ -117,8 +130,16 @@ impl Default for Node {
 }
 
 impl Node {
-    /// A node with an unconfigured controller.
+    /// A node with an unconfigured controller and boot id 0 (a board that cannot tell its boots
+    /// apart; the host then sees a reset only from the state and tick counter).
     pub fn new() -> Self {
+        Self::with_boot_id(0)
+    }
+
+    /// A node with an unconfigured controller that reports `boot_id` (a value that changes at
+    /// every start of the MCU: a boot counter kept in backup registers, or a hardware random
+    /// number).
+    pub fn with_boot_id(boot_id: u32) -> Self {
         Self {
             decoder: HostToMcuDecoder::new(),
             controller: Controller::new(),
@@ -131,6 +152,9 @@ impl Node {
             tx_dropped: 0,
             measurements: MeasurementStats::default(),
             segments: SegmentStats::default(),
+            boot_id,
+            session_id: 0,
+            sessions: 0,
         }
     }
 
@@ -148,14 +172,20 @@ impl Node {
     pub fn handle(&mut self, msg: HostToMcu, now_us: u64) {
         self.controller.link_activity(now_us);
         match msg {
-            HostToMcu::Hello { protocol_version } => {
-                self.queue(McuToHost::HelloAck {
-                    protocol_version: PROTOCOL_VERSION,
-                    plan_capacity: PLAN_CAPACITY as u16,
-                });
+            HostToMcu::Hello {
+                protocol_version,
+                session_id,
+            } => {
                 if protocol_version == PROTOCOL_VERSION {
                     self.node_faults &= !FaultCode::VersionMismatch.bit();
+                    if session_id != self.session_id {
+                        self.session_id = session_id;
+                        self.sessions = self.sessions.saturating_add(1);
+                        self.controller.new_session();
+                    }
+                    self.queue(McuToHost::HelloAck(self.hello_ack()));
                 } else {
+                    self.queue(McuToHost::HelloAck(self.hello_ack()));
                     self.node_faults |= FaultCode::VersionMismatch.bit();
                     self.queue_fault(FaultCode::VersionMismatch);
                 }
@@ -260,7 +290,40 @@ impl Node {
             wheel_left_radps: s.wheels.left_radps,
             wheel_right_radps: s.wheels.right_radps,
             faults: self.faults(),
+            boot_id: self.boot_id,
         }
+    }
+
+    /// The answer to a `Hello` now: identity, configuration digest and where the route is.
+    pub fn hello_ack(&self) -> HelloAck {
+        let c = &self.controller;
+        let configured = c.is_configured();
+        HelloAck {
+            protocol_version: PROTOCOL_VERSION,
+            plan_capacity: PLAN_CAPACITY as u16,
+            boot_id: self.boot_id,
+            session_id: self.session_id,
+            configured,
+            params_digest: if configured {
+                params_digest(c.params())
+            } else {
+                0
+            },
+            state: c.state(),
+            target_index: c.target_index(),
+            next_segment_index: c.plan().next_index().unwrap_or(0),
+            last_segment_received: c.plan().last_received(),
+        }
+    }
+
+    /// The boot id this node reports.
+    pub fn boot_id(&self) -> u32 {
+        self.boot_id
+    }
+
+    /// Host sessions opened since the MCU started (a `Hello` with a new session id).
+    pub fn sessions(&self) -> u32 {
+        self.sessions
     }
 
     /// Active fault bits: the controller's, `VersionMismatch`, and `BadFrames` while frames were

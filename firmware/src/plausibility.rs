@@ -79,7 +79,7 @@ const fn config(
 }
 
 /// Plausible `ControlParams` (units in the field names; the reason beside each).
-pub const CONFIG_RANGES: [ConfigRange; 20] = [
+pub const CONFIG_RANGES: [ConfigRange; 21] = [
     // A wheeled robot following taught images: below 1 cm/s no key is reached within a
     // timeout, above 10 m/s the camera rate cannot follow the route.
     config("v_min_mps", |p| p.v_min_mps, 0.01, 10.0),
@@ -151,6 +151,13 @@ pub const CONFIG_RANGES: [ConfigRange; 20] = [
     config(
         "drive.max_wheel_accel_radps2",
         |p| p.drive.max_wheel_accel_radps2,
+        0.01,
+        1.0e5,
+    ),
+    // Emergency deceleration after a link loss: the same range.
+    config(
+        "drive.link_loss_decel_radps2",
+        |p| p.drive.link_loss_decel_radps2,
         0.01,
         1.0e5,
     ),

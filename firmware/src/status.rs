@@ -67,6 +67,10 @@ pub enum MeasurementUse {
     OtherTarget,
     /// Its `seq` is not newer than the newest seen: ignored.
     Old,
+    /// Captured before the controller's last stop began, or older than
+    /// `measurement_timeout_ms` when it arrived: ignored (a resumed route never steers on what
+    /// was seen before the stop).
+    Stale,
     /// Not valid (flags, or a value outside its plausible range, NaN and infinities
     /// included: [`crate::plausibility`]): ignored.
     Invalid,

@@ -229,10 +229,9 @@ fn measurement_timeout_falls_back_to_feedforward() {
     assert!(b.c.status().omega_t_radps.abs() > 1e-3);
 }
 
-/// Wheel commands while stopping: every tick within the acceleration limit, and zero no later
-/// than (largest wheel speed at the start of the stop) / accel + one tick.
-fn check_stop(b: &mut Bench, mut during: impl FnMut(&mut Bench)) -> (f32, f32) {
-    let accel = b.c.params().drive.max_wheel_accel_radps2;
+/// Wheel commands while stopping: every tick within the acceleration limit `accel`, and zero no
+/// later than (largest wheel speed at the start of the stop) / accel + one tick.
+fn check_stop(b: &mut Bench, accel: f32, mut during: impl FnMut(&mut Bench)) -> (f32, f32) {
     let dt = TICK_US as f32 * 1e-6;
     let w0 = b.c.status().wheels;
     let speed0 = w0.max_abs_radps();
@@ -287,10 +286,17 @@ fn link_timeout_stops_within_the_deceleration_bound() {
     }
     assert_ne!(b.c.faults() & FaultCode::LinkTimeout.bit(), 0);
     assert_eq!(b.c.state(), ControllerState::Stopping);
-    // Measurements keep coming (on another path) but no longer steer.
-    let (took, bound) = check_stop(&mut b, |_| {});
+    // Measurements keep coming (on another path) but no longer steer. The stop is the
+    // emergency deceleration, far harder than the normal limit.
+    let drive = b.c.params().drive;
+    assert!(drive.link_loss_decel_radps2 > 5.0 * drive.max_wheel_accel_radps2);
+    let (took, bound) = check_stop(&mut b, drive.link_loss_decel_radps2, |_| {});
     eprintln!("link timeout: stopped in {took:.3} s, bound {bound:.3} s");
     assert!(took <= bound + 1e-4, "took {took} > {bound}");
+    // From the last frame to standstill within 0.4 s, even from the wheel speed limit.
+    let from_limit_s = 0.2 + drive.max_wheel_radps / drive.link_loss_decel_radps2 + 0.01;
+    assert!(from_limit_s <= 0.4, "{from_limit_s}");
+    assert!(b.t_s() - silent_at <= 0.4, "{}", b.t_s() - silent_at);
     b.tick_with(&mut |_| None);
     assert_eq!(b.c.state(), ControllerState::Stopped);
     assert_eq!(b.c.status().wheels.max_abs_radps(), 0.0);
@@ -312,7 +318,8 @@ fn stop_decelerates_to_stopped() {
     }
     b.c.stop();
     assert_eq!(b.c.state(), ControllerState::Stopping);
-    let (took, bound) = check_stop(&mut b, |_| {});
+    let accel = b.c.params().drive.max_wheel_accel_radps2;
+    let (took, bound) = check_stop(&mut b, accel, |_| {});
     assert!(took <= bound + 1e-4, "took {took} > {bound}");
     b.tick_with(&mut |_| None);
     assert_eq!(b.c.state(), ControllerState::Stopped);

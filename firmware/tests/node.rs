@@ -6,8 +6,8 @@ use proptest::prelude::*;
 use vpf_firmware::{Node, PLAN_CAPACITY};
 use vpf_protocol::frame::{encode, HOST_TO_MCU_MAX_FRAME, MCU_TO_HOST_MAX_FRAME};
 use vpf_protocol::{
-    ControlParams, ControllerState, FaultCode, HostToMcu, McuToHost, McuToHostDecoder, Measurement,
-    MeasurementFlags, Segment, PROTOCOL_VERSION,
+    ControlParams, ControllerState, FaultCode, HelloAck, HostToMcu, McuToHost, McuToHostDecoder,
+    Measurement, MeasurementFlags, Segment, PROTOCOL_VERSION,
 };
 
 fn frame(msg: &HostToMcu) -> Vec<u8> {
@@ -43,21 +43,31 @@ fn hello_round_trip_through_frames() {
     node.receive(
         &frame(&HostToMcu::Hello {
             protocol_version: PROTOCOL_VERSION,
+            session_id: 1,
         }),
         0,
     );
     assert_eq!(
         drain(&mut node, &mut host),
-        vec![McuToHost::HelloAck {
+        vec![McuToHost::HelloAck(HelloAck {
             protocol_version: PROTOCOL_VERSION,
             plan_capacity: PLAN_CAPACITY as u16,
-        }]
+            boot_id: 0,
+            session_id: 1,
+            configured: false,
+            params_digest: 0,
+            state: ControllerState::Idle,
+            target_index: 0,
+            next_segment_index: 0,
+            last_segment_received: false,
+        })]
     );
     assert_eq!(host.dropped(), 0);
     // Another version: still answered (so the host sees ours), plus a fault.
     node.receive(
         &frame(&HostToMcu::Hello {
             protocol_version: 99,
+            session_id: 1,
         }),
         10,
     );
@@ -65,7 +75,7 @@ fn hello_round_trip_through_frames() {
     assert!(msgs.contains(&McuToHost::Fault {
         code: FaultCode::VersionMismatch
     }));
-    assert!(matches!(msgs[0], McuToHost::HelloAck { .. }));
+    assert!(matches!(msgs[0], McuToHost::HelloAck(_)));
     assert_ne!(node.faults() & FaultCode::VersionMismatch.bit(), 0);
 }
 
@@ -75,6 +85,7 @@ fn small_output_buffer_holds_frames_back() {
     node.receive(
         &frame(&HostToMcu::Hello {
             protocol_version: PROTOCOL_VERSION,
+            session_id: 1,
         }),
         0,
     );
@@ -154,6 +165,7 @@ fn session_streams_segments_sends_telemetry_and_faults_on_link_loss() {
         &mut node,
         HostToMcu::Hello {
             protocol_version: PROTOCOL_VERSION,
+            session_id: 1,
         },
         now,
     );
@@ -302,11 +314,11 @@ proptest! {
         prop_assert!(stats.frames_ok + stats.dropped() <= chunks.iter().map(|c| c.len() as u32).sum::<u32>());
         // A delimiter ends whatever garbage was pending, then a Hello is answered.
         let mut hello = vec![0u8];
-        hello.extend(frame(&HostToMcu::Hello { protocol_version: PROTOCOL_VERSION }));
+        hello.extend(frame(&HostToMcu::Hello { protocol_version: PROTOCOL_VERSION, session_id: 1 }));
         node.receive(&hello, now);
         let mut host = McuToHostDecoder::new();
         let msgs = drain(&mut node, &mut host);
-        prop_assert!(msgs.iter().any(|m| matches!(m, McuToHost::HelloAck { .. })), "{:?}", msgs);
+        prop_assert!(msgs.iter().any(|m| matches!(m, McuToHost::HelloAck(_))), "{:?}", msgs);
     }
 
     /// Random but well-framed host messages (any parameters, indices, values, order): no panic,

@@ -171,7 +171,7 @@ fn every_measurement_float_outside_its_range_is_invalid() {
 type ConfigEdit = fn(&mut ControlParams, f32);
 
 /// A setter for every float field of `ControlParams`, named as in `ConfigError`.
-const CONFIG_FIELDS: [(&str, ConfigEdit); 20] = [
+const CONFIG_FIELDS: [(&str, ConfigEdit); 21] = [
     ("v_min_mps", |p, x| p.v_min_mps = x),
     ("v_max_mps", |p, x| p.v_max_mps = x),
     ("d_min_m", |p, x| p.d_min_m = x),
@@ -195,6 +195,9 @@ const CONFIG_FIELDS: [(&str, ConfigEdit); 20] = [
     ("drive.max_wheel_radps", |p, x| p.drive.max_wheel_radps = x),
     ("drive.max_wheel_accel_radps2", |p, x| {
         p.drive.max_wheel_accel_radps2 = x
+    }),
+    ("drive.link_loss_decel_radps2", |p, x| {
+        p.drive.link_loss_decel_radps2 = x
     }),
 ];
 

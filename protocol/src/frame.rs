@@ -23,7 +23,7 @@ use serde::Serialize;
 use crate::messages::{HostToMcu, McuToHost};
 
 /// The CRC-32 used on every frame (reflected 0x04C11DB7, init and xorout 0xFFFFFFFF).
-static CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
+pub(crate) static CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
 
 /// Bytes of the CRC appended to each message.
 pub const CRC_LEN: usize = 4;
@@ -51,7 +51,7 @@ pub const HOST_TO_MCU_MAX_FRAME: usize = max_frame_len(HostToMcu::POSTCARD_MAX_S
 pub const MCU_TO_HOST_MAX_FRAME: usize = max_frame_len(McuToHost::POSTCARD_MAX_SIZE);
 
 // Frames must fit small fixed UART buffers on the MCU and stay below one COBS run (254 bytes),
-// so a frame has a single run of overhead. Today: 110 and 55 bytes (see tests/frame.rs).
+// so a frame has a single run of overhead. Today: 114 and 60 bytes (see tests/frame.rs).
 const _: () = assert!(HOST_TO_MCU_MAX_FRAME <= 256);
 const _: () = assert!(MCU_TO_HOST_MAX_FRAME <= 256);
 const _: () = assert!(HostToMcu::POSTCARD_MAX_SIZE + CRC_LEN < 254);

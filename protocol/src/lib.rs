@@ -5,21 +5,24 @@
 //!
 //! * [`messages`]: the serde message types, versioned by [`PROTOCOL_VERSION`].
 //! * [`frame`]: encoding one message into one frame: postcard, CRC-32 appended, COBS, `0x00` delimiter.
+//! * [`digest`]: a digest of a configuration, to resume a session.
 //! * [`decoder`]: a streaming decoder that takes arbitrary chunks, yields whole valid messages and
 //!   drops and counts bad frames.
 //!
-//! Largest frames, delimiter included: [`HOST_TO_MCU_MAX_FRAME`] = 110 bytes (a `Configure`),
-//! [`MCU_TO_HOST_MAX_FRAME`] = 55 bytes (a `Telemetry`); checked at compile time to fit 256.
+//! Largest frames, delimiter included: [`HOST_TO_MCU_MAX_FRAME`] = 114 bytes (a `Configure`),
+//! [`MCU_TO_HOST_MAX_FRAME`] = 60 bytes (a `Telemetry`); checked at compile time to fit 256.
 //!
 //! `no_std`, allocation-free, never panics on any input.
 #![no_std]
 #![deny(missing_docs)]
 
 pub mod decoder;
+pub mod digest;
 pub mod frame;
 pub mod messages;
 
 pub use decoder::{DecodeStats, Decoder, HostToMcuDecoder, McuToHostDecoder};
+pub use digest::params_digest;
 pub use frame::{
     decode, encode, max_frame_len, FrameError, HOST_TO_MCU_MAX_FRAME, MCU_TO_HOST_MAX_FRAME,
 };

@@ -8,7 +8,7 @@ use postcard::experimental::max_size::MaxSize;
 use serde::{Deserialize, Serialize};
 
 /// Version of this protocol. A peer that answers `Hello` with another version must not be driven.
-pub const PROTOCOL_VERSION: u16 = 3;
+pub const PROTOCOL_VERSION: u16 = 4;
 
 /// Which control law runs (method.md §4, paper (14) and (15)).
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,16 +80,22 @@ pub struct DriveParams {
     pub max_wheel_radps: f32,
     /// Largest wheel acceleration magnitude [rad/s^2]; also the deceleration used to stop.
     pub max_wheel_accel_radps2: f32,
+    /// Deceleration of the stop after a link loss (`LinkTimeout`) [rad/s^2]: an emergency
+    /// stop, harder than the normal limit (the larger of the two is used).
+    pub link_loss_decel_radps2: f32,
 }
 
 impl Default for DriveParams {
-    /// A small indoor robot (Pioneer-like): r = 0.0825 m, track 0.33 m, 12 rad/s, 8 rad/s^2.
+    /// A small indoor robot (Pioneer-like): r = 0.0825 m, track 0.33 m, 12 rad/s, 8 rad/s^2;
+    /// after a link loss 80 rad/s^2 (6.6 m/s^2 at the rim): from the wheel speed limit the
+    /// wheels stand still 0.15 s after the link timeout.
     fn default() -> Self {
         Self {
             wheel_radius_m: 0.0825,
             track_width_m: 0.33,
             max_wheel_radps: 12.0,
             max_wheel_accel_radps2: 8.0,
+            link_loss_decel_radps2: 80.0,
         }
     }
 }
@@ -160,7 +166,8 @@ pub struct ControlParams {
     /// measurements return, then resume with the reference restarted there [ms]
     /// (> `measurement_timeout_ms`).
     pub measurement_stop_ms: u32,
-    /// No message at all for this long: stop within the deceleration limit, report a fault [ms].
+    /// No message at all for this long: stop with `drive.link_loss_decel_radps2`, report a
+    /// fault [ms]. The host resumes the route with `Start` when the link returns.
     pub link_timeout_ms: u32,
 }
 
@@ -281,10 +288,15 @@ pub struct Segment {
 /// Messages from the host to the MCU.
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
 pub enum HostToMcu {
-    /// Opens a session; the MCU answers `HelloAck`.
+    /// Opens a session; the MCU answers `HelloAck`. A `session_id` other than the current
+    /// session's starts a new session: the MCU forgets the measurement sequence numbers of the
+    /// old one (a restarted host numbers from 1 again) but keeps its configuration, plan and
+    /// state, which `HelloAck` reports so the host can resume.
     Hello {
         /// The host's [`PROTOCOL_VERSION`].
         protocol_version: u16,
+        /// The host session; a host draws a new one each time it starts (never 0).
+        session_id: u32,
     },
     /// Sets every controller parameter. Only accepted while not running.
     Configure(ControlParams),
@@ -404,18 +416,42 @@ pub struct Telemetry {
     pub wheel_right_radps: f32,
     /// Active fault bits ([`FaultCode::bit`]).
     pub faults: u16,
+    /// The MCU's boot id (as in [`HelloAck::boot_id`]): another value means the MCU restarted.
+    pub boot_id: u32,
+}
+
+/// The MCU's answer to `Hello`: who it is and where it is, so a host can resume a route
+/// instead of starting it again.
+#[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
+pub struct HelloAck {
+    /// The MCU's [`PROTOCOL_VERSION`].
+    pub protocol_version: u16,
+    /// How many segments the plan window holds.
+    pub plan_capacity: u16,
+    /// Changes at every start of the MCU (given by the board: a boot counter or a random
+    /// number); also in every `Telemetry`, so a host sees a reset.
+    pub boot_id: u32,
+    /// The session now current (the `Hello`'s).
+    pub session_id: u32,
+    /// True once a `Configure` was accepted since the MCU started.
+    pub configured: bool,
+    /// [`params_digest`](crate::params_digest) of the configuration in use (0 when not configured).
+    pub params_digest: u32,
+    /// Controller state.
+    pub state: ControllerState,
+    /// Key image targeted.
+    pub target_index: u16,
+    /// The segment index the plan window expects next (0: none received yet).
+    pub next_segment_index: u16,
+    /// The route's last segment is in the plan window (or was followed).
+    pub last_segment_received: bool,
 }
 
 /// Messages from the MCU to the host.
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq)]
 pub enum McuToHost {
     /// Answer to `Hello`.
-    HelloAck {
-        /// The MCU's [`PROTOCOL_VERSION`].
-        protocol_version: u16,
-        /// How many segments the plan window holds.
-        plan_capacity: u16,
-    },
+    HelloAck(HelloAck),
     /// Periodic state.
     Telemetry(Telemetry),
     /// The plan window has room: send segments from this index on.

@@ -113,7 +113,7 @@ fn a_frame_longer_than_n_is_counted_oversize_and_the_next_frame_decodes() {
     let mut dec = McuToHostDecoder::new();
     let mut stream = vec![0x33u8; MCU_TO_HOST_MAX_FRAME + 50];
     stream.push(0x00);
-    // A real frame that is too long for this decoder: a host -> MCU Configure (110 > 55 bytes).
+    // A real frame that is too long for this decoder: a host -> MCU Configure (114 > 60 bytes).
     stream.extend(frame_of(&host_samples()[1]));
     let next = mcu_samples()[1];
     stream.extend(frame_of(&next));

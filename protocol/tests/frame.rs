@@ -23,10 +23,10 @@ impl Serialize for Raw<'_> {
 
 #[test]
 fn max_frame_sizes_are_the_documented_numbers() {
-    assert_eq!(HostToMcu::POSTCARD_MAX_SIZE, 104);
-    assert_eq!(McuToHost::POSTCARD_MAX_SIZE, 49);
-    assert_eq!(HOST_TO_MCU_MAX_FRAME, 110);
-    assert_eq!(MCU_TO_HOST_MAX_FRAME, 55);
+    assert_eq!(HostToMcu::POSTCARD_MAX_SIZE, 108);
+    assert_eq!(McuToHost::POSTCARD_MAX_SIZE, 54);
+    assert_eq!(HOST_TO_MCU_MAX_FRAME, 114);
+    assert_eq!(MCU_TO_HOST_MAX_FRAME, 60);
 }
 
 #[test]
@@ -57,6 +57,7 @@ fn the_largest_messages_fill_the_max_frame_exactly() {
         wheel_left_radps: 1.0,
         wheel_right_radps: 1.0,
         faults: u16::MAX,
+        boot_id: u32::MAX,
     };
     assert_eq!(
         frame_of(&McuToHost::Telemetry(t)).len(),

@@ -1,7 +1,9 @@
 //! The controller's measurement-loss stop and clock check (method.md §7.11; the watchdogs are in
 //! [`crate::failsafe`]).
 
-use vpf_protocol::{ControllerState, FaultCode};
+use vpf_protocol::{ControllerState, FaultCode, Measurement};
+
+use crate::failsafe::ms_to_us;
 
 use super::Controller;
 
@@ -18,6 +20,17 @@ impl Controller {
             self.begin_stop(ControllerState::Stopped);
             self.held_for_measurements = true;
         }
+    }
+
+    /// True when `m`, arriving at `now_us`, was captured before the latest stop began or is
+    /// older than `measurement_timeout_ms`.
+    pub(super) fn is_stale(&self, m: &Measurement, now_us: u64) -> bool {
+        let age_us = u64::from(m.age_us);
+        let capture_us = now_us.saturating_sub(age_us);
+        let before_stop = self
+            .stop_began_us
+            .is_some_and(|stop_us| capture_us < stop_us);
+        before_stop || age_us > ms_to_us(self.params.measurement_timeout_ms)
     }
 
     /// The clock contract ([`Controller::tick`]): false, with `ClockBackwards` raised and a stop,

@@ -119,6 +119,7 @@ pub(crate) mod fixtures {
             wheel_left_radps: 3.2,
             wheel_right_radps: 3.9,
             faults: 0,
+            boot_id: 7,
         })
     }
 }

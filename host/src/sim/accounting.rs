@@ -76,6 +76,8 @@ pub struct ControllerRejections {
     pub other_target: u64,
     /// Not newer than the newest one seen.
     pub old: u64,
+    /// Captured before the controller's last stop, or older than the measurement timeout.
+    pub stale: u64,
     /// Carried a non-finite value (or a flag the host did not set).
     pub invalid: u64,
 }
@@ -83,7 +85,7 @@ pub struct ControllerRejections {
 impl ControllerRejections {
     /// All of them.
     pub fn total(&self) -> u64 {
-        self.not_running + self.other_target + self.old + self.invalid
+        self.not_running + self.other_target + self.old + self.stale + self.invalid
     }
 }
 
@@ -126,6 +128,7 @@ impl FrameAccounting {
             MeasurementFate::NotRunning => r.not_running += 1,
             MeasurementFate::OtherTarget => r.other_target += 1,
             MeasurementFate::Old => r.old += 1,
+            MeasurementFate::Stale => r.stale += 1,
             MeasurementFate::Invalid => r.invalid += 1,
         }
     }

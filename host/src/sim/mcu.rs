@@ -108,6 +108,8 @@ pub enum MeasurementFate {
     OtherTarget,
     /// Not newer than the newest one seen.
     Old,
+    /// Captured before the controller's last stop, or older than the measurement timeout.
+    Stale,
     /// Flagged invalid or carrying a non-finite value.
     Invalid,
 }
@@ -120,6 +122,7 @@ impl MeasurementFate {
             (after.not_running, before.not_running, Self::NotRunning),
             (after.other_target, before.other_target, Self::OtherTarget),
             (after.old, before.old, Self::Old),
+            (after.stale, before.stale, Self::Stale),
             (after.invalid, before.invalid, Self::Invalid),
         ]
         .into_iter()

@@ -42,6 +42,7 @@ pub fn host_samples() -> Vec<HostToMcu> {
             track_width_m: 0.41,
             max_wheel_radps: 9.5,
             max_wheel_accel_radps2: 6.25,
+            link_loss_decel_radps2: 55.5,
         },
         measurement_timeout_ms: 300,
         measurement_stop_ms: 1200,
@@ -50,6 +51,7 @@ pub fn host_samples() -> Vec<HostToMcu> {
     vec![
         HostToMcu::Hello {
             protocol_version: PROTOCOL_VERSION,
+            session_id: 0x9e37_79b9,
         },
         HostToMcu::Configure(params),
         HostToMcu::Configure(ControlParams::default()),
@@ -100,10 +102,18 @@ pub fn host_samples() -> Vec<HostToMcu> {
 /// Every `McuToHost` variant (and every fault code), with non-trivial values.
 pub fn mcu_samples() -> Vec<McuToHost> {
     let mut v = vec![
-        McuToHost::HelloAck {
+        McuToHost::HelloAck(HelloAck {
             protocol_version: PROTOCOL_VERSION,
             plan_capacity: 32,
-        },
+            boot_id: 0xdead_beef,
+            session_id: 0x9e37_79b9,
+            configured: true,
+            params_digest: 0x1234_5678,
+            state: ControllerState::Stopped,
+            target_index: 321,
+            next_segment_index: 337,
+            last_segment_received: true,
+        }),
         McuToHost::Telemetry(Telemetry {
             tick: 98_765,
             state: ControllerState::Running,
@@ -118,6 +128,7 @@ pub fn mcu_samples() -> Vec<McuToHost> {
             wheel_left_radps: 4.1,
             wheel_right_radps: 3.4,
             faults: FaultCode::MeasurementTimeout.bit() | FaultCode::BadFrames.bit(),
+            boot_id: u32::MAX,
         }),
         McuToHost::NeedSegments { from_index: 513 },
     ];
@@ -142,6 +153,7 @@ pub fn mcu_samples() -> Vec<McuToHost> {
             wheel_left_radps: 2.5,
             wheel_right_radps: 2.5,
             faults: 0,
+            boot_id: 3,
         }));
     }
     for code in FaultCode::ALL {
@@ -158,11 +170,12 @@ pub fn any_f32() -> impl Strategy<Value = f32> {
 
 fn any_params() -> impl Strategy<Value = ControlParams> {
     let floats = prop::array::uniform11(any_f32());
-    let drive = prop::array::uniform4(any_f32()).prop_map(|d| DriveParams {
+    let drive = prop::array::uniform5(any_f32()).prop_map(|d| DriveParams {
         wheel_radius_m: d[0],
         track_width_m: d[1],
         max_wheel_radps: d[2],
         max_wheel_accel_radps2: d[3],
+        link_loss_decel_radps2: d[4],
     });
     (
         any::<bool>(),
@@ -224,8 +237,9 @@ fn any_params() -> impl Strategy<Value = ControlParams> {
 /// Arbitrary valid host -> MCU messages.
 pub fn any_host_msg() -> impl Strategy<Value = HostToMcu> {
     prop_oneof![
-        any::<u16>().prop_map(|v| HostToMcu::Hello {
-            protocol_version: v
+        (any::<u16>(), any::<u32>()).prop_map(|(v, session_id)| HostToMcu::Hello {
+            protocol_version: v,
+            session_id,
         }),
         any_params().prop_map(HostToMcu::Configure),
         (any::<u16>(), any_f32(), any::<bool>()).prop_map(|(index, m_ki, last)| {
@@ -282,20 +296,40 @@ fn any_fault() -> impl Strategy<Value = FaultCode> {
 /// Arbitrary valid MCU -> host messages.
 pub fn any_mcu_msg() -> impl Strategy<Value = McuToHost> {
     prop_oneof![
-        (any::<u16>(), any::<u16>()).prop_map(|(protocol_version, plan_capacity)| {
-            McuToHost::HelloAck {
-                protocol_version,
-                plan_capacity,
-            }
-        }),
+        (
+            (any::<u16>(), any::<u16>(), any::<u32>(), any::<u32>()),
+            (any::<bool>(), any::<u32>(), any_state()),
+            (any::<u16>(), any::<u16>(), any::<bool>()),
+        )
+            .prop_map(
+                |(
+                    (protocol_version, plan_capacity, boot_id, session_id),
+                    (configured, params_digest, state),
+                    (target_index, next_segment_index, last_segment_received),
+                )| {
+                    McuToHost::HelloAck(HelloAck {
+                        protocol_version,
+                        plan_capacity,
+                        boot_id,
+                        session_id,
+                        configured,
+                        params_digest,
+                        state,
+                        target_index,
+                        next_segment_index,
+                        last_segment_received,
+                    })
+                },
+            ),
         (
             any::<u32>(),
             any_state(),
             any::<u16>(),
             prop::array::uniform7(any_f32()),
-            any::<u16>()
+            any::<u16>(),
+            any::<u32>(),
         )
-            .prop_map(|(tick, state, target_index, f, faults)| {
+            .prop_map(|(tick, state, target_index, f, faults, boot_id)| {
                 McuToHost::Telemetry(Telemetry {
                     tick,
                     state,
@@ -310,6 +344,7 @@ pub fn any_mcu_msg() -> impl Strategy<Value = McuToHost> {
                     wheel_left_radps: f[5],
                     wheel_right_radps: f[6],
                     faults,
+                    boot_id,
                 })
             }),
         any::<u16>().prop_map(|from_index| McuToHost::NeedSegments { from_index }),

@@ -172,6 +172,8 @@ pub struct PlantSection {
     pub max_wheel_radps: f64,
     /// Wheel acceleration limit [rad/s^2].
     pub max_wheel_accel_radps2: f64,
+    /// Wheel deceleration of the firmware's stop after a link loss [rad/s^2].
+    pub link_loss_decel_radps2: f64,
     /// First-order motor time constant [s] (0: none).
     pub motor_tau_s: f64,
     /// Wheel speed noise [rad/s] (0: none).
@@ -186,6 +188,7 @@ impl Default for PlantSection {
             track_width_m: f64::from(d.track_width_m),
             max_wheel_radps: f64::from(d.max_wheel_radps),
             max_wheel_accel_radps2: f64::from(d.max_wheel_accel_radps2),
+            link_loss_decel_radps2: f64::from(d.link_loss_decel_radps2),
             motor_tau_s: 0.0,
             wheel_noise_radps: 0.0,
         }
@@ -214,6 +217,11 @@ impl PlantSection {
             "plant.max_wheel_accel_radps2",
             self.max_wheel_accel_radps2,
         )?;
+        positive(
+            origin,
+            "plant.link_loss_decel_radps2",
+            self.link_loss_decel_radps2,
+        )?;
         non_negative(origin, "plant.motor_tau_s", self.motor_tau_s)?;
         non_negative(origin, "plant.wheel_noise_radps", self.wheel_noise_radps)?;
         Ok(Robot {
@@ -230,6 +238,7 @@ impl PlantSection {
                 track_width_m: self.track_width_m as f32,
                 max_wheel_radps: self.max_wheel_radps as f32,
                 max_wheel_accel_radps2: self.max_wheel_accel_radps2 as f32,
+                link_loss_decel_radps2: self.link_loss_decel_radps2 as f32,
             },
         })
     }
