@@ -7,26 +7,27 @@
 //!
 //! | Step or formula | Function |
 //! |---|---|
-//! | Off-line part, per segment: v, tau, k = `k_times_tau` / tau, omega_bar at v | [`law::SegmentPlan::new`] |
-//! | (16) v from m_ki | [`law::speed_mps`] |
+//! | Off-line part, per segment: v, tau, k = `k_times_tau` / tau, omega_bar at v | [`law::SegmentPlan::new`](crate::law::SegmentPlan::new) |
+//! | (16) v from m_ki | [`law::speed_mps`](crate::law::speed_mps) |
 //! | v sigmoid: v blends to each segment's (16) over `v_transition_s` | [`crate::smooth::Transition`], set in [`Controller::start`] and at a switch |
-//! | (18) tau = d_min / v | [`law::tau_s`] |
+//! | (18) tau = d_min / v | [`law::tau_s`](crate::law::tau_s) |
 //! | Segment loop: segment time t, distance driven | `segment::SegmentRuntime::advance` |
 //! | Receive a measurement, hold it between frames | [`Controller::measurement`], `segment::SegmentRuntime::take_measurement` |
-//! | (12) m' = f1 v + f2 omega (filter prediction per tick and by the measurement's age) | [`law::m_rate`] in `segment::SegmentRuntime::predict` |
-//! | f1 = f1_times_d / d for EG | [`law::eg_distance_m`] |
-//! | Measurement filter correction (extension) | [`law::filter_gain`] |
-//! | (13) reference m_d, m_d' from m(0) at the reference start | [`law::reference`], [`law::reference_duration_s`] |
-//! | (11) zeta = m - m_d | [`law::zeta`] |
-//! | (14) omega_t | [`law::omega_t_radps`] in `segment::SegmentRuntime::rt_term` |
+//! | (12) m' = f1 v + f2 omega (filter prediction per tick and by the measurement's age) | [`law::m_rate`](crate::law::m_rate) in `segment::SegmentRuntime::predict` |
+//! | f1 = f1_times_d / d for EG | [`law::eg_distance_m`](crate::law::eg_distance_m) |
+//! | Measurement filter correction (extension) | [`law::filter_gain`](crate::law::filter_gain) |
+//! | (13) reference m_d, m_d' from m(0) at the reference start | [`law::reference`](crate::law::reference), [`law::reference_duration_s`](crate::law::reference_duration_s) |
+//! | (11) zeta = m - m_d | [`law::zeta`](crate::law::zeta) |
+//! | (14) omega_t | [`law::omega_t_radps`](crate::law::omega_t_radps) in `segment::SegmentRuntime::rt_term` |
 //! | Singularity guard on \|f2\| | [`crate::smooth::singularity_guard_weight`] |
 //! | Fade-out of omega_t to 0 at tau (fade-in: extension) | [`crate::smooth::rt_fade_weight`] ([`crate::smooth::rt_fade_in_weight`]) |
-//! | k_t of (15) (fixed, or the recovery extension) | [`law::scheduled_k_t`] |
-//! | (17) omega_bar = k_m v m_ki / d_min, every tick at the smoothed v | [`law::omega_bar_radps`] in `omega_bar::OmegaBar::radps` |
-//! | Taught feedforward forms (extensions) | [`law::curvature_ff_per_m`], [`crate::feedforward::TaughtFeedforward`] |
-//! | (15) omega = k_t omega_t + omega_bar (RT: omega_t) | [`law::omega_radps`] |
+//! | k_t of (15) (fixed, or the recovery extension) | [`law::scheduled_k_t`](crate::law::scheduled_k_t) |
+//! | (17) omega_bar = k_m v m_ki / d_min, every tick at the smoothed v | [`law::omega_bar_radps`](crate::law::omega_bar_radps) in `omega_bar::OmegaBar::radps` |
+//! | Taught feedforward forms (extensions) | [`law::curvature_ff_per_m`](crate::law::curvature_ff_per_m), [`crate::feedforward::TaughtFeedforward`] |
+//! | (15) omega = k_t omega_t + omega_bar (RT: omega_t) | [`law::omega_radps`](crate::law::omega_radps) |
 //! | Switching rule: two image-error rises after tau, or the timeout; never at t <= tau | [`crate::switching::segment_ended`], [`crate::switching::ImageErrorRises`] |
-//! | Switch: next segment, or route end, or plan starved | `Controller::switch` |
+//! | Switch: next segment, or route end, or plan starved | `Controller::switch` (controller/segment_loop.rs) |
+//! | Stop: the segment clock runs by distance through the stop and the ramp back to speed | `segment::SegmentRuntime::stopping`, `Controller::coast` |
 //! | Link timeout: stop | [`crate::failsafe::LinkWatchdog`] in [`Controller::tick`] |
 //! | Measurement timeout: omega_t = 0, feedforward only | [`crate::failsafe::MeasurementWatchdog`] in [`Controller::tick`] |
 //! | Measurements lost: stop and hold, resume with the reference restarted | `Controller::lose_measurements`, [`Controller::measurement`] |
@@ -40,15 +41,15 @@
 //! step at a switch; in the paper's FF+RT omega_bar steps with m_ki there (see `omega_bar`),
 //! unless `feedforward_blend` is on.
 
-use vpf_protocol::{ControlMode, ControlParams, ControllerState, FaultCode, Measurement, Segment};
+use vpf_protocol::{ControlParams, ControllerState, FaultCode, Measurement, Segment};
 
 use crate::config::{validate, ConfigError};
 use crate::drive::DiffDrive;
 use crate::failsafe::{LinkWatchdog, MeasurementWatchdog, MonotonicClock};
-use crate::law::{self, SegmentPlan};
+use crate::law::SegmentPlan;
 use crate::omega_bar::OmegaBar;
 use crate::plan::{PlanError, PlanWindow};
-use crate::segment::{RtTerm, SegmentRuntime};
+use crate::segment::SegmentRuntime;
 use crate::smooth::{us_to_seconds, Transition};
 
 use crate::status::MeasurementGate;
@@ -207,6 +208,23 @@ impl Controller {
         true
     }
 
+    /// [`Controller::start`] in the middle of segment `index`, at segment time `t_segment_s` (at
+    /// most its switching timeout: `switch_timeout_factor` tau): the resume after an MCU reset.
+    /// The time is set only when the segment followed is `index`, else this is a plain start.
+    pub fn resume(&mut self, now_us: u64, index: u16, t_segment_s: f32) -> bool {
+        let fresh = self.segment.is_none();
+        if !self.start(now_us) {
+            return false;
+        }
+        let factor = self.params.switch_timeout_factor;
+        if let Some(seg) = self.segment.as_mut().filter(|s| fresh && s.index == index) {
+            seg.set_time(t_segment_s, factor * seg.plan.tau_s);
+            seg.stopping();
+        }
+        self.refresh_status();
+        true
+    }
+
     /// Decelerates to a stop within the wheel acceleration limit (state `Stopping`, then `Stopped`).
     pub fn stop(&mut self) {
         self.held_for_measurements = false;
@@ -299,10 +317,13 @@ impl Controller {
         );
         self.lose_measurements(now_us);
 
-        let out = if self.state == ControllerState::Running {
-            self.run(now_us, dt_us, fresh)
-        } else {
-            LawOutput::default()
+        let out = match self.state {
+            ControllerState::Running => self.run(now_us, dt_us, fresh),
+            ControllerState::Stopping => {
+                self.coast(now_us, dt_us);
+                LawOutput::default()
+            }
+            _ => LawOutput::default(),
         };
         let limiter_dt_s = us_to_seconds(dt_us).min(MAX_LIMITER_TICKS * us_to_seconds(period_us));
         self.output(out, limiter_dt_s)
@@ -340,77 +361,13 @@ impl Controller {
         }
     }
 
-    /// The running part of a tick: segment time, switching rule, then the law.
-    fn run(&mut self, now_us: u64, dt_us: u64, fresh: bool) -> LawOutput {
-        let params = self.params;
-        let Some(seg) = self.segment.as_mut() else {
-            self.begin_stop(ControllerState::Stopped);
-            return LawOutput::default();
-        };
-        let ds_m = seg.advance(&params, dt_us, now_us, self.drive.body());
-        self.omega_bar.advance(ds_m, &params, &self.plan);
-        let switched = seg.ended(&params);
-        if switched {
-            self.switch(now_us);
-        }
-        let Some(seg) = self
-            .segment
-            .filter(|_| self.state == ControllerState::Running)
-        else {
-            return LawOutput {
-                switched,
-                ..LawOutput::default()
-            };
-        };
-        let v_mps = self.v.value(now_us);
-        let omega_bar_radps = match params.mode {
-            ControlMode::FfRt => self
-                .omega_bar
-                .radps(&params, &self.plan, &seg.plan, v_mps, now_us),
-            ControlMode::Rt => 0.0,
-        };
-        let RtTerm {
-            omega_t_radps,
-            m_d,
-            k_t,
-        } = seg.rt_term(&params, v_mps, fresh);
-        let omega_radps = law::omega_radps(params.mode, k_t, omega_t_radps, omega_bar_radps);
-        LawOutput {
-            v_mps,
-            omega_radps,
-            omega_t_radps,
-            omega_bar_radps,
-            m_d,
-            switched,
-        }
-    }
-
-    /// Ends the current segment: the next one starts, or the route finishes, or the plan starved.
-    fn switch(&mut self, now_us: u64) {
-        let ended_last = self.segment.is_some_and(|s| s.is_last);
-        let _ended = self.plan.pop();
-        self.status.switches = self.status.switches.saturating_add(1);
-        self.segment = None;
-        if ended_last {
-            self.begin_stop(ControllerState::Finished);
-            return;
-        }
-        let Some(next) = self.plan.front() else {
-            self.set_fault(FaultCode::PlanStarved, true);
-            self.begin_stop(ControllerState::Stopped);
-            return;
-        };
-        let next = SegmentRuntime::new(&self.params, next);
-        let blend_s = self.params.v_transition_s;
-        self.v = Transition::new(self.v.value(now_us), next.plan.v_mps, now_us, blend_s);
-        self.omega_bar.switch(&self.params, now_us);
-        self.segment = Some(next);
-    }
-
     fn begin_stop(&mut self, into: ControllerState) {
         self.held_for_measurements = false;
         if self.state != ControllerState::Stopping {
             self.stop_began_us = Some(self.clock.latest_us());
+        }
+        if let Some(seg) = self.segment.as_mut() {
+            seg.stopping();
         }
         self.state = ControllerState::Stopping;
         self.stop_into = into;
@@ -503,3 +460,4 @@ mod failsafes;
 mod law_output;
 #[cfg(test)]
 mod output_check_tests;
+mod segment_loop;

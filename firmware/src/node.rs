@@ -206,6 +206,12 @@ impl Node {
             HostToMcu::Start => {
                 let _ = self.controller.start(now_us);
             }
+            HostToMcu::Resume {
+                target_index,
+                t_segment_s,
+            } => {
+                let _ = self.controller.resume(now_us, target_index, t_segment_s);
+            }
             HostToMcu::Stop => self.controller.stop(),
             HostToMcu::Heartbeat => {}
         }

@@ -2,7 +2,10 @@
 //! time, the reference start, the held measurement and its filter, the RT term with its weights,
 //! and the inputs of the switching rule.
 //!
-//! Segment time t counts running time since the switch (it pauses while stopped). The reference
+//! Segment time t counts running time since the switch (it pauses while stopped). From a stop
+//! (its deceleration included) until the segment's speed is back after the resume, t runs by
+//! distance instead, dt * v_driven / v of (16), so the stop and the ramp back to speed do not
+//! cost the robot its place against the switching timeout (method.md §7.13). The reference
 //! starts on the first valid measurement for the target, at segment time t0, with m(0) = that
 //! measurement, and runs (13) with time t - t0 over tau - t0 ([`law::reference_duration_s`]), so
 //! it reaches 0 at t = tau as (13) does. Until then omega_t = 0.
@@ -21,6 +24,9 @@ use crate::failsafe::ms_to_us;
 use crate::law::{self, SegmentPlan};
 use crate::smooth::{rt_fade_in_weight, rt_fade_weight, singularity_guard_weight, us_to_seconds};
 use crate::switching::{segment_ended, ImageErrorRises};
+
+/// The distance clock ends once the driven speed is back to this fraction of the segment's.
+const DISTANCE_CLOCK_END: f32 = 0.99;
 
 /// Start of the reference of a segment.
 #[derive(Clone, Copy, Debug)]
@@ -76,6 +82,8 @@ pub(crate) struct SegmentRuntime {
     /// Distance driven since the switch, from the driven v [m].
     driven_m: f32,
     image_error_rises: ImageErrorRises,
+    /// Segment time runs by distance (a stop, then the ramp back to the segment's speed).
+    distance_clock: bool,
 }
 
 impl SegmentRuntime {
@@ -90,6 +98,7 @@ impl SegmentRuntime {
             held: None,
             driven_m: 0.0,
             image_error_rises: ImageErrorRises::new(),
+            distance_clock: false,
         }
     }
 
@@ -99,6 +108,22 @@ impl SegmentRuntime {
     pub fn restart_reference(&mut self) {
         self.reference = None;
         self.held = None;
+    }
+
+    /// Sets the segment time to `t_s` (a segment resumed after an MCU reset); a value that is not
+    /// finite counts as 0, and it is taken at most up to `max_s`.
+    pub fn set_time(&mut self, t_s: f32, max_s: f32) {
+        let t_s = if t_s.is_finite() {
+            t_s.clamp(0.0, max_s.max(0.0))
+        } else {
+            0.0
+        };
+        self.t_us = (t_s * 1.0e6) as u64;
+    }
+
+    /// A stop begins: segment time runs by distance until the segment's speed is back.
+    pub fn stopping(&mut self) {
+        self.distance_clock = true;
     }
 
     /// Segment time t [s].
@@ -122,7 +147,17 @@ impl SegmentRuntime {
         driven: BodySpeeds,
     ) -> f32 {
         let dt_s = us_to_seconds(dt_us);
-        self.t_us = self.t_us.saturating_add(dt_us);
+        let clock_us = if self.distance_clock {
+            let v_mps = self.plan.v_mps.max(f32::MIN_POSITIVE);
+            let ratio = (driven.v_mps.abs() / v_mps).min(1.0);
+            if ratio >= DISTANCE_CLOCK_END {
+                self.distance_clock = false;
+            }
+            (dt_us as f32 * ratio) as u64
+        } else {
+            dt_us
+        };
+        self.t_us = self.t_us.saturating_add(clock_us);
         if let Some(held) = self.held {
             self.held = Some(self.predicted_to(params, held, now_us, driven));
         }

@@ -310,6 +310,16 @@ pub enum HostToMcu {
     Stop,
     /// Keeps the link alive when there is nothing else to send.
     Heartbeat,
+    /// `Start` in the middle of a segment, after an MCU reset: the host uploaded the plan from
+    /// the key image targeted before the reset and tells how far into that segment the robot
+    /// was, so the switching timeout keeps its place. Ignored unless the first segment of the
+    /// plan is `target_index`; the segment time is taken within [0, the segment's timeout].
+    Resume {
+        /// The key image the segment ends at.
+        target_index: u16,
+        /// Segment time t reached before the reset [s].
+        t_segment_s: f32,
+    },
 }
 
 /// Controller state reported in telemetry.

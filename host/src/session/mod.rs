@@ -6,11 +6,11 @@
 //! Resynchronisation (method.md §7.13):
 //! * A host that starts while the controller already follows this route (its `HelloAck` reports
 //!   the configuration digest of this host's parameters and a plan) resumes it: it streams the
-//!   segments from the index the controller expects next and numbers its measurements from 1 in
+//!   segments from the index the controller asks for next and numbers its measurements from 1 in
 //!   its new session, without a Configure.
 //! * An MCU reset (another boot id in the telemetry, or its tick counter going back) makes the
 //!   host greet again, configure, upload the plan from the key image targeted before the reset
-//!   and start.
+//!   and `Resume` at the segment time the last telemetry before the reset reported.
 //! * A controller standing in `Stopped` that the host did not stop (a link loss, a starved plan)
 //!   is given `Start` again, unless it holds for a reason the host cannot mend
 //!   ([`HOLD_FAULTS`]: lost measurements resume by themselves, an invalid output or a clock
@@ -81,6 +81,8 @@ pub struct HostSession {
     target_index: u16,
     /// No segment below this index is sent (the first key, or where an MCU reset left the route).
     resume_from: u16,
+    /// After an MCU reset: the segment and segment time it had reached, for `Resume`.
+    resume_at: Option<(u16, f32)>,
     decoder: McuToHostDecoder,
     seq: u32,
     telemetry: Option<Telemetry>,
@@ -114,6 +116,7 @@ impl HostSession {
             plan_capacity: 0,
             target_index: first,
             resume_from: first,
+            resume_at: None,
             decoder: McuToHostDecoder::new(),
             seq: 0,
             telemetry: None,
@@ -180,9 +183,17 @@ impl HostSession {
         self.send(link, &HostToMcu::Configure(self.params))
     }
 
+    /// `Start`, or `Resume` at the segment time reached before an MCU reset.
     fn start<L: ByteLink + ?Sized>(&mut self, link: &mut L) -> io::Result<()> {
         self.start_sent_us = Some(self.now_us);
-        self.send(link, &HostToMcu::Start)
+        let msg = match self.resume_at {
+            Some((target_index, t_segment_s)) => HostToMcu::Resume {
+                target_index,
+                t_segment_s,
+            },
+            None => HostToMcu::Start,
+        };
+        self.send(link, &msg)
     }
 
     /// Reads what arrived at `now_us` and answers it; repeats a Hello or Configure left
@@ -248,10 +259,9 @@ impl HostSession {
         if ours && has_plan {
             self.resync.adopted += 1;
             self.phase = Phase::Started;
+            // The rest of the plan follows the controller's next NeedSegments (with its
+            // telemetry), from the index it expects: nothing it holds is sent again.
             self.target_index = ack.target_index;
-            if !ack.last_segment_received {
-                self.send_segments(link, ack.next_segment_index)?;
-            }
             if matches!(ack.state, ControllerState::Ready | ControllerState::Stopped) {
                 self.start(link)?;
             }
@@ -267,13 +277,20 @@ impl HostSession {
     fn telemetry_in<L: ByteLink + ?Sized>(&mut self, link: &mut L, t: Telemetry) -> io::Result<()> {
         let rebooted = self.boot_id.is_some_and(|b| b != t.boot_id)
             || self.telemetry.is_some_and(|last| t.tick < last.tick);
-        self.telemetry = Some(t);
+        let before = self.telemetry.replace(t);
         if rebooted && self.phase != Phase::Greeting {
-            // The route goes on from the key image targeted before the reset.
+            // The route goes on from the key image targeted before the reset, at the segment
+            // time it had reached.
             self.resync.mcu_resets += 1;
             self.resume_from = self.target_index;
+            self.resume_at = before
+                .filter(|b| b.target_index == self.target_index)
+                .map(|b| (b.target_index, b.t_segment_s));
             self.boot_id = None;
             return self.greet(link);
+        }
+        if t.state == ControllerState::Running {
+            self.resume_at = None;
         }
         if self.phase != Phase::Started {
             return Ok(());

@@ -11,13 +11,23 @@ use super::metrics::{summarise, RunSummaryInput};
 use super::plant::Plant;
 use super::recorder::Recorder;
 use super::render::render;
+use super::restarts::{
+    add_decode_stats, add_resync, RestartEvent, RestartSchedule, SessionAccounting,
+};
 use super::run::{RunOutput, RunSetup, World};
 use super::scenario::ScenarioName;
 use crate::link::{Direction, SimLink};
 use crate::session::{HostSession, Phase};
 use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
-use vpf_protocol::{ControllerState, Measurement};
+use vpf_protocol::{ControllerState, FaultCode, Measurement};
+
+/// A controller standing in `Stopped` for this long ends the run [us]: longer than any stop the
+/// session recovers from by itself in the scenarios (a link outage, lost features).
+pub const STANDSTILL_END_US: u64 = 30_000_000;
+
+/// Faults under which a stopped controller ends the run at once: only the operator can resume.
+const FINAL_FAULTS: u16 = FaultCode::InvalidOutput.bit() | FaultCode::ClockBackwards.bit();
 
 /// When each kind of event is next due.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -93,12 +103,19 @@ pub struct ClosedLoop<'a, M: Mcu> {
     mcu: M,
     plant: PlantStep,
     recorder: Recorder<'a>,
+    restarts: RestartSchedule,
+    /// Since when the controller has been standing in `Stopped` [us].
+    stopped_since_us: Option<u64>,
 }
 
 impl<'a, M: Mcu> ClosedLoop<'a, M> {
     /// The loop of `setup` in `world` with `mcu` behind the link; the host opens the session.
     pub fn new(world: &'a World, setup: &'a RunSetup, mcu: M) -> Result<Self, SimError> {
         let sc = &world.scenario;
+        let restarts = RestartSchedule::new(
+            sc.restarts.host_restarts(&sc.origin)?,
+            sc.restarts.mcu_resets(&sc.origin)?,
+        );
         let mut link = SimLink::new(setup.link).map_err(SimError::Link)?;
         let mut session = HostSession::new(setup.params, setup.memory.segments.clone());
         session
@@ -134,6 +151,8 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                 right_radps: 0.0,
             },
             recorder: Recorder::new(&world.path, &setup.memory.keys, sc.start.s_m),
+            restarts,
+            stopped_since_us: None,
         })
     }
 
@@ -144,6 +163,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             .min(self.clock.frame_us())
             .min(self.clock.next_plant_us)
             .min(self.host.pending.front().map_or(u64::MAX, |p| p.0))
+            .min(self.restarts.next_us())
     }
 
     /// Advances the loop to its next event.
@@ -154,26 +174,89 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         }
         self.plant_until(t);
         self.link.advance(t);
+        self.apply_restarts(t)?;
         self.mcu_receive(t);
         if t >= self.clock.tick_us() {
             self.mcu_tick(t);
         }
         self.host_poll(t)?;
-        // The host's view first; the controller's own state when the host has not heard yet
-        // (its Finished telemetry lost or still on the line).
-        let finished = match self.host.session.controller_state() {
-            Some(ControllerState::Finished) => true,
-            Some(ControllerState::Stopped) if self.recorder.started() => return Ok(Flow::Stopped),
-            _ => self.recorder.finished(),
-        };
-        if finished {
-            return Ok(Flow::Finished);
+        if let Some(end) = self.end_of_run(t) {
+            return Ok(end);
         }
         if t >= self.clock.frame_us() {
             self.camera_frame(t);
         }
         self.send_due_measurements(t)?;
         Ok(Flow::Continue)
+    }
+
+    /// `Finished` when the controller finished: the host's view first, the controller's own
+    /// state when the host has not heard yet (its Finished telemetry lost or still on the line).
+    /// `Stopped` when, after having run, it stands in `Stopped` under a fault only the operator
+    /// clears, or for [`STANDSTILL_END_US`] (a stop the session did not recover from).
+    fn end_of_run(&mut self, t_us: u64) -> Option<Flow> {
+        let telemetry = self.host.session.telemetry().copied();
+        match telemetry.map(|t| (t.state, t.faults)) {
+            Some((ControllerState::Finished, _)) => return Some(Flow::Finished),
+            Some((ControllerState::Stopped, faults)) if self.recorder.started() => {
+                let since_us = *self.stopped_since_us.get_or_insert(t_us);
+                if faults & FINAL_FAULTS != 0 || t_us - since_us >= STANDSTILL_END_US {
+                    return Some(Flow::Stopped);
+                }
+            }
+            _ => self.stopped_since_us = None,
+        }
+        self.recorder.finished().then_some(Flow::Finished)
+    }
+
+    /// The host restarts and MCU resets due at `t_us` (`[restarts]`).
+    fn apply_restarts(&mut self, t_us: u64) -> Result<(), SimError> {
+        for event in self.restarts.due(t_us) {
+            match event {
+                RestartEvent::HostDown => {
+                    let r = &mut self.restarts.retired_hosts;
+                    let pending = std::mem::take(&mut self.host.pending);
+                    r.measurements_lost +=
+                        pending.iter().filter(|p| p.1.flags.is_valid()).count() as u64;
+                    let s = &self.host.session;
+                    r.frames_sent += s.frames_sent();
+                    r.decode = add_decode_stats(&r.decode, &s.decode_stats());
+                    r.resync = add_resync(&r.resync, &s.resync_stats());
+                    r.faults.extend_from_slice(s.faults());
+                }
+                RestartEvent::HostUp { session_id } => {
+                    let segments = self.setup.memory.segments.clone();
+                    let mut session =
+                        HostSession::new(self.setup.params, segments).with_session_id(session_id);
+                    session
+                        .open(&mut self.link.host(), t_us)
+                        .map_err(SimError::Session)?;
+                    self.host.session = session;
+                    self.stopped_since_us = None;
+                }
+                RestartEvent::McuDown => {
+                    let retired = &mut self.restarts.retired_mcu_decode;
+                    *retired = add_decode_stats(retired, &self.mcu.decode_stats());
+                    // A board without power drives no motor.
+                    self.plant.left_radps = 0.0;
+                    self.plant.right_radps = 0.0;
+                    self.port.discard_rx(&mut self.link);
+                }
+                RestartEvent::McuUp { boot_id } => {
+                    if !self.mcu.reset(boot_id) {
+                        let origin = &self.world.scenario.origin;
+                        let field = "restarts.mcu_reset_at_s";
+                        return Err(SimError::field(
+                            origin,
+                            field,
+                            "asks for a reset of an MCU that cannot be reset from the simulator",
+                        ));
+                    }
+                    self.port.discard_rx(&mut self.link);
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The plant moves with the wheel command held since the last tick.
@@ -193,6 +276,10 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
 
     /// The bytes that reached the MCU, frame by frame; the fate of each measurement is counted.
     fn mcu_receive(&mut self, t_us: u64) {
+        if self.restarts.mcu_down() {
+            self.port.discard_rx(&mut self.link);
+            return;
+        }
         let frames = &mut self.recorder.frames;
         self.port
             .deliver(&mut self.link, &mut self.mcu, t_us, |m, fate| {
@@ -205,6 +292,9 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
     /// The MCU's tick: a new wheel command, its frames onto the link, a record.
     fn mcu_tick(&mut self, t_us: u64) {
         self.clock.tick_k += 1;
+        if self.restarts.mcu_down() {
+            return;
+        }
         let tick = self.port.tick(&mut self.link, &mut self.mcu, t_us);
         self.plant.left_radps = tick.left_radps;
         self.plant.right_radps = tick.right_radps;
@@ -213,6 +303,9 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
 
     /// The host reads the MCU's frames and answers them.
     fn host_poll(&mut self, t_us: u64) -> Result<(), SimError> {
+        if self.restarts.host_down() {
+            return Ok(());
+        }
         self.host
             .session
             .poll(&mut self.link.host(), t_us)
@@ -224,6 +317,9 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
     /// stopping) there is nothing to measure.
     fn camera_frame(&mut self, t_us: u64) {
         self.clock.frame_k += 1;
+        if self.restarts.host_down() {
+            return;
+        }
         let session = &self.host.session;
         let target = session.target_index();
         let keys = &self.setup.memory.keys;
@@ -285,22 +381,31 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             mcu,
             plant,
             recorder,
+            restarts,
             ..
         } = self;
+        let retired = &restarts.retired_hosts;
         let mut frames = recorder.frames;
-        frames.not_sent = host.pending.iter().filter(|p| p.1.flags.is_valid()).count() as u64;
+        frames.not_sent = host.pending.iter().filter(|p| p.1.flags.is_valid()).count() as u64
+            + retired.measurements_lost;
+        let s = &host.session;
         let link_accounting = LinkAccounting {
             host_to_mcu: DirectionAccounting::new(
                 &link.stats(Direction::HostToMcu),
-                host.session.frames_sent(),
-                &mcu.decode_stats(),
+                retired.frames_sent + s.frames_sent(),
+                &add_decode_stats(&restarts.retired_mcu_decode, &mcu.decode_stats()),
             ),
             mcu_to_host: DirectionAccounting::new(
                 &link.stats(Direction::McuToHost),
                 port.frames_sent(),
-                &host.session.decode_stats(),
+                &add_decode_stats(&retired.decode, &s.decode_stats()),
             ),
         };
+        let session = SessionAccounting::new(
+            &add_resync(&retired.resync, &s.resync_stats()),
+            restarts.host_sessions(),
+            restarts.mcu_boots(),
+        );
         let sc = &world.scenario;
         let final_pose = plant.plant.pose();
         let info = RunSummaryInput {
@@ -318,6 +423,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             distance_m: plant.plant.distance_m(),
             frames,
             link: link_accounting,
+            session,
             tick_period_s: clock.tick_period_s(),
             switch_window_s: sc.metrics.switch_window_s,
             settled_from_key: sc.metrics.settled_from_key,

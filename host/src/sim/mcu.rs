@@ -56,6 +56,12 @@ pub trait Mcu {
     fn decode_stats(&self) -> DecodeStats;
     /// What became of the measurements the MCU decoded.
     fn measurement_stats(&self) -> MeasurementStats;
+    /// Resets the MCU: it forgets everything and boots with `boot_id`. False when this MCU
+    /// cannot be reset from the host side (the scenario's MCU resets then fail the run).
+    fn reset(&mut self, boot_id: u32) -> bool {
+        let _ = boot_id;
+        false
+    }
 }
 
 impl Mcu for Node {
@@ -94,6 +100,11 @@ impl Mcu for Node {
 
     fn measurement_stats(&self) -> MeasurementStats {
         Node::measurement_stats(self)
+    }
+
+    fn reset(&mut self, boot_id: u32) -> bool {
+        *self = Node::with_boot_id(boot_id);
+        true
     }
 }
 
@@ -240,6 +251,15 @@ impl McuPort {
         self.sent.feed(&self.tx[..n]);
         link.send(Direction::McuToHost, &self.tx[..n]);
         tick
+    }
+
+    /// The MCU lost power or reset: bytes it had not yet handled are gone, and so is every
+    /// byte that arrives until [`McuPort::deliver`] is called again.
+    pub fn discard_rx(&mut self, link: &mut SimLink) {
+        let mut buf = [0u8; 1024];
+        while link.recv(Direction::HostToMcu, &mut buf) > 0 {}
+        self.rx.clear();
+        self.tap = HostToMcuDecoder::new();
     }
 
     /// Frames the MCU sent.

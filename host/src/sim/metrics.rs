@@ -4,6 +4,7 @@
 use super::accounting::{ControllerRejections, FrameAccounting, LinkAccounting};
 use super::error::SimError;
 use super::reach;
+use super::restarts::SessionAccounting;
 pub use super::trajectory::{trajectory_csv, TickRecord, TRAJECTORY_HEADER};
 use serde::{Deserialize, Serialize};
 
@@ -38,6 +39,8 @@ pub struct RunSummaryInput {
     pub frames: FrameAccounting,
     /// The serial link, per direction.
     pub link: LinkAccounting,
+    /// Host sessions, MCU boots and how the host resynchronised.
+    pub session: SessionAccounting,
     /// Controller tick period [s].
     pub tick_period_s: f64,
     /// Half width of the window around a switch for the switch omega steps [s].
@@ -125,6 +128,8 @@ pub struct Metrics {
     pub frames_accounting_consistent: bool,
     /// Bytes and frames of the serial link, per direction.
     pub link: LinkAccounting,
+    /// Host sessions, MCU boots and how the host resynchronised.
+    pub session: SessionAccounting,
     /// Controller ticks while running.
     pub ticks: u64,
     /// Seed of the run.
@@ -287,6 +292,7 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         frames_rejected: f.rejected,
         frames_accounting_consistent: f.consistent(),
         link: info.link,
+        session: info.session,
         ticks: records.len() as u64,
         seed: info.seed,
         pixel_noise_px: info.pixel_noise_px,
@@ -350,6 +356,7 @@ mod tests {
                 ..FrameAccounting::default()
             },
             link: LinkAccounting::default(),
+            session: SessionAccounting::default(),
             tick_period_s: 0.01,
             switch_window_s: 0.02,
             settled_from_key: 2,

@@ -17,6 +17,7 @@
 //! * [`measure`]: the host estimator of one frame -> a protocol measurement.
 //! * [`mcu`]: the MCU step behind the link (the firmware node, or an emulated board).
 //! * [`closed_loop`]: camera, host, link, MCU and plant advanced by one event clock.
+//! * [`restarts`]: the host restarts and MCU resets of a run, and the session counters.
 //! * [`recorder`]: the tick records, switches, key approaches and frame fates of a run.
 //! * [`run`]: the set-up and the closed loop of one run.
 //! * [`montecarlo`]: many seeds and noise levels in parallel, summaries.
@@ -37,6 +38,7 @@ pub mod pose;
 pub mod reach;
 pub mod recorder;
 pub mod render;
+pub mod restarts;
 pub mod run;
 pub mod scenario;
 pub mod scene;

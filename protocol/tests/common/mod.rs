@@ -96,6 +96,10 @@ pub fn host_samples() -> Vec<HostToMcu> {
         HostToMcu::Start,
         HostToMcu::Stop,
         HostToMcu::Heartbeat,
+        HostToMcu::Resume {
+            target_index: 23,
+            t_segment_s: 2.75,
+        },
     ]
 }
 
@@ -275,6 +279,10 @@ pub fn any_host_msg() -> impl Strategy<Value = HostToMcu> {
         Just(HostToMcu::Start),
         Just(HostToMcu::Stop),
         Just(HostToMcu::Heartbeat),
+        (any::<u16>(), any_f32()).prop_map(|(target_index, t_segment_s)| HostToMcu::Resume {
+            target_index,
+            t_segment_s,
+        }),
     ]
 }
 

@@ -4,6 +4,8 @@
 //!   timer; no extension of the project.
 //! * `vpf-*`: the same set-ups with the project's best settings; each extension is named in a
 //!   comment of the file.
+//! * `faults-*`: a `paper-*` or `vpf-*` scenario (its `base`) with faults: restarts of either end,
+//!   a lossy link, link outages, lost features.
 
 /// The built-in scenarios: (name, TOML text).
 pub const BUILTINS: &[(&str, &str)] = &[
@@ -55,6 +57,14 @@ pub const BUILTINS: &[(&str, &str)] = &[
         "vpf-6.3-noise",
         include_str!("../../../../scenarios/vpf-6.3-noise.toml"),
     ),
+    (
+        "faults-host-restart",
+        include_str!("../../../../scenarios/faults-host-restart.toml"),
+    ),
+    (
+        "faults-mcu-reset",
+        include_str!("../../../../scenarios/faults-mcu-reset.toml"),
+    ),
 ];
 
 #[cfg(test)]
@@ -66,8 +76,23 @@ mod tests {
 
     #[test]
     fn every_builtin_parses_and_builds() {
-        assert_eq!(BUILTINS.len(), 12);
-        for (name, _) in BUILTINS {
+        let families = |prefix: &str| {
+            BUILTINS
+                .iter()
+                .filter(|(n, _)| n.starts_with(prefix))
+                .count()
+        };
+        assert_eq!((families("paper-"), families("vpf-")), (6, 6));
+        for (name, text) in BUILTINS {
+            let s = Scenario::builtin(name).unwrap().unwrap();
+            assert_eq!(&s.name, name);
+            assert!(!s.description.is_empty());
+            if name.starts_with("faults-") {
+                assert!(text.contains("\nbase = \""), "{name} names its base");
+                World::build(&s, std::path::Path::new(".")).unwrap();
+            }
+        }
+        for (name, _) in BUILTINS.iter().filter(|(n, _)| !n.starts_with("faults-")) {
             let s = Scenario::builtin(name).unwrap().unwrap();
             assert_eq!(&s.name, name);
             assert_eq!(&s.origin, name);
@@ -145,7 +170,7 @@ mod tests {
 
     #[test]
     fn paper_parameters_of_the_builtins() {
-        for (name, _) in BUILTINS {
+        for (name, _) in BUILTINS.iter().filter(|(n, _)| !n.starts_with("faults-")) {
             let s = Scenario::builtin(name).unwrap().unwrap();
             let setup = paper_setup(name);
             let p = s.base_control_params().unwrap();

@@ -8,10 +8,12 @@
 //! the file and the field. [`Scenario::from_toml`] refuses a file with a bad value;
 //! [`crate::sim::world::World::build`] builds every part once.
 
+mod base;
 pub mod builtins;
 mod checks;
 pub mod controller;
 pub mod geometry;
+pub mod restarts;
 pub mod sections;
 
 pub use builtins::BUILTINS;
@@ -85,6 +87,9 @@ pub struct Scenario {
     /// Metric options.
     #[serde(default)]
     pub metrics: MetricsSection,
+    /// Restarts of the host program or the MCU during the run.
+    #[serde(default)]
+    pub restarts: restarts::RestartsSection,
     /// A noise sweep (Monte Carlo over several noise levels), if any.
     #[serde(default)]
     pub sweep: Option<SweepSection>,
@@ -97,15 +102,25 @@ fn default_seed() -> u64 {
 impl Scenario {
     /// Parses a scenario from TOML text and checks every value that needs no file (scene and
     /// path files are read by [`crate::sim::world::World::build`]); `origin` names it in errors.
+    /// A file with `base = "NAME"` holds the changes to that built-in scenario.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, SimError> {
-        let mut s: Scenario = toml::from_str(text).map_err(|e| SimError::Parse {
+        let parse_error = |e: toml::de::Error| SimError::Parse {
             origin: origin.to_string(),
             problem: e.to_string().trim_end().to_string(),
-        })?;
+        };
+        let mut s: Scenario = if text.lines().any(|l| l.trim_start().starts_with("base")) {
+            base::resolve(text, origin)?
+                .try_into()
+                .map_err(parse_error)?
+        } else {
+            // Parsed directly, so errors carry the line and column of the file.
+            toml::from_str(text).map_err(parse_error)?
+        };
         s.origin = origin.to_string();
         s.validate()?;
         s.camera.build(origin)?;
         s.link.build(origin)?;
+        s.restarts.build(origin)?;
         let robot = s.plant.build(origin)?;
         s.teach.build(origin, robot.wheels.track_width_m)?;
         s.base_control_params()?;

@@ -1,0 +1,89 @@
+//! The segment loop of a tick (method.md §4, Algorithm 1): segment time, the switching rule and
+//! the law while running; the segment's distance clock while stopping; the switch itself.
+
+use vpf_protocol::{ControlMode, ControllerState, FaultCode};
+
+use super::law_output::LawOutput;
+use super::Controller;
+use crate::law;
+use crate::segment::{RtTerm, SegmentRuntime};
+use crate::smooth::Transition;
+
+impl Controller {
+    /// The running part of a tick: segment time, switching rule, then the law.
+    pub(super) fn run(&mut self, now_us: u64, dt_us: u64, fresh: bool) -> LawOutput {
+        let params = self.params;
+        let Some(seg) = self.segment.as_mut() else {
+            self.begin_stop(ControllerState::Stopped);
+            return LawOutput::default();
+        };
+        let ds_m = seg.advance(&params, dt_us, now_us, self.drive.body());
+        self.omega_bar.advance(ds_m, &params, &self.plan);
+        let switched = seg.ended(&params);
+        if switched {
+            self.switch(now_us);
+        }
+        let Some(seg) = self
+            .segment
+            .filter(|_| self.state == ControllerState::Running)
+        else {
+            return LawOutput {
+                switched,
+                ..LawOutput::default()
+            };
+        };
+        let v_mps = self.v.value(now_us);
+        let omega_bar_radps = match params.mode {
+            ControlMode::FfRt => self
+                .omega_bar
+                .radps(&params, &self.plan, &seg.plan, v_mps, now_us),
+            ControlMode::Rt => 0.0,
+        };
+        let RtTerm {
+            omega_t_radps,
+            m_d,
+            k_t,
+        } = seg.rt_term(&params, v_mps, fresh);
+        let omega_radps = law::omega_radps(params.mode, k_t, omega_t_radps, omega_bar_radps);
+        LawOutput {
+            v_mps,
+            omega_radps,
+            omega_t_radps,
+            omega_bar_radps,
+            m_d,
+            switched,
+        }
+    }
+
+    /// A stopping tick: the segment (by its distance clock) and the distance-indexed feedforward
+    /// follow the distance the deceleration still drives.
+    pub(super) fn coast(&mut self, now_us: u64, dt_us: u64) {
+        let params = self.params;
+        if let Some(seg) = self.segment.as_mut() {
+            let ds_m = seg.advance(&params, dt_us, now_us, self.drive.body());
+            self.omega_bar.advance(ds_m, &params, &self.plan);
+        }
+    }
+
+    /// Ends the current segment: the next one starts, or the route finishes, or the plan starved.
+    fn switch(&mut self, now_us: u64) {
+        let ended_last = self.segment.is_some_and(|s| s.is_last);
+        let _ended = self.plan.pop();
+        self.status.switches = self.status.switches.saturating_add(1);
+        self.segment = None;
+        if ended_last {
+            self.begin_stop(ControllerState::Finished);
+            return;
+        }
+        let Some(next) = self.plan.front() else {
+            self.set_fault(FaultCode::PlanStarved, true);
+            self.begin_stop(ControllerState::Stopped);
+            return;
+        };
+        let next = SegmentRuntime::new(&self.params, next);
+        let blend_s = self.params.v_transition_s;
+        self.v = Transition::new(self.v.value(now_us), next.plan.v_mps, now_us, blend_s);
+        self.omega_bar.switch(&self.params, now_us);
+        self.segment = Some(next);
+    }
+}
