@@ -219,7 +219,7 @@ impl Controller {
         let factor = self.params.switch_timeout_factor;
         if let Some(seg) = self.segment.as_mut().filter(|s| fresh && s.index == index) {
             seg.set_time(t_segment_s, factor * seg.plan.tau_s);
-            seg.stopping();
+            seg.resuming();
         }
         self.refresh_status();
         true

@@ -28,6 +28,17 @@ use crate::switching::{segment_ended, ImageErrorRises};
 /// The distance clock ends once the driven speed is back to this fraction of the segment's.
 const DISTANCE_CLOCK_END: f32 = 0.99;
 
+/// Whether segment time runs by distance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum DistanceClock {
+    /// Segment time runs with the clock.
+    Off,
+    /// A stop: by distance.
+    Stopping,
+    /// The ramp back to speed after the resume: by distance until the speed is back.
+    Resuming,
+}
+
 /// Start of the reference of a segment.
 #[derive(Clone, Copy, Debug)]
 struct ReferenceStart {
@@ -83,7 +94,7 @@ pub(crate) struct SegmentRuntime {
     driven_m: f32,
     image_error_rises: ImageErrorRises,
     /// Segment time runs by distance (a stop, then the ramp back to the segment's speed).
-    distance_clock: bool,
+    distance_clock: DistanceClock,
 }
 
 impl SegmentRuntime {
@@ -98,7 +109,7 @@ impl SegmentRuntime {
             held: None,
             driven_m: 0.0,
             image_error_rises: ImageErrorRises::new(),
-            distance_clock: false,
+            distance_clock: DistanceClock::Off,
         }
     }
 
@@ -108,6 +119,9 @@ impl SegmentRuntime {
     pub fn restart_reference(&mut self) {
         self.reference = None;
         self.held = None;
+        if self.distance_clock == DistanceClock::Stopping {
+            self.distance_clock = DistanceClock::Resuming;
+        }
     }
 
     /// Sets the segment time to `t_s` (a segment resumed after an MCU reset); a value that is not
@@ -121,9 +135,16 @@ impl SegmentRuntime {
         self.t_us = (t_s * 1.0e6) as u64;
     }
 
-    /// A stop begins: segment time runs by distance until the segment's speed is back.
+    /// A stop begins: segment time runs by distance, through the stop and after the resume
+    /// until the segment's speed is back.
     pub fn stopping(&mut self) {
-        self.distance_clock = true;
+        self.distance_clock = DistanceClock::Stopping;
+    }
+
+    /// The segment resumes from rest (a resume after an MCU reset): segment time runs by
+    /// distance until the segment's speed is back.
+    pub fn resuming(&mut self) {
+        self.distance_clock = DistanceClock::Resuming;
     }
 
     /// Segment time t [s].
@@ -147,15 +168,15 @@ impl SegmentRuntime {
         driven: BodySpeeds,
     ) -> f32 {
         let dt_s = us_to_seconds(dt_us);
-        let clock_us = if self.distance_clock {
+        let clock_us = if self.distance_clock == DistanceClock::Off {
+            dt_us
+        } else {
             let v_mps = self.plan.v_mps.max(f32::MIN_POSITIVE);
             let ratio = (driven.v_mps.abs() / v_mps).min(1.0);
-            if ratio >= DISTANCE_CLOCK_END {
-                self.distance_clock = false;
+            if self.distance_clock == DistanceClock::Resuming && ratio >= DISTANCE_CLOCK_END {
+                self.distance_clock = DistanceClock::Off;
             }
             (dt_us as f32 * ratio) as u64
-        } else {
-            dt_us
         };
         self.t_us = self.t_us.saturating_add(clock_us);
         if let Some(held) = self.held {

@@ -50,19 +50,19 @@ fn a_restarted_host_resumes_the_route_without_configuring_it_again() {
         assert_eq!(m.session.configures, 1, "seed {}", m.seed);
         assert!(m.frames_accounting_consistent, "seed {}", m.seed);
     }
-    // Ours completes every seed, as without faults (mean 0.0223-0.0305 m against 0.0232-0.0380 m
-    // fault-free; ratio at most 0.97, bound 1.5).
+    // Ours completes every seed, as without faults (mean 0.0256-0.0361 m against 0.0232-0.0380 m
+    // fault-free; ratio at most 1.10, bound 1.5).
     for m in &ours {
         assert_completed(m);
     }
     compare("vpf host restart", &ours, &runs_of("vpf-6.2-rt"), 1.5);
     // The paper's form stops short of the last key image as it does without faults (fault-free
-    // 0.145-0.499 m from it, here 0.226-0.796 m; bound 0.96 m, 20%); mean 0.0200-0.0331 m
-    // against 0.0172-0.0327 m (ratio at most 1.67 on seed 4, bound 2.0).
+    // 0.145-0.499 m from it, here 0.152-0.692 m; bound 0.84 m, 21%); mean 0.0175-0.0248 m
+    // against 0.0172-0.0327 m (ratio at most 1.33 on seed 2, bound 1.6).
     for m in &paper {
-        assert_followed_to_the_last_segment(m, 0.96);
+        assert_followed_to_the_last_segment(m, 0.84);
     }
-    compare("paper host restart", &paper, &runs_of("paper-6.2-rt"), 2.0);
+    compare("paper host restart", &paper, &runs_of("paper-6.2-rt"), 1.6);
 }
 
 #[test]
