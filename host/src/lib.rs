@@ -8,10 +8,12 @@
 //! * [`link`]: byte links to the MCU: an in-memory simulated serial line and a real serial port.
 //! * [`session`]: the host side of the protocol session (sim, hardware in the loop, live).
 //! * [`sim`]: the closed-loop simulator (scene, path, plant, metrics, plots, scenarios).
+//! * [`live`]: the simulated world against a real controller on a serial port, in wall-clock time.
 #![deny(missing_docs)]
 
 pub mod camera;
 pub mod geometry;
 pub mod link;
+pub mod live;
 pub mod session;
 pub mod sim;

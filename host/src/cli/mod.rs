@@ -2,6 +2,7 @@
 
 mod bench;
 mod demo;
+mod run;
 mod sim;
 
 use clap::{Parser, Subcommand};
@@ -20,6 +21,9 @@ struct Cli {
 enum Command {
     /// Runs a scenario (closed loop: camera, estimator, link, firmware controller, robot).
     Sim(SimArgs),
+    /// Runs a scenario's simulated world (camera, estimator, robot) against a real controller on
+    /// a serial port, in wall-clock time; Ctrl-C stops the robot.
+    Run(RunArgs),
     /// Lists the built-in scenarios.
     Scenarios,
     /// A whole route of the paper's 6.2 set-up with FF+RT and the project's extensions
@@ -67,11 +71,55 @@ pub struct SimArgs {
     pub keys: Option<usize>,
 }
 
+/// Arguments of `vpf run`.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Serial port of the controller (e.g. /dev/ttyACM0, the Nucleo's ST-LINK port).
+    #[arg(long)]
+    pub port: String,
+    /// Baud rate of the port (8N1).
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// A built-in scenario name (see `vpf scenarios`) or a TOML file.
+    #[arg(long)]
+    pub scenario: String,
+    /// Output directory (default: out/live-<scenario name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Seed (default: the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Use only the first N key images (a shortened route).
+    #[arg(long)]
+    pub keys: Option<usize>,
+}
+
+/// A problem with the command line or what it names (a scenario, a port): `vpf` exits with
+/// status 2, as for a usage error.
+#[derive(Debug)]
+pub struct UsageError(String);
+
+impl UsageError {
+    /// The error with its one-line message.
+    pub fn new(message: impl Into<String>) -> Self {
+        Self(message.into())
+    }
+}
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
 /// Parses the command line and runs the sub-command.
 pub fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Sim(args) => sim::run(&args),
+        Command::Run(args) => run::run(&args),
         Command::Scenarios => {
             for (name, description) in Scenario::list_builtins() {
                 println!("{name:<18} {description}");

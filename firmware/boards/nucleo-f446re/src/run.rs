@@ -113,8 +113,9 @@ fn main() -> ! {
     let mut stage = [0u8; TX_STAGE_LEN];
     let mut since_log = 0u32;
     loop {
-        // Everything received so far, stamped with the current time.
-        let now_us = clock.now_us(tick::ticks());
+        // Everything received so far, stamped with the last base tick handled: the controller's
+        // clock never goes back (the ticks caught up below come later).
+        let now_us = clock.now_us(done_ticks);
         loop {
             let n = uart::take_rx(&mut rx);
             let Some(bytes) = rx.get(..n).filter(|b| !b.is_empty()) else {

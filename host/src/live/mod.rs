@@ -1,0 +1,59 @@
+//! The live program's loop: the simulated world (camera, estimator, plant) against a real
+//! controller behind a byte link (a serial port), in wall-clock time.
+//!
+//! The host side is the same [`HostSession`] as in the simulator: it greets the controller,
+//! configures it, streams the plan window as the controller asks and starts it. The camera renders
+//! frames from the simulated robot's pose at its rate; their measurements go to the controller
+//! after the processing latency. The controller's wheel commands come back in its telemetry and
+//! drive the simulated plant (held between two telemetry frames). A stop request sends `Stop`
+//! and waits for telemetry showing the robot at a standstill.
+//!
+//! * [`live_loop`]: the loop ([`LiveLoop`]) and its result.
+//! * [`telemetry_csv`]: every telemetry frame as a CSV line.
+//!
+//! [`HostSession`]: crate::session::HostSession
+
+use std::fmt;
+use std::io;
+
+pub mod live_loop;
+pub mod telemetry_csv;
+
+pub use live_loop::{LiveEnd, LiveLoop, LiveOutput, LiveProgress, LiveSummary};
+pub use telemetry_csv::TelemetryCsv;
+
+/// What can end a live run early.
+#[derive(Debug)]
+pub enum LiveError {
+    /// The link failed (a read or write on the port).
+    Link(io::Error),
+    /// The telemetry log could not be written.
+    Log(io::Error),
+    /// After `Stop`, no telemetry showed a standstill within the wait [s].
+    NoStandstill {
+        /// How long the loop waited [s].
+        waited_s: f64,
+    },
+}
+
+impl fmt::Display for LiveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Link(e) => write!(f, "link to the controller: {e}"),
+            Self::Log(e) => write!(f, "telemetry log: {e}"),
+            Self::NoStandstill { waited_s } => write!(
+                f,
+                "Stop sent, but no telemetry showed the robot standing still within {waited_s:.1} s"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for LiveError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Link(e) | Self::Log(e) => Some(e),
+            Self::NoStandstill { .. } => None,
+        }
+    }
+}

@@ -1,0 +1,198 @@
+//! `vpf run`'s loop over a real pseudo-terminal pair: the host end is the live loop on the
+//! master side, the controller is the host-built firmware `Node` in a thread on the slave side,
+//! reading its port, ticking on the wall clock, writing its frames back and driving a plant of
+//! its own with its wheel commands.
+
+use serialport::TTYPort;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+use vpf_firmware::Node;
+use vpf_host::link::{ByteLink, SerialLink};
+use vpf_host::live::live_loop::is_standstill;
+use vpf_host::live::{LiveEnd, LiveLoop};
+use vpf_host::sim::run::{prepare, RunOptions, RunSetup, World};
+use vpf_host::sim::scenario::Scenario;
+use vpf_protocol::ControllerState;
+
+/// What the controller's side saw by the end.
+#[derive(Debug)]
+struct ControllerEnd {
+    state: ControllerState,
+    /// Distance its own plant drove with the wheel commands [m].
+    distance_m: f64,
+    /// The last wheel commands [rad/s].
+    wheels_radps: (f32, f32),
+    ticks: u64,
+}
+
+/// The firmware node behind the slave end, on the wall clock, until `done`.
+fn spawn_controller(
+    slave: TTYPort,
+    wheel_radius_m: f64,
+    done: Arc<AtomicBool>,
+) -> JoinHandle<ControllerEnd> {
+    std::thread::spawn(move || {
+        let mut port = SerialLink::from_port(Box::new(slave), "pty slave").unwrap();
+        let mut node = Node::new();
+        let start = Instant::now();
+        let now_us = || start.elapsed().as_micros() as u64;
+        let (mut rx, mut tx) = ([0u8; 256], [0u8; 512]);
+        let (mut next_tick_us, mut last_tick_us) = (0u64, 0u64);
+        let mut wheels = (0.0f32, 0.0f32);
+        let (mut distance_m, mut ticks) = (0.0f64, 0u64);
+        while !done.load(Ordering::Relaxed) {
+            // One read waits at most the port's 1 ms timeout; an error is the host closing
+            // its end.
+            let Ok(n) = port.read(&mut rx) else { break };
+            node.receive(&rx[..n], now_us());
+            // A tick when one is due, at the time it runs: the node's clock never goes back.
+            let now = now_us();
+            if next_tick_us <= now {
+                let period_us = 1_000_000 / u64::from(node.controller().params().tick_hz.max(1));
+                // The wheels held the last command since the last tick.
+                let held_s = now.saturating_sub(last_tick_us) as f64 * 1e-6;
+                distance_m += wheel_radius_m * 0.5 * f64::from(wheels.0 + wheels.1).abs() * held_s;
+                let cmd = node.tick(now);
+                wheels = (cmd.left_radps, cmd.right_radps);
+                ticks += 1;
+                last_tick_us = now;
+                next_tick_us += period_us;
+                let n = node.poll_tx(&mut tx);
+                if port.write(&tx[..n]).is_err() {
+                    break;
+                }
+            }
+        }
+        ControllerEnd {
+            state: node.controller().state(),
+            distance_m,
+            wheels_radps: wheels,
+            ticks,
+        }
+    })
+}
+
+fn short_route() -> (World, RunSetup) {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/live-short.toml");
+    let (scenario, base) = Scenario::load(&file.display().to_string()).unwrap();
+    let world = World::build(&scenario, &base).unwrap();
+    let setup = prepare(&world, &RunOptions::default()).unwrap();
+    assert!(setup.memory.keys.len() >= 9, "{}", setup.memory.keys.len());
+    (world, setup)
+}
+
+/// A live run over a pseudo-terminal pair; `stop_at_key` asks for a stop once the controller
+/// heads for that key image.
+fn live_run(
+    stop_at_key: Option<u16>,
+) -> (
+    vpf_host::live::LiveOutput,
+    LiveEnd,
+    ControllerEnd,
+    RunSetup,
+    Duration,
+) {
+    let (world, setup) = short_route();
+    let (master, slave) = TTYPort::pair().unwrap();
+    let done = Arc::new(AtomicBool::new(false));
+    let controller = spawn_controller(slave, world.robot.wheels.wheel_radius_m, done.clone());
+    let link = SerialLink::from_port(Box::new(master), "pty master").unwrap();
+    let started = Instant::now();
+    let mut live = LiveLoop::new(&world, &setup, link).unwrap();
+    let log = Arc::new(std::sync::Mutex::new(Vec::new()));
+    live.log_telemetry(Box::new(SharedBuf(log.clone())))
+        .unwrap();
+    let stop = AtomicBool::new(false);
+    let end = live
+        .run(&stop, |p| {
+            if stop_at_key.is_some_and(|k| p.target_index >= k) {
+                stop.store(true, Ordering::Relaxed);
+            }
+        })
+        .unwrap();
+    let elapsed = started.elapsed();
+    // Let the controller run on a little before the host closes its end: what it does after
+    // the host's last look counts too.
+    std::thread::sleep(Duration::from_millis(300));
+    done.store(true, Ordering::Relaxed);
+    let out = live.finish(end).unwrap();
+    let mcu = controller.join().unwrap();
+    let csv = String::from_utf8(log.lock().unwrap().clone()).unwrap();
+    assert_eq!(
+        csv.lines().count() as u64,
+        out.summary.telemetry_frames + 1,
+        "one telemetry.csv line per frame"
+    );
+    (out, end, mcu, setup, elapsed)
+}
+
+/// A `Write` into a shared buffer (the test reads the telemetry log back).
+struct SharedBuf(Arc<std::sync::Mutex<Vec<u8>>>);
+
+impl std::io::Write for SharedBuf {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().unwrap().extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn a_short_route_completes_over_a_pty_pair() {
+    let (out, end, mcu, setup, elapsed) = live_run(None);
+    let s = &out.summary;
+    eprintln!("live run over a pty: {elapsed:?}, {s:?}, controller {mcu:?}");
+    assert_eq!(end, LiveEnd::Finished);
+    assert_eq!(mcu.state, ControllerState::Finished);
+    assert_eq!(s.key_images_total, setup.memory.keys.len());
+    assert_eq!(s.key_images_reached, s.key_images_total, "{s:?}");
+    assert!(s.final_distance_to_last_key_m < 0.3, "{s:?}");
+    assert!(s.mean_position_error_m < 0.1, "{s:?}");
+    assert!(s.faults.is_empty(), "{s:?}");
+    assert_eq!(s.frames_dropped, 0);
+    // The route's length, driven by both plants: the simulated robot on the host (from the
+    // telemetry's wheel commands) and the controller's own (from every tick's command).
+    let keys = &setup.memory.keys;
+    let route_m = keys[keys.len() - 1].s_m - keys[0].s_m;
+    assert!(
+        (s.distance_m - route_m).abs() < 0.15 * route_m,
+        "{s:?} {route_m}"
+    );
+    assert!(
+        (mcu.distance_m - s.distance_m).abs() < 0.1 * route_m,
+        "{mcu:?} {s:?}"
+    );
+    // Wall-clock time: ticks at the controller's rate, telemetry at 10 Hz.
+    assert!(mcu.ticks as f64 >= 0.9 * 100.0 * s.duration_s, "{mcu:?}");
+    assert!(
+        s.telemetry_frames as f64 >= 0.8 * 10.0 * s.duration_s,
+        "{s:?}"
+    );
+    assert!(elapsed < Duration::from_secs(30), "{elapsed:?}");
+}
+
+#[test]
+fn a_stop_request_ends_in_standstill_telemetry() {
+    let (out, end, mcu, setup, _) = live_run(Some(3));
+    let s = &out.summary;
+    eprintln!("stopped live run: {s:?}, controller {mcu:?}");
+    assert_eq!(end, LiveEnd::StoppedOnRequest);
+    let last = out.last_telemetry.unwrap();
+    assert!(is_standstill(&last), "{last:?}");
+    assert_eq!(last.state, ControllerState::Stopped);
+    assert_eq!(mcu.state, ControllerState::Stopped);
+    assert_eq!(mcu.wheels_radps, (0.0, 0.0));
+    // It stopped on the way: past key 2, well before the end.
+    let keys = &setup.memory.keys;
+    let route_m = keys[keys.len() - 1].s_m - keys[0].s_m;
+    assert!(
+        s.key_images_reached >= 2 && s.key_images_reached < keys.len(),
+        "{s:?}"
+    );
+    assert!(mcu.distance_m < 0.7 * route_m, "{mcu:?} {route_m}");
+}
