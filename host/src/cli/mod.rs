@@ -100,9 +100,16 @@ pub struct RunArgs {
 pub struct UsageError(String);
 
 impl UsageError {
-    /// The error with its one-line message.
+    /// The error with `message` on one line: a multi-line message (a TOML parse error with its
+    /// source excerpt) keeps its text lines, joined by ": ", and drops the excerpt.
     pub fn new(message: impl Into<String>) -> Self {
-        Self(message.into())
+        let message = message.into();
+        let lines: Vec<&str> = message
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.contains('|'))
+            .collect();
+        Self(lines.join(": "))
     }
 }
 
