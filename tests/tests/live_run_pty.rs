@@ -196,3 +196,18 @@ fn a_stop_request_ends_in_standstill_telemetry() {
     );
     assert!(mcu.distance_m < 0.7 * route_m, "{mcu:?} {route_m}");
 }
+
+#[test]
+fn a_silent_port_is_reported_after_the_handshake_timeout() {
+    let (world, setup) = short_route();
+    let (master, _slave) = TTYPort::pair().unwrap();
+    let link = SerialLink::from_port(Box::new(master), "pty master").unwrap();
+    let mut live = LiveLoop::new(&world, &setup, link).unwrap();
+    live.set_handshake_timeout_us(300_000);
+    let started = Instant::now();
+    let err = live.run(&AtomicBool::new(false), |_| {}).unwrap_err();
+    assert!(started.elapsed() < Duration::from_secs(2));
+    let text = err.to_string();
+    assert!(text.contains("did not start within 0.3 s"), "{text}");
+    assert!(text.contains("Greeting"), "{text}");
+}

@@ -27,6 +27,9 @@ use vpf_protocol::{ControllerState, FaultCode, Measurement, Telemetry};
 /// How long a stop waits for the standstill telemetry [us].
 pub const STOP_WAIT_US: u64 = 3_000_000;
 
+/// How long the session set-up (Hello to Start) may take by default [us].
+pub const HANDSHAKE_TIMEOUT_US: u64 = 10_000_000;
+
 /// Wheel speed below which a wheel counts as standing still [rad/s].
 pub const STANDSTILL_RADPS: f32 = 1e-3;
 
@@ -141,6 +144,7 @@ pub struct LiveLoop<'a, L: ByteLink> {
     telemetry_frames: u64,
     inliers: u16,
     stopping: Option<Stopping>,
+    handshake_timeout_us: u64,
 }
 
 impl<'a, L: ByteLink> LiveLoop<'a, L> {
@@ -170,6 +174,7 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
             telemetry_frames: 0,
             inliers: 0,
             stopping: None,
+            handshake_timeout_us: HANDSHAKE_TIMEOUT_US,
         })
     }
 
@@ -177,6 +182,11 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
     pub fn log_telemetry(&mut self, out: Box<dyn Write + 'a>) -> Result<(), LiveError> {
         self.log = Some(TelemetryCsv::new(out).map_err(LiveError::Log)?);
         Ok(())
+    }
+
+    /// Changes how long the session set-up may take ([`HANDSHAKE_TIMEOUT_US`] by default).
+    pub fn set_handshake_timeout_us(&mut self, timeout_us: u64) {
+        self.handshake_timeout_us = timeout_us;
     }
 
     /// Time since the session opened [us].
@@ -212,6 +222,13 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
                 return Ok(Some(LiveEnd::StoppedByController))
             }
             _ => {}
+        }
+        let phase = self.session.phase();
+        if phase != Phase::Started && now_us > self.handshake_timeout_us {
+            return Err(LiveError::NoAnswer {
+                phase,
+                waited_s: now_us as f64 * 1e-6,
+            });
         }
         if now_us > self.setup.limit_us {
             return Ok(Some(LiveEnd::TimeUp));

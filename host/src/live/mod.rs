@@ -29,6 +29,14 @@ pub enum LiveError {
     Link(io::Error),
     /// The telemetry log could not be written.
     Log(io::Error),
+    /// The controller did not complete the session set-up (Hello, Configure, plan, Start) in
+    /// time: nothing answers on the port, or at another baud rate.
+    NoAnswer {
+        /// The session phase reached.
+        phase: crate::session::Phase,
+        /// How long the loop waited [s].
+        waited_s: f64,
+    },
     /// After `Stop`, no telemetry showed a standstill within the wait [s].
     NoStandstill {
         /// How long the loop waited [s].
@@ -41,6 +49,11 @@ impl fmt::Display for LiveError {
         match self {
             Self::Link(e) => write!(f, "link to the controller: {e}"),
             Self::Log(e) => write!(f, "telemetry log: {e}"),
+            Self::NoAnswer { phase, waited_s } => write!(
+                f,
+                "the controller did not start within {waited_s:.1} s (session phase {phase:?}): \
+                 is it connected, running the vpf firmware, at this baud rate?"
+            ),
             Self::NoStandstill { waited_s } => write!(
                 f,
                 "Stop sent, but no telemetry showed the robot standing still within {waited_s:.1} s"
@@ -53,7 +66,7 @@ impl std::error::Error for LiveError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             Self::Link(e) | Self::Log(e) => Some(e),
-            Self::NoStandstill { .. } => None,
+            Self::NoAnswer { .. } | Self::NoStandstill { .. } => None,
         }
     }
 }
