@@ -1,4 +1,6 @@
-//! `telemetry.csv`: one line per telemetry frame the host decoded, with the host's receive time.
+//! `telemetry.csv`: one line per telemetry frame the live loop sees, with the host's receive
+//! time. The session keeps the latest frame and the loop looks about once a millisecond, so a
+//! frame is missing only when two arrived within one look (the telemetry comes at 10 Hz).
 
 use std::io::{self, Write};
 use vpf_protocol::{ControllerState, Telemetry};
