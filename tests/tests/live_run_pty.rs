@@ -17,6 +17,8 @@ use vpf_host::sim::run::{prepare, RunOptions, RunSetup, World};
 use vpf_host::sim::scenario::Scenario;
 use vpf_protocol::ControllerState;
 
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// What the controller's side saw by the end.
 #[derive(Debug)]
 struct ControllerEnd {
@@ -95,6 +97,8 @@ fn live_run(
     RunSetup,
     Duration,
 ) {
+    // One live run at a time: each runs on the wall clock and must not starve the other.
+    let _one_at_a_time = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let (world, setup) = short_route();
     let (master, slave) = TTYPort::pair().unwrap();
     let done = Arc::new(AtomicBool::new(false));
