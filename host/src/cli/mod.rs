@@ -182,6 +182,48 @@ mod tests {
     }
 
     #[test]
+    fn run_arguments_parse_with_their_defaults() {
+        let cli = Cli::try_parse_from([
+            "vpf",
+            "run",
+            "--port",
+            "/dev/ttyACM0",
+            "--scenario",
+            "x.toml",
+        ])
+        .unwrap();
+        match cli.command {
+            Command::Run(a) => {
+                assert_eq!(
+                    (a.port.as_str(), a.scenario.as_str()),
+                    ("/dev/ttyACM0", "x.toml")
+                );
+                assert_eq!((a.baud, a.keys, a.seed, a.out), (115_200, None, None, None));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(Cli::try_parse_from(["vpf", "run", "--scenario", "x"]).is_err());
+        assert!(Cli::try_parse_from([
+            "vpf",
+            "run",
+            "--port",
+            "p",
+            "--scenario",
+            "x",
+            "--baud",
+            "-3"
+        ])
+        .is_err());
+        let multi = UsageError::new(
+            "f.toml: TOML parse error at line 2\n  |\n2 | [keys]\n  | ^^\nmissing field `x`\n",
+        );
+        assert_eq!(
+            multi.to_string(),
+            "f.toml: TOML parse error at line 2: missing field `x`"
+        );
+    }
+
+    #[test]
     fn bad_inputs_are_errors_not_panics() {
         let args = |scenario: &str, keys: Option<usize>, runs: Option<usize>| SimArgs {
             scenario: scenario.into(),
