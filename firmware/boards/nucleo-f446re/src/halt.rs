@@ -47,7 +47,11 @@ fn halt() -> ! {
 fn panic(info: &PanicInfo) -> ! {
     cortex_m::interrupt::disable();
     motors_off();
-    defmt::error!("panic: {}", defmt::Display2Format(info));
+    // The location only: formatting the message would pull core::fmt into the image.
+    match info.location() {
+        Some(at) => defmt::error!("panic at {=str}:{=u32}", at.file(), at.line()),
+        None => defmt::error!("panic"),
+    }
     halt()
 }
 

@@ -21,14 +21,27 @@ const TX_STAGE_LEN: usize = 4 * MCU_TO_HOST_MAX_FRAME;
 /// Base ticks between two status lines on the defmt log (1 s).
 const LOG_EVERY_TICKS: u32 = BASE_TICK_HZ;
 
+/// The controller state for the log (without core::fmt).
+fn state_name(state: vpf_protocol::ControllerState) -> &'static str {
+    use vpf_protocol::ControllerState as S;
+    match state {
+        S::Idle => "idle",
+        S::Ready => "ready",
+        S::Running => "running",
+        S::Stopping => "stopping",
+        S::Stopped => "stopped",
+        S::Finished => "finished",
+    }
+}
+
 /// One status line: controller state and target, wheel speeds, link errors.
 fn log_status(node: &Node, wheels: &Wheels) {
     let (rx_overflow, line_errors) = uart::errors();
     let (left_radps, right_radps) = wheels.measured_radps();
     let status = node.controller().status();
     defmt::info!(
-        "state {} target {} wheels {} {} rad/s (measured) faults {=u16:#x} rx overflow {} line errors {} frames dropped {}",
-        defmt::Debug2Format(&status.state),
+        "state {=str} target {} wheels {} {} rad/s (measured) faults {=u16:#x} rx overflow {} line errors {} frames dropped {}",
+        state_name(status.state),
         status.target_index,
         left_radps,
         right_radps,
