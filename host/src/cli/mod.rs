@@ -2,6 +2,7 @@
 
 mod bench;
 mod demo;
+mod run;
 mod sim;
 
 use clap::{Parser, Subcommand};
@@ -20,6 +21,9 @@ struct Cli {
 enum Command {
     /// Runs a scenario (closed loop: camera, estimator, link, firmware controller, robot).
     Sim(SimArgs),
+    /// Runs a scenario's simulated world (camera, estimator, robot) against a real controller on
+    /// a serial port, in wall-clock time; Ctrl-C stops the robot.
+    Run(RunArgs),
     /// Lists the built-in scenarios.
     Scenarios,
     /// A whole route of the paper's 6.2 set-up with FF+RT and the project's extensions
@@ -67,11 +71,62 @@ pub struct SimArgs {
     pub keys: Option<usize>,
 }
 
+/// Arguments of `vpf run`.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Serial port of the controller (e.g. /dev/ttyACM0, the Nucleo's ST-LINK port).
+    #[arg(long)]
+    pub port: String,
+    /// Baud rate of the port (8N1).
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// A built-in scenario name (see `vpf scenarios`) or a TOML file.
+    #[arg(long)]
+    pub scenario: String,
+    /// Output directory (default: out/live-<scenario name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Seed (default: the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Use only the first N key images (a shortened route).
+    #[arg(long)]
+    pub keys: Option<usize>,
+}
+
+/// A problem with the command line or what it names (a scenario, a port): `vpf` exits with
+/// status 2, as for a usage error.
+#[derive(Debug)]
+pub struct UsageError(String);
+
+impl UsageError {
+    /// The error with `message` on one line: a multi-line message (a TOML parse error with its
+    /// source excerpt) keeps its text lines, joined by ": ", and drops the excerpt.
+    pub fn new(message: impl Into<String>) -> Self {
+        let message = message.into();
+        let lines: Vec<&str> = message
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.contains('|'))
+            .collect();
+        Self(lines.join(": "))
+    }
+}
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
 /// Parses the command line and runs the sub-command.
 pub fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Sim(args) => sim::run(&args),
+        Command::Run(args) => run::run(&args),
         Command::Scenarios => {
             for (name, description) in Scenario::list_builtins() {
                 println!("{name:<18} {description}");
@@ -123,6 +178,48 @@ mod tests {
         let demo = Cli::try_parse_from(["vpf", "demo"]).unwrap();
         assert!(
             matches!(demo.command, Command::Demo { out } if out == std::path::Path::new("out/demo"))
+        );
+    }
+
+    #[test]
+    fn run_arguments_parse_with_their_defaults() {
+        let cli = Cli::try_parse_from([
+            "vpf",
+            "run",
+            "--port",
+            "/dev/ttyACM0",
+            "--scenario",
+            "x.toml",
+        ])
+        .unwrap();
+        match cli.command {
+            Command::Run(a) => {
+                assert_eq!(
+                    (a.port.as_str(), a.scenario.as_str()),
+                    ("/dev/ttyACM0", "x.toml")
+                );
+                assert_eq!((a.baud, a.keys, a.seed, a.out), (115_200, None, None, None));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(Cli::try_parse_from(["vpf", "run", "--scenario", "x"]).is_err());
+        assert!(Cli::try_parse_from([
+            "vpf",
+            "run",
+            "--port",
+            "p",
+            "--scenario",
+            "x",
+            "--baud",
+            "-3"
+        ])
+        .is_err());
+        let multi = UsageError::new(
+            "f.toml: TOML parse error at line 2\n  |\n2 | [keys]\n  | ^^\nmissing field `x`\n",
+        );
+        assert_eq!(
+            multi.to_string(),
+            "f.toml: TOML parse error at line 2: missing field `x`"
         );
     }
 
