@@ -65,6 +65,9 @@ pub struct SimArgs {
     /// Use only the first N key images (a shortened run).
     #[arg(long)]
     pub keys: Option<usize>,
+    /// A measurement on fewer inliers is invalid (default: the scenario's `estimator.min_inliers`).
+    #[arg(long)]
+    pub min_inliers: Option<usize>,
 }
 
 /// Parses the command line and runs the sub-command.
@@ -103,12 +106,15 @@ mod tests {
             "--runs",
             "3",
             "--json",
+            "--min-inliers",
+            "12",
         ])
         .unwrap();
         match cli.command {
             Command::Sim(a) => {
                 assert_eq!(a.scenario, "paper-6.2-rt");
                 assert_eq!((a.seed, a.runs, a.json), (Some(4), Some(3), true));
+                assert_eq!(a.min_inliers, Some(12));
             }
             other => panic!("{other:?}"),
         }
@@ -135,6 +141,7 @@ mod tests {
             runs,
             json: false,
             keys,
+            min_inliers: None,
         };
         let e = sim::run(&args("no-such-scenario", None, None)).unwrap_err();
         assert!(e.to_string().contains("neither a built-in"), "{e}");
@@ -159,6 +166,7 @@ mod tests {
             runs: None,
             json: false,
             keys: Some(3),
+            min_inliers: None,
         };
         sim::run(&a).unwrap();
         for f in [
@@ -176,6 +184,23 @@ mod tests {
             serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap())
                 .unwrap();
         assert_eq!(m["key_images_total"], 3);
+        assert_eq!(m["frames_invalid"], 0);
+        // --min-inliers above the scene's 12 points: every frame is invalid, the robot stops.
+        let starved = SimArgs {
+            min_inliers: Some(13),
+            ..a
+        };
+        sim::run(&starved).unwrap();
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("metrics.json")).unwrap())
+                .unwrap();
+        assert_eq!(m["frames_invalid"], m["frames"]);
+        assert_eq!(m["measurement_loss"]["stops"], 1);
+        assert_eq!(m["completed"], false);
+        let a = SimArgs {
+            min_inliers: None,
+            ..starved
+        };
         // A Monte Carlo of two seeds writes the summary.
         let mc = SimArgs { runs: Some(2), ..a };
         sim::run(&mc).unwrap();

@@ -16,6 +16,9 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
     if let Some(seed) = args.seed {
         scenario.seed = seed;
     }
+    if let Some(n) = args.min_inliers {
+        scenario.estimator.min_inliers = n;
+    }
     if args.keys == Some(0) || args.keys == Some(1) {
         anyhow::bail!("--keys must be at least 2");
     }

@@ -17,7 +17,7 @@ use crate::link::{Direction, SimLink};
 use crate::session::{HostSession, Phase};
 use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
-use vpf_protocol::{ControllerState, Measurement};
+use vpf_protocol::{ControllerState, FaultCode, Measurement};
 
 /// When each kind of event is next due.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -161,9 +161,17 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         self.host_poll(t)?;
         // The host's view first; the controller's own state when the host has not heard yet
         // (its Finished telemetry lost or still on the line).
+        // A stop for lost measurements holds until features return: the run goes on.
+        let held = self
+            .host
+            .session
+            .telemetry()
+            .is_some_and(|t| t.faults & FaultCode::MeasurementLost.bit() != 0);
         let finished = match self.host.session.controller_state() {
             Some(ControllerState::Finished) => true,
-            Some(ControllerState::Stopped) if self.recorder.started() => return Ok(Flow::Stopped),
+            Some(ControllerState::Stopped) if self.recorder.started() && !held => {
+                return Ok(Flow::Stopped)
+            }
             _ => self.recorder.finished(),
         };
         if finished {
@@ -219,9 +227,9 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             .map_err(SimError::Session)
     }
 
-    /// A camera frame from the true pose, measured against the controller's target and queued
-    /// for sending after the processing latency. Past the last key image (the robot is
-    /// stopping) there is nothing to measure.
+    /// A camera frame from the true pose, less the points the vision faults hide, measured
+    /// against the controller's target and queued for sending after the processing latency.
+    /// Past the last key image (the robot is stopping) there is nothing to measure.
     fn camera_frame(&mut self, t_us: u64) {
         self.clock.frame_k += 1;
         let session = &self.host.session;
@@ -231,13 +239,18 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             return;
         }
         let w = self.world;
-        let frame = render(
+        let mut frame = render(
             &w.camera,
             &w.scene,
             &self.plant.plant.pose(),
             self.setup.camera_height_m,
             self.setup.pixel_sigma_px,
             &mut self.camera.rng,
+        );
+        self.setup.vision_faults.apply(
+            &mut frame,
+            self.recorder.elapsed_s(t_us),
+            self.recorder.arc_length_m(),
         );
         let mut m = measure(&self.setup.estimator, keys, target, &frame);
         m.age_us = u32::try_from(self.camera.latency_us).unwrap_or(u32::MAX);

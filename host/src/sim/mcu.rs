@@ -31,6 +31,8 @@ pub struct ControllerProbe {
     pub v_mps: f64,
     /// Rotational speed of the wheel commands [rad/s].
     pub omega_radps: f64,
+    /// Active fault bits after the tick ([`vpf_protocol::FaultCode::bit`]).
+    pub faults: u16,
 }
 
 /// One tick of the MCU: the wheel speed commands and the probe of the controller.
@@ -80,6 +82,7 @@ impl Mcu for Node {
                 m_d: f64::from(st.m_d),
                 v_mps: f64::from(wc.v_mps),
                 omega_radps: f64::from(wc.omega_radps),
+                faults: st.faults,
             },
         }
     }

@@ -1,6 +1,13 @@
 //! The host estimator of one camera frame: the TT or EG measurement against the current target
 //! key image and the image error (19), packed as a protocol [`Measurement`]. A frame the
-//! estimator cannot use is flagged invalid with the reason, never sent as valid.
+//! estimator cannot use is flagged invalid with the reason, never sent as valid
+//! (method.md §7.13):
+//!
+//! * `TOO_FEW_FEATURES`: fewer matched points than the estimator needs, or fewer inliers than
+//!   `min_inliers`;
+//! * `DEGENERATE`: a fit whose conditioning is below `min_conditioning` (the EG's short baseline,
+//!   a planar or collinear scene), an epipole at infinity, or a TT |f2| below `min_abs_f2`;
+//! * `ESTIMATION_FAILED`: RANSAC found no consensus, or a value is not finite.
 
 use super::render::Frame;
 use super::teach::{common_pixels, common_rays, KeyImage};
@@ -24,7 +31,17 @@ pub struct EstimatorConfig {
     pub eg: MeasurementOptions,
     /// A fit whose `next_over_largest` conditioning is below this is flagged DEGENERATE.
     pub min_conditioning: f64,
+    /// A measurement whose estimate rests on fewer inliers than this is flagged
+    /// TOO_FEW_FEATURES (the paper's real robot stopped below 30 matches).
+    pub min_inliers: usize,
+    /// A TT measurement with |f2| below this is flagged DEGENERATE: (14) divides by f2.
+    pub min_abs_f2: f64,
 }
+
+/// Default of [`EstimatorConfig::min_abs_f2`]: far below the firmware's singularity guard
+/// (`f2_guard`, 0.05), which already fades the RT term out there, so only a numerically
+/// singular TT measurement is refused.
+pub const DEFAULT_MIN_ABS_F2: f64 = 1e-6;
 
 fn flag_of(e: &GeometryError) -> u8 {
     match e {
@@ -63,9 +80,10 @@ pub fn measure(
     let estimate: Result<(f64, f64, f64, usize, f64), GeometryError> = match cfg.kind {
         MeasurementKind::Tt => {
             let (ids, r) = common_rays(&[&target.frame, &prev.frame, current]);
-            if ids.len() < MIN_POINTS {
+            let needed = MIN_POINTS.max(cfg.min_inliers);
+            if ids.len() < needed {
                 Err(GeometryError::TooFewPoints {
-                    needed: MIN_POINTS,
+                    needed,
                     got: ids.len(),
                 })
             } else {
@@ -75,9 +93,10 @@ pub fn measure(
         }
         MeasurementKind::Eg => {
             let (ids, r) = common_rays(&[current, &target.frame]);
-            if ids.len() < MIN_POINTS + 1 {
+            let needed = (MIN_POINTS + 1).max(cfg.min_inliers);
+            if ids.len() < needed {
                 Err(GeometryError::TooFewPoints {
-                    needed: MIN_POINTS + 1,
+                    needed,
                     got: ids.len(),
                 })
             } else {
@@ -103,16 +122,23 @@ pub fn measure(
             let finite = [out.m, out.f2, out.f1_times_d, out.image_error_px]
                 .iter()
                 .all(|v| v.is_finite());
+            let singular_f2 = cfg.kind == MeasurementKind::Tt && f2.abs() < cfg.min_abs_f2;
             out.flags = if !finite {
                 MeasurementFlags::invalid(MeasurementFlags::ESTIMATION_FAILED)
-            } else if cond.is_nan() || cond < cfg.min_conditioning {
+            } else if inliers < cfg.min_inliers {
+                MeasurementFlags::invalid(MeasurementFlags::TOO_FEW_FEATURES)
+            } else if cond.is_nan() || cond < cfg.min_conditioning || singular_f2 {
                 MeasurementFlags::invalid(MeasurementFlags::DEGENERATE)
             } else {
                 MeasurementFlags::valid()
             };
         }
-        (Err(e), _) => out.flags = MeasurementFlags::invalid(flag_of(&e)),
-        (_, Err(e)) => out.flags = MeasurementFlags::invalid(flag_of(&e)),
+        (Err(e), _) | (_, Err(e)) => {
+            if let GeometryError::TooFewPoints { got, .. } = e {
+                out.inliers = u16::try_from(got).unwrap_or(u16::MAX);
+            }
+            out.flags = MeasurementFlags::invalid(flag_of(&e));
+        }
     }
     out
 }
@@ -145,6 +171,8 @@ mod tests {
             tt: MeasurementOptions::default(),
             eg: MeasurementOptions::default(),
             min_conditioning: 1e-9,
+            min_inliers: 0,
+            min_abs_f2: DEFAULT_MIN_ABS_F2,
         }
     }
 
@@ -213,5 +241,64 @@ mod tests {
         assert!(!m.flags.is_valid());
         let m = measure(&cfg(MeasurementKind::Tt), &keys, 5, &f);
         assert!(!m.flags.is_valid());
+    }
+
+    #[test]
+    fn fewer_inliers_than_min_inliers_are_too_few_features() {
+        let (cam, scene, keys) = setup();
+        let path = Path::paper_loop();
+        let f = render_noise_free(&cam, &scene, &path.pose_at(10.6), 0.0);
+        for kind in [MeasurementKind::Tt, MeasurementKind::Eg] {
+            let valid = measure(&cfg(kind), &keys, 1, &f);
+            assert!(valid.flags.is_valid(), "{kind:?}: {valid:?}");
+            let seen = valid.inliers;
+            // The rule at exactly the count passes; one more is refused, naming the reason.
+            let at = EstimatorConfig {
+                min_inliers: usize::from(seen),
+                ..cfg(kind)
+            };
+            assert!(measure(&at, &keys, 1, &f).flags.is_valid(), "{kind:?}");
+            let above = EstimatorConfig {
+                min_inliers: usize::from(seen) + 1,
+                ..cfg(kind)
+            };
+            let m = measure(&above, &keys, 1, &f);
+            assert!(!m.flags.is_valid(), "{kind:?}");
+            assert_eq!(m.flags.0, MeasurementFlags::TOO_FEW_FEATURES, "{kind:?}");
+            assert_eq!(m.inliers, seen, "{kind:?}: the count found is reported");
+            // The paper's real-robot rule (30) refuses every frame of a 12-point scene.
+            let paper = EstimatorConfig {
+                min_inliers: 30,
+                ..cfg(kind)
+            };
+            let m = measure(&paper, &keys, 1, &f);
+            assert_eq!(m.flags.0, MeasurementFlags::TOO_FEW_FEATURES, "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn a_tt_measurement_with_f2_near_zero_is_degenerate() {
+        let (cam, scene, keys) = setup();
+        // Beside the target key image: its forward distance t_y2 = 0, so f2 = 0 while m is finite.
+        let pose = keys[1].pose.offset(0.3, 0.0, 0.0);
+        let f = render_noise_free(&cam, &scene, &pose, 0.0);
+        let m = measure(&cfg(MeasurementKind::Tt), &keys, 1, &f);
+        assert!(f64::from(m.f2).abs() < DEFAULT_MIN_ABS_F2, "{m:?}");
+        assert!(m.m.abs() > 0.1, "{m:?}");
+        assert_eq!(m.flags.0, MeasurementFlags::DEGENERATE, "{m:?}");
+        // A little ahead of the target's line it is valid again.
+        let ahead = keys[1].pose.offset(0.3, -0.2, 0.0);
+        let f = render_noise_free(&cam, &scene, &ahead, 0.0);
+        let m = measure(&cfg(MeasurementKind::Tt), &keys, 1, &f);
+        assert!(m.flags.is_valid(), "{m:?}");
+    }
+
+    #[test]
+    fn an_eg_fit_without_baseline_is_degenerate() {
+        let (_, _, keys) = setup();
+        // The current image is the target key image itself: no baseline, E is undetermined.
+        let m = measure(&cfg(MeasurementKind::Eg), &keys, 1, &keys[1].frame);
+        assert!(!m.flags.is_valid(), "{m:?}");
+        assert_eq!(m.flags.0, MeasurementFlags::DEGENERATE, "{m:?}");
     }
 }

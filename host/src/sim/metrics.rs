@@ -4,6 +4,7 @@
 use super::accounting::{ControllerRejections, FrameAccounting, LinkAccounting};
 use super::error::SimError;
 use super::reach;
+pub use super::stop_metrics::MeasurementLossMetrics;
 pub use super::trajectory::{trajectory_csv, TickRecord, TRAJECTORY_HEADER};
 use serde::{Deserialize, Serialize};
 
@@ -141,6 +142,8 @@ pub struct Metrics {
     pub max_switch_distance_m: f64,
     /// Half width of the switch window of the `*_at_switch_radps` figures [s].
     pub switch_window_s: f64,
+    /// The stops for lost measurements and the resumes after them.
+    pub measurement_loss: MeasurementLossMetrics,
 }
 
 /// Mean and max of an iterator of finite values (0, 0 when empty).
@@ -295,6 +298,11 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         settled_max_position_error_m: settled_max,
         max_switch_distance_m: max_switch_dist,
         switch_window_s: info.switch_window_s,
+        measurement_loss: super::stop_metrics::measurement_loss(
+            records,
+            info.tick_period_s,
+            info.switch_window_s,
+        ),
     }
 }
 
@@ -325,6 +333,8 @@ mod tests {
             m: f64::NAN,
             m_d: 0.0,
             target_index: target,
+            measurement_timeout: false,
+            measurement_lost: false,
         }
     }
 

@@ -15,6 +15,8 @@
 //! * [`render`]: synthetic images from a true pose, with pixel noise.
 //! * [`teach`]: key images, the teach odometry and the plan (m_ki per segment).
 //! * [`measure`]: the host estimator of one frame -> a protocol measurement.
+//! * [`vision_faults`]: occlusions and lost points applied to the camera frames.
+//! * [`stop_metrics`]: the stops for lost measurements and the resumes, in `metrics.json`.
 //! * [`mcu`]: the MCU step behind the link (the firmware node, or an emulated board).
 //! * [`closed_loop`]: camera, host, link, MCU and plant advanced by one event clock.
 //! * [`recorder`]: the tick records, switches, key approaches and frame fates of a run.
@@ -41,7 +43,9 @@ pub mod run;
 pub mod scenario;
 pub mod scene;
 pub mod teach;
+pub mod stop_metrics;
 pub mod trajectory;
+pub mod vision_faults;
 pub mod world;
 
 pub use error::SimError;

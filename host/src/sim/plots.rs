@@ -365,6 +365,8 @@ mod tests {
                     m: f64::NAN,
                     m_d: 0.0,
                     target_index: 1,
+                    measurement_timeout: false,
+                    measurement_lost: false,
                 }
             })
             .collect();

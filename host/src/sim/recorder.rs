@@ -1,6 +1,7 @@
 //! What the simulator writes down while the loop runs: one [`TickRecord`] per controller tick
-//! while running (ground truth beside the controller's internals), the switches, the closest
-//! approach to each key image and the fate of every camera frame.
+//! while running or held for lost measurements (ground truth beside the controller's
+//! internals), the switches, the closest approach to each key image and the fate of every
+//! camera frame.
 
 use super::accounting::FrameAccounting;
 use super::mcu::McuTick;
@@ -9,7 +10,7 @@ use super::path::Path;
 use super::pose::{wrap_angle, Pose};
 use super::reach::ReachTracker;
 use super::teach::KeyImage;
-use vpf_protocol::{ControllerState, Measurement};
+use vpf_protocol::{ControllerState, FaultCode, Measurement};
 
 /// Half width of the closest-point search window around the previous arc length [m].
 const CLOSEST_WINDOW_M: f64 = 2.0;
@@ -33,7 +34,7 @@ pub struct SwitchEvent {
 pub struct Recorder<'a> {
     path: &'a Path,
     keys: &'a [KeyImage],
-    /// One record per controller tick while running.
+    /// One record per controller tick while running (and while held for lost measurements).
     pub records: Vec<TickRecord>,
     /// Every switch, in order.
     pub switches: Vec<SwitchEvent>,
@@ -75,9 +76,13 @@ impl<'a> Recorder<'a> {
     /// A controller tick at `t_us` with the robot at `pose`.
     pub fn tick(&mut self, t_us: u64, pose: Pose, tick: &McuTick) {
         let p = &tick.probe;
+        let measurement_lost = p.faults & FaultCode::MeasurementLost.bit() != 0;
+        let measurement_timeout = p.faults & FaultCode::MeasurementTimeout.bit() != 0;
         let was_running =
             std::mem::replace(&mut self.was_running, p.state == ControllerState::Running);
-        let record = was_running || p.state == ControllerState::Running;
+        // A stop for lost measurements is a pause of the route, recorded tick by tick.
+        let held = measurement_lost && self.start_us.is_some();
+        let record = was_running || held || p.state == ControllerState::Running;
         let t0 = if record {
             *self.start_us.get_or_insert(t_us)
         } else {
@@ -125,6 +130,8 @@ impl<'a> Recorder<'a> {
             m: self.last_m,
             m_d: p.m_d,
             target_index: p.target_index,
+            measurement_timeout,
+            measurement_lost,
         });
         if p.switched {
             self.switch_ticks.push(self.records.len() - 1);
@@ -149,6 +156,17 @@ impl<'a> Recorder<'a> {
             self.last_m = f64::from(m.m);
         }
         self.frames.taken(valid);
+    }
+
+    /// Time since the controller first ran, at `t_us` (0 before) [s].
+    pub fn elapsed_s(&self, t_us: u64) -> f64 {
+        self.start_us
+            .map_or(0.0, |t0| t_us.saturating_sub(t0) as f64 * 1e-6)
+    }
+
+    /// Arc length of the robot's closest path point at the latest record (the start's before) [m].
+    pub fn arc_length_m(&self) -> f64 {
+        self.s_hint_m
     }
 
     /// The controller has been running.
@@ -182,6 +200,7 @@ mod tests {
                 m_d: 0.0,
                 v_mps: 0.0,
                 omega_radps: 0.0,
+                faults: 0,
             },
         }
     }

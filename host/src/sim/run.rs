@@ -12,13 +12,14 @@
 use super::closed_loop::{ClosedLoop, Flow};
 use super::error::SimError;
 use super::mcu::Mcu;
-use super::measure::EstimatorConfig;
+use super::measure::{EstimatorConfig, DEFAULT_MIN_ABS_F2};
 use super::metrics::{Metrics, TickRecord};
 use super::plant::Plant;
 use super::pose::Pose;
 pub use super::recorder::SwitchEvent;
 use super::scenario::Scenario;
 use super::teach::{teach, Memory, OdometryReading, TeachDrive};
+use super::vision_faults::VisionFaults;
 pub use super::world::World;
 use crate::geometry::{EstimatorKind, MeasurementOptions};
 use crate::link::SimLinkConfig;
@@ -45,6 +46,8 @@ pub const STREAM_ODOMETRY: u64 = 5;
 pub const STREAM_LINK_HOST_TO_MCU: u64 = 6;
 /// Seed stream of the simulated link's MCU -> host faults.
 pub const STREAM_LINK_MCU_TO_HOST: u64 = 7;
+/// Seed stream of the vision faults: which scene points a stretch hides, which a drop keeps.
+pub const STREAM_VISION_FAULTS: u64 = 8;
 
 /// Simulated time allowed for the session set-up on top of the route's limit [s].
 const SETUP_ALLOWANCE_S: f64 = 5.0;
@@ -103,6 +106,8 @@ pub struct RunSetup {
     pub link: SimLinkConfig,
     /// The run ends at this simulated time at the latest [us].
     pub limit_us: u64,
+    /// What the camera does not see, and when.
+    pub vision_faults: VisionFaults,
 }
 
 impl RunSetup {
@@ -210,6 +215,12 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
         2.0 * nominal_s
     } + SETUP_ALLOWANCE_S;
     let line = world.line;
+    let vision_faults = VisionFaults::build(
+        &sc.vision_faults,
+        &sc.origin,
+        world.scene.len(),
+        &mut stream(seed, STREAM_VISION_FAULTS),
+    )?;
     Ok(RunSetup {
         seed,
         estimator: EstimatorConfig {
@@ -217,6 +228,8 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
             tt,
             eg,
             min_conditioning: MIN_CONDITIONING,
+            min_inliers: sc.estimator.min_inliers,
+            min_abs_f2: DEFAULT_MIN_ABS_F2,
         },
         memory,
         params,
@@ -224,6 +237,7 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
         camera_height_m,
         link: SimLinkConfig::symmetric(line, seed),
         limit_us: (limit_s * 1e6) as u64,
+        vision_faults,
     })
 }
 

@@ -37,12 +37,16 @@ pub struct TickRecord {
     pub m_d: f64,
     /// Key image targeted by the controller.
     pub target_index: u16,
+    /// No valid measurement for `measurement_timeout_ms`: the law runs on feedforward only.
+    pub measurement_timeout: bool,
+    /// No valid measurement for `measurement_stop_ms`: stopping or stopped, waiting for features.
+    pub measurement_lost: bool,
 }
 
 /// Header of `trajectory.csv`.
 pub const TRAJECTORY_HEADER: &str = "t_s,x_m,y_m,phi_rad,s_m,position_error_m,lateral_error_m,\
 angular_error_rad,image_error_px,v_mps,omega_radps,v_law_mps,omega_law_radps,omega_t_radps,m,m_d,\
-target";
+target,measurement_timeout,measurement_lost";
 
 /// `trajectory.csv`: one line per tick.
 pub fn trajectory_csv(records: &[TickRecord]) -> String {
@@ -54,7 +58,7 @@ pub fn trajectory_csv(records: &[TickRecord]) -> String {
         let _ = writeln!(
             out,
             "{:.4},{:.5},{:.5},{:.6},{:.4},{:.5},{:.5},{:.6},{:.3},{:.5},{:.6},{:.5},{:.6},{:.6},\
-             {:.6},{:.6},{}",
+             {:.6},{:.6},{},{},{}",
             r.t_s,
             r.pose.x_m,
             r.pose.y_m,
@@ -71,7 +75,9 @@ pub fn trajectory_csv(records: &[TickRecord]) -> String {
             r.omega_t_radps,
             r.m,
             r.m_d,
-            r.target_index
+            r.target_index,
+            u8::from(r.measurement_timeout),
+            u8::from(r.measurement_lost)
         );
     }
     out
@@ -98,6 +104,8 @@ mod tests {
             m: f64::NAN,
             m_d: 0.0,
             target_index: 1,
+            measurement_timeout: false,
+            measurement_lost: false,
         }
     }
 

@@ -4,6 +4,10 @@
 //!   timer; no extension of the project.
 //! * `vpf-*`: the same set-ups with the project's best settings; each extension is named in a
 //!   comment of the file.
+//!
+//! And faults on one of them:
+//! * `faults-*`: a `vpf-*` set-up with something going wrong (features lost for longer or
+//!   shorter than the stop time of method.md §7.11), to show the stop, the hold and the recovery.
 
 /// The built-in scenarios: (name, TOML text).
 pub const BUILTINS: &[(&str, &str)] = &[
@@ -55,18 +59,34 @@ pub const BUILTINS: &[(&str, &str)] = &[
         "vpf-6.3-noise",
         include_str!("../../../../scenarios/vpf-6.3-noise.toml"),
     ),
+    (
+        "faults-vision-starvation-stop",
+        include_str!("../../../../scenarios/faults-vision-starvation-stop.toml"),
+    ),
+    (
+        "faults-vision-occlusion-short",
+        include_str!("../../../../scenarios/faults-vision-occlusion-short.toml"),
+    ),
 ];
+
+/// The built-ins of the two families (`paper-*` and `vpf-*`), without the `faults-*` ones.
+pub fn family_builtins() -> impl Iterator<Item = &'static (&'static str, &'static str)> {
+    BUILTINS
+        .iter()
+        .filter(|(n, _)| n.starts_with("paper-") || n.starts_with("vpf-"))
+}
 
 #[cfg(test)]
 mod tests {
     use super::super::{CameraPreset, Scenario};
-    use super::BUILTINS;
+    use super::{family_builtins, BUILTINS};
     use crate::sim::world::World;
     use vpf_protocol::{ControlMode, ControlParams, MeasurementKind};
 
     #[test]
     fn every_builtin_parses_and_builds() {
-        assert_eq!(BUILTINS.len(), 12);
+        assert_eq!(BUILTINS.len(), 14);
+        assert_eq!(family_builtins().count(), 12);
         for (name, _) in BUILTINS {
             let s = Scenario::builtin(name).unwrap().unwrap();
             assert_eq!(&s.name, name);
@@ -74,6 +94,13 @@ mod tests {
             assert!(!s.description.is_empty());
             let w = World::build(&s, std::path::Path::new(".")).unwrap();
             assert!((w.path.length_m() - 54.0).abs() < 0.01);
+            // Every built-in's 12-point scene asks for fewer inliers than the default 30.
+            assert_eq!(s.estimator.min_inliers, 8, "{name}");
+            if name.starts_with("faults-") {
+                assert!(!s.vision_faults.is_empty(), "{name}");
+                continue;
+            }
+            assert!(s.vision_faults.is_empty(), "{name}");
             // Each family has its twin.
             let twin = match name.strip_prefix("paper-") {
                 Some(rest) => format!("vpf-{rest}"),
@@ -145,7 +172,7 @@ mod tests {
 
     #[test]
     fn paper_parameters_of_the_builtins() {
-        for (name, _) in BUILTINS {
+        for (name, _) in family_builtins() {
             let s = Scenario::builtin(name).unwrap().unwrap();
             let setup = paper_setup(name);
             let p = s.base_control_params().unwrap();
@@ -243,6 +270,39 @@ mod tests {
             }
             // No measured figures in the comments.
             assert!(!text.contains("mean 0."), "{name}");
+        }
+    }
+
+    #[test]
+    fn the_fault_builtins_are_vpf_6_2_ffrtw_with_an_occlusion() {
+        use crate::sim::scenario::vision_faults::Span;
+        let base = Scenario::builtin("vpf-6.2-ffrtw").unwrap().unwrap();
+        let params = base.base_control_params().unwrap();
+        // (name, occlusion longer than the stop time)
+        for (name, stops) in [
+            ("faults-vision-starvation-stop", true),
+            ("faults-vision-occlusion-short", false),
+        ] {
+            let s = Scenario::builtin(name).unwrap().unwrap();
+            assert_eq!(s.base_control_params().unwrap(), params, "{name}");
+            let same = Scenario {
+                origin: base.origin.clone(),
+                name: base.name.clone(),
+                description: base.description.clone(),
+                controller: base.controller.clone(),
+                vision_faults: base.vision_faults.clone(),
+                ..s.clone()
+            };
+            assert_eq!(same, base, "{name}: only the vision faults differ");
+            let spans = s.vision_faults.occlusion_spans(name).unwrap();
+            let [Span::Time { from_s, to_s }] = spans[..] else {
+                panic!("{name}: one occlusion in time expected, got {spans:?}");
+            };
+            let length_ms = (to_s - from_s) * 1e3;
+            let stop_ms = f64::from(params.measurement_stop_ms);
+            let timeout_ms = f64::from(params.measurement_timeout_ms);
+            assert_eq!(length_ms > stop_ms, stops, "{name}");
+            assert!(length_ms > timeout_ms, "{name}");
         }
     }
 }

@@ -13,14 +13,16 @@ mod checks;
 pub mod controller;
 pub mod geometry;
 pub mod sections;
+pub mod vision_faults;
 
 pub use builtins::BUILTINS;
 pub use controller::{paper_k_m, ControllerSection, ScenarioName};
 pub use geometry::{
     CameraPreset, CameraSection, KeysSection, PathSection, SceneSection, StartSection,
 };
+pub use vision_faults::VisionFaultsSection;
 pub use sections::{
-    EstimatorSection, LinkSection, MetricsSection, NoiseSection, PlantSection, RatesSection, Robot,
+    EstimatorSection, DEFAULT_MIN_INLIERS, LinkSection, MetricsSection, NoiseSection, PlantSection, RatesSection, Robot,
     SweepSection, TeachSection,
 };
 
@@ -85,6 +87,9 @@ pub struct Scenario {
     /// Metric options.
     #[serde(default)]
     pub metrics: MetricsSection,
+    /// What the camera stops seeing during the run (none by default).
+    #[serde(default)]
+    pub vision_faults: VisionFaultsSection,
     /// A noise sweep (Monte Carlo over several noise levels), if any.
     #[serde(default)]
     pub sweep: Option<SweepSection>,
@@ -156,8 +161,8 @@ impl Scenario {
     }
 
     /// Checks the values no section builder covers: the time limit, the key count and spacing,
-    /// the noise levels, the camera rate, latency and plant step, the metric options and the
-    /// sweep.
+    /// the noise levels, the camera rate, latency and plant step, the metric options, the
+    /// vision faults and the sweep.
     pub fn validate(&self) -> Result<(), SimError> {
         let origin = &self.origin;
         checks::non_negative(origin, "time_limit_s", self.time_limit_s)?;
@@ -165,6 +170,7 @@ impl Scenario {
         self.noise.check(origin)?;
         self.rates.check(origin)?;
         self.metrics.check(origin)?;
+        self.vision_faults.check(origin)?;
         if let Some(sw) = &self.sweep {
             sw.check(origin)?;
         }

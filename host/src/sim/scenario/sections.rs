@@ -40,7 +40,7 @@ impl NoiseSection {
 }
 
 /// Host estimator options.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EstimatorSection {
     /// Estimate all 27 tensor elements instead of the 12 of planar motion (method.md §3.2).
@@ -49,6 +49,24 @@ pub struct EstimatorSection {
     pub full_essential: bool,
     /// Fit with RANSAC (the simulator's matches have no outliers, so it is off by default).
     pub ransac: bool,
+    /// A measurement on fewer inliers is flagged invalid (`TOO_FEW_FEATURES`, method.md
+    /// §7.13); default [`DEFAULT_MIN_INLIERS`], the paper's real-robot rule. `vpf sim
+    /// --min-inliers N` overrides it.
+    pub min_inliers: usize,
+}
+
+/// Default of `estimator.min_inliers`: the paper's real robot stopped below 30 matches.
+pub const DEFAULT_MIN_INLIERS: usize = 30;
+
+impl Default for EstimatorSection {
+    fn default() -> Self {
+        Self {
+            full_tensor: false,
+            full_essential: false,
+            ransac: false,
+            min_inliers: DEFAULT_MIN_INLIERS,
+        }
+    }
 }
 
 /// Rates and latency.

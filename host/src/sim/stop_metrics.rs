@@ -1,0 +1,219 @@
+//! The stops for lost measurements in `metrics.json` (`measurement_loss`, method.md §7.11 and
+//! §7.13): when the controller stopped, how long it took to stand still, how long it stood,
+//! whether it moved while standing, the law's omega step when it resumed, and the same run's
+//! largest step away from any measurement fault to compare it with.
+
+use super::trajectory::TickRecord;
+use serde::{Deserialize, Serialize};
+
+/// The stops for lost measurements of one run and the resumes after them.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeasurementLossMetrics {
+    /// Stops for lost measurements (`MeasurementLost` raised while running).
+    pub stops: u64,
+    /// Resumes after such a stop (valid measurements returned).
+    pub resumes: u64,
+    /// Time of each stop since Start [s].
+    pub stop_times_s: Vec<f64>,
+    /// Time of each resume since Start [s].
+    pub resume_times_s: Vec<f64>,
+    /// Largest time from a stop to wheel commands of zero [s] (a stop that never got there
+    /// counts with its whole length).
+    pub max_time_to_standstill_s: f64,
+    /// Time from the stops to the resumes (or to the end of the run) [s].
+    pub time_stopped_s: f64,
+    /// Distance the robot moved between standing still and resuming, all stops together [m].
+    pub distance_while_standing_m: f64,
+    /// Time with `MeasurementTimeout` raised: the law on feedforward only [s].
+    pub feedforward_only_s: f64,
+    /// Largest tick-to-tick step of the law's omega within `switch_window_s` after a resume, the
+    /// held ticks counting as omega = 0 (the controller standing) [rad/s].
+    pub max_law_omega_step_at_resume_radps: f64,
+    /// Largest tick-to-tick step of the law's omega more than `switch_window_s` from any tick
+    /// with `MeasurementTimeout` or `MeasurementLost` [rad/s]: the run's normal steps.
+    pub max_law_omega_step_away_radps: f64,
+}
+
+/// One stop: the first held tick, the first at standstill, the resume tick (if any).
+struct Episode {
+    stop: usize,
+    standstill: Option<usize>,
+    resume: Option<usize>,
+}
+
+fn episodes(records: &[TickRecord]) -> Vec<Episode> {
+    let mut out: Vec<Episode> = Vec::new();
+    let mut open: Option<Episode> = None;
+    for (k, r) in records.iter().enumerate() {
+        match (&mut open, r.measurement_lost) {
+            (None, true) => {
+                open = Some(Episode {
+                    stop: k,
+                    standstill: None,
+                    resume: None,
+                })
+            }
+            (Some(e), true) => {
+                if e.standstill.is_none() && r.v_mps == 0.0 && r.omega_radps == 0.0 {
+                    e.standstill = Some(k);
+                }
+            }
+            (Some(_), false) => {
+                if let Some(mut e) = open.take() {
+                    e.resume = Some(k);
+                    out.push(e);
+                }
+            }
+            (None, false) => {}
+        }
+    }
+    out.extend(open);
+    out
+}
+
+/// The law's omega with held ticks at 0 (what a standing controller commands).
+fn law_or_held(r: &TickRecord) -> f64 {
+    if r.measurement_lost {
+        0.0
+    } else {
+        r.omega_law_radps
+    }
+}
+
+/// The measurement-loss figures of `records` (ticks of `tick_period_s`); `window_s` is the
+/// half width of the resume window and of the margin around the faults.
+pub fn measurement_loss(
+    records: &[TickRecord],
+    tick_period_s: f64,
+    window_s: f64,
+) -> MeasurementLossMetrics {
+    let half = (window_s / tick_period_s).round() as usize;
+    let t_end = records.last().map_or(0.0, |r| r.t_s + tick_period_s);
+    let mut m = MeasurementLossMetrics::default();
+    for e in episodes(records) {
+        let t_stop = records[e.stop].t_s;
+        let t_resume = e.resume.map_or(t_end, |k| records[k].t_s);
+        m.stops += 1;
+        m.stop_times_s.push(t_stop);
+        m.time_stopped_s += t_resume - t_stop;
+        let t_still = e.standstill.map_or(t_resume, |k| records[k].t_s);
+        m.max_time_to_standstill_s = m.max_time_to_standstill_s.max(t_still - t_stop);
+        if let Some(still) = e.standstill {
+            let end = e.resume.unwrap_or(records.len());
+            m.distance_while_standing_m += records[still..end]
+                .windows(2)
+                .map(|w| (w[1].pose.x_m - w[0].pose.x_m).hypot(w[1].pose.y_m - w[0].pose.y_m))
+                .sum::<f64>();
+        }
+        if let Some(k) = e.resume {
+            m.resumes += 1;
+            m.resume_times_s.push(t_resume);
+            let hi = (k + half).min(records.len() - 1);
+            for n in k..=hi {
+                let step = (law_or_held(&records[n]) - law_or_held(&records[n - 1])).abs();
+                if step.is_finite() {
+                    m.max_law_omega_step_at_resume_radps =
+                        m.max_law_omega_step_at_resume_radps.max(step);
+                }
+            }
+        }
+    }
+    m.feedforward_only_s =
+        records.iter().filter(|r| r.measurement_timeout).count() as f64 * tick_period_s;
+    let faulty = |r: &TickRecord| r.measurement_timeout || r.measurement_lost;
+    for n in 1..records.len() {
+        let lo = n.saturating_sub(half + 1);
+        let hi = (n + half).min(records.len() - 1);
+        if records[lo..=hi].iter().any(faulty) {
+            continue;
+        }
+        let step = (records[n].omega_law_radps - records[n - 1].omega_law_radps).abs();
+        if step.is_finite() {
+            m.max_law_omega_step_away_radps = m.max_law_omega_step_away_radps.max(step);
+        }
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::pose::Pose;
+
+    fn rec(k: usize, v: f64, omega_law: f64, lost: bool, timeout: bool) -> TickRecord {
+        TickRecord {
+            t_s: k as f64 * 0.01,
+            pose: Pose::new(k as f64 * v * 0.01, 0.0, 0.0),
+            s_m: 0.0,
+            position_error_m: 0.0,
+            lateral_error_m: 0.0,
+            angular_error_rad: 0.0,
+            image_error_px: 1.0,
+            v_mps: v,
+            omega_radps: 0.0,
+            v_law_mps: v,
+            omega_law_radps: if lost { f64::NAN } else { omega_law },
+            omega_t_radps: 0.0,
+            m: 0.0,
+            m_d: 0.0,
+            target_index: 1,
+            measurement_timeout: timeout,
+            measurement_lost: lost,
+        }
+    }
+
+    #[test]
+    fn one_stop_its_standstill_hold_and_resume() {
+        // Ticks 0-19 normal (a step of 0.3 at tick 5), 20-29 feedforward only, 30-34 stopping,
+        // 35-59 standing, 60 on running again with omega 0.05, 0.1.
+        let records: Vec<TickRecord> = (0..80)
+            .map(|k| match k {
+                0..=19 => rec(k, 0.3, if k >= 5 { 0.3 } else { 0.0 }, false, false),
+                20..=29 => rec(k, 0.3, 0.2, false, true),
+                30..=34 => rec(k, 0.3 - 0.05 * (k - 29) as f64, 0.0, true, false),
+                35..=59 => TickRecord {
+                    pose: Pose::new(1.0, 0.0, 0.0),
+                    ..rec(k, 0.0, 0.0, true, false)
+                },
+                _ => rec(k, 0.1, if k == 60 { 0.05 } else { 0.1 }, false, false),
+            })
+            .collect();
+        let m = measurement_loss(&records, 0.01, 0.05);
+        assert_eq!((m.stops, m.resumes), (1, 1));
+        assert!((m.stop_times_s[0] - 0.30).abs() < 1e-9, "{m:?}");
+        assert!((m.resume_times_s[0] - 0.60).abs() < 1e-9, "{m:?}");
+        assert!((m.max_time_to_standstill_s - 0.05).abs() < 1e-9, "{m:?}");
+        assert!((m.time_stopped_s - 0.30).abs() < 1e-9, "{m:?}");
+        assert_eq!(m.distance_while_standing_m, 0.0);
+        assert!((m.feedforward_only_s - 0.10).abs() < 1e-9, "{m:?}");
+        // Into tick 60 from a standing 0: 0.05; then 0.05 into tick 61.
+        assert!(
+            (m.max_law_omega_step_at_resume_radps - 0.05).abs() < 1e-12,
+            "{m:?}"
+        );
+        // Away from ticks 20-59 (and 5 ticks around): the 0.3 step at tick 5.
+        assert!((m.max_law_omega_step_away_radps - 0.3).abs() < 1e-12, "{m:?}");
+    }
+
+    #[test]
+    fn a_stop_that_never_resumes_and_a_robot_that_creeps() {
+        let records: Vec<TickRecord> = (0..40)
+            .map(|k| match k {
+                0..=9 => rec(k, 0.3, 0.0, false, false),
+                10..=14 => rec(k, 0.1, 0.0, true, false),
+                // Standing commands, but the pose moves (a plant that creeps).
+                _ => TickRecord {
+                    pose: Pose::new(k as f64 * 0.001, 0.0, 0.0),
+                    ..rec(k, 0.0, 0.0, true, false)
+                },
+            })
+            .collect();
+        let m = measurement_loss(&records, 0.01, 0.05);
+        assert_eq!((m.stops, m.resumes), (1, 0));
+        assert!(m.resume_times_s.is_empty());
+        assert!((m.time_stopped_s - 0.30).abs() < 1e-9, "{m:?}");
+        assert!((m.distance_while_standing_m - 0.024).abs() < 1e-9, "{m:?}");
+        assert_eq!(m.max_law_omega_step_at_resume_radps, 0.0);
+        assert_eq!(measurement_loss(&[], 0.01, 0.05), MeasurementLossMetrics::default());
+    }
+}
