@@ -68,9 +68,8 @@ fn starvation_stops_after_the_stop_time_and_holds_still_until_features_return() 
             .collect();
         assert!(held.len() > 200, "seed {seed}: {} ticks held", held.len());
         assert!(
-            held.iter().all(|r| r.v_mps == 0.0
-                && r.omega_radps == 0.0
-                && r.pose == held[0].pose),
+            held.iter()
+                .all(|r| r.v_mps == 0.0 && r.omega_radps == 0.0 && r.pose == held[0].pose),
             "seed {seed}: the robot moved while holding"
         );
         assert_eq!(loss.distance_while_standing_m, 0.0, "seed {seed}");
@@ -108,7 +107,9 @@ fn starvation_resumes_without_an_omega_step_and_completes_the_route() {
     // Measured 0.000320-0.000360 rad/s (bound 0.00045, 25%).
     assert_at_most(
         "law step at the resume",
-        worst(&runs, |m| m.measurement_loss.max_law_omega_step_at_resume_radps),
+        worst(&runs, |m| {
+            m.measurement_loss.max_law_omega_step_at_resume_radps
+        }),
         0.00045,
     );
     // Measured mean 0.0546-0.115 m (bound 0.138 m, 20%); the fault-free twin's is
@@ -151,8 +152,17 @@ fn a_short_occlusion_drives_on_feedforward_without_stopping() {
         // most 0.0242 m farther, 24%). The fault-free twin passes two key images of seed 3
         // within 8 mm of the 0.3 m reach radius, so the occlusion can tip that seed over it.
         let twin = run_world(&fault_free, ALL_KEYS, seed);
-        for (k, (a, b)) in out.key_closest_m.iter().zip(&twin.key_closest_m).enumerate() {
-            assert_at_most(&format!("seed {seed} key {k} closest approach"), *a, b + 0.03);
+        for (k, (a, b)) in out
+            .key_closest_m
+            .iter()
+            .zip(&twin.key_closest_m)
+            .enumerate()
+        {
+            assert_at_most(
+                &format!("seed {seed} key {k} closest approach"),
+                *a,
+                b + 0.03,
+            );
         }
     }
 }

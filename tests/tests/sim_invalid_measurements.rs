@@ -154,6 +154,9 @@ primitives = [{ kind = "straight", length_m = 8.0 }]
 count = 3
 min_spacing_m = 0.5
 max_spacing_m = 2.5
+[estimator]
+# Ten points: below the default 30 inliers every frame would be refused.
+min_inliers = 7
 [controller]
 mode = "rt"
 measurement = "tt"

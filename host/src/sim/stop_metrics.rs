@@ -192,7 +192,10 @@ mod tests {
             "{m:?}"
         );
         // Away from ticks 20-59 (and 5 ticks around): the 0.3 step at tick 5.
-        assert!((m.max_law_omega_step_away_radps - 0.3).abs() < 1e-12, "{m:?}");
+        assert!(
+            (m.max_law_omega_step_away_radps - 0.3).abs() < 1e-12,
+            "{m:?}"
+        );
     }
 
     #[test]
@@ -214,6 +217,9 @@ mod tests {
         assert!((m.time_stopped_s - 0.30).abs() < 1e-9, "{m:?}");
         assert!((m.distance_while_standing_m - 0.024).abs() < 1e-9, "{m:?}");
         assert_eq!(m.max_law_omega_step_at_resume_radps, 0.0);
-        assert_eq!(measurement_loss(&[], 0.01, 0.05), MeasurementLossMetrics::default());
+        assert_eq!(
+            measurement_loss(&[], 0.01, 0.05),
+            MeasurementLossMetrics::default()
+        );
     }
 }

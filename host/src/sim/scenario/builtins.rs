@@ -289,7 +289,7 @@ mod tests {
                 origin: base.origin.clone(),
                 name: base.name.clone(),
                 description: base.description.clone(),
-                controller: base.controller.clone(),
+                controller: base.controller,
                 vision_faults: base.vision_faults.clone(),
                 ..s.clone()
             };

@@ -20,11 +20,11 @@ pub use controller::{paper_k_m, ControllerSection, ScenarioName};
 pub use geometry::{
     CameraPreset, CameraSection, KeysSection, PathSection, SceneSection, StartSection,
 };
-pub use vision_faults::VisionFaultsSection;
 pub use sections::{
-    EstimatorSection, DEFAULT_MIN_INLIERS, LinkSection, MetricsSection, NoiseSection, PlantSection, RatesSection, Robot,
-    SweepSection, TeachSection,
+    EstimatorSection, LinkSection, MetricsSection, NoiseSection, PlantSection, RatesSection, Robot,
+    SweepSection, TeachSection, DEFAULT_MIN_INLIERS,
 };
+pub use vision_faults::VisionFaultsSection;
 
 use super::error::{read_text, SimError};
 use super::teach::Memory;
