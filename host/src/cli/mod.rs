@@ -77,7 +77,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Sim(args) => sim::run(&args),
         Command::Scenarios => {
             for (name, description) in Scenario::list_builtins() {
-                println!("{name:<18} {description}");
+                println!("{name:<30} {description}");
             }
             Ok(())
         }
