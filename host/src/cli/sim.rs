@@ -68,6 +68,16 @@ fn single(world: &World, args: &SimArgs, out_dir: &std::path::Path) -> anyhow::R
         if !m.missed_key_images.is_empty() {
             eprintln!("  missed key images: {:?}", m.missed_key_images);
         }
+        let loss = &m.measurement_loss;
+        if loss.stops > 0 {
+            eprintln!(
+                "  stopped {} time(s) for lost measurements (first at {:.2} s), standing {:.2} s in                  all, resumed {} time(s)",
+                loss.stops,
+                loss.stop_times_s.first().copied().unwrap_or(0.0),
+                loss.time_stopped_s,
+                loss.resumes
+            );
+        }
         for f in files {
             eprintln!("  wrote {}", f.display());
         }
