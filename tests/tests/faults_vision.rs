@@ -242,3 +242,31 @@ fn a_drop_below_min_inliers_stops_the_robot_for_good() {
         .filter(|r| r.t_s < 10.0)
         .all(|r| !r.measurement_timeout && !r.measurement_lost));
 }
+
+#[test]
+fn the_stop_and_resume_hold_for_eg_and_for_rt() {
+    // The same 4 s occlusion on the EG twin of 6.1 and on the paper's 6.2 RT form: one stop, no
+    // motion while standing, a resume whose law omega step stays below the run's normal steps
+    // (EG 0-0.0024 against 0.18-0.44 rad/s, RT 0.040-0.091 against 0.38-0.45 rad/s on seeds
+    // 1-3), and the controller runs its plan to the end.
+    for name in ["vpf-6.1-eg", "paper-6.2-rt"] {
+        let mut sc = Scenario::builtin(name).unwrap().unwrap();
+        sc.vision_faults = builtin_world(STARVATION).scenario.vision_faults;
+        let world = World::build(&sc, std::path::Path::new(".")).unwrap();
+        for seed in 1..=3 {
+            let m = run_world(&world, ALL_KEYS, seed).metrics;
+            let loss = &m.measurement_loss;
+            assert_eq!(
+                (loss.stops, loss.resumes),
+                (1, 1),
+                "{name} {seed}: {loss:?}"
+            );
+            assert_eq!(loss.distance_while_standing_m, 0.0, "{name} {seed}");
+            assert!(
+                loss.max_law_omega_step_at_resume_radps < loss.max_law_omega_step_away_radps,
+                "{name} seed {seed}: {loss:?}"
+            );
+            assert!(m.controller_finished, "{name} seed {seed}");
+        }
+    }
+}
