@@ -16,6 +16,9 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
     if let Some(seed) = args.seed {
         scenario.seed = seed;
     }
+    if let Some(n) = args.min_inliers {
+        scenario.estimator.min_inliers = n;
+    }
     if args.keys == Some(0) || args.keys == Some(1) {
         anyhow::bail!("--keys must be at least 2");
     }
@@ -64,6 +67,16 @@ fn single(world: &World, args: &SimArgs, out_dir: &std::path::Path) -> anyhow::R
         );
         if !m.missed_key_images.is_empty() {
             eprintln!("  missed key images: {:?}", m.missed_key_images);
+        }
+        let loss = &m.measurement_loss;
+        if loss.stops > 0 {
+            eprintln!(
+                "  stopped {} time(s) for lost measurements (first at {:.2} s), standing {:.2} s in                  all, resumed {} time(s)",
+                loss.stops,
+                loss.stop_times_s.first().copied().unwrap_or(0.0),
+                loss.time_stopped_s,
+                loss.resumes
+            );
         }
         for f in files {
             eprintln!("  wrote {}", f.display());

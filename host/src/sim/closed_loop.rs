@@ -312,9 +312,9 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             .map_err(SimError::Session)
     }
 
-    /// A camera frame from the true pose, measured against the controller's target and queued
-    /// for sending after the processing latency. Past the last key image (the robot is
-    /// stopping) there is nothing to measure.
+    /// A camera frame from the true pose, less the points the vision faults hide, measured
+    /// against the controller's target and queued for sending after the processing latency.
+    /// Past the last key image (the robot is stopping) there is nothing to measure.
     fn camera_frame(&mut self, t_us: u64) {
         self.clock.frame_k += 1;
         if self.restarts.host_down() {
@@ -327,13 +327,18 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             return;
         }
         let w = self.world;
-        let frame = render(
+        let mut frame = render(
             &w.camera,
             &w.scene,
             &self.plant.plant.pose(),
             self.setup.camera_height_m,
             self.setup.pixel_sigma_px,
             &mut self.camera.rng,
+        );
+        self.setup.vision_faults.apply(
+            &mut frame,
+            self.recorder.elapsed_s(t_us),
+            self.recorder.arc_length_m(),
         );
         let mut m = measure(&self.setup.estimator, keys, target, &frame);
         m.age_us = u32::try_from(self.camera.latency_us).unwrap_or(u32::MAX);

@@ -15,6 +15,8 @@
 //! * [`render`]: synthetic images from a true pose, with pixel noise.
 //! * [`teach`]: key images, the teach odometry and the plan (m_ki per segment).
 //! * [`measure`]: the host estimator of one frame -> a protocol measurement.
+//! * [`vision_faults`]: occlusions and lost points applied to the camera frames.
+//! * [`stop_metrics`]: the stops for lost measurements and the resumes, in `metrics.json`.
 //! * [`mcu`]: the MCU step behind the link (the firmware node, or an emulated board).
 //! * [`closed_loop`]: camera, host, link, MCU and plant advanced by one event clock.
 //! * [`restarts`]: the host restarts and MCU resets of a run, and the session counters.
@@ -42,8 +44,10 @@ pub mod restarts;
 pub mod run;
 pub mod scenario;
 pub mod scene;
+pub mod stop_metrics;
 pub mod teach;
 pub mod trajectory;
+pub mod vision_faults;
 pub mod world;
 
 pub use error::SimError;

@@ -65,24 +65,34 @@ pub const BUILTINS: &[(&str, &str)] = &[
         "faults-mcu-reset",
         include_str!("../../../../scenarios/faults-mcu-reset.toml"),
     ),
+    (
+        "faults-vision-starvation-stop",
+        include_str!("../../../../scenarios/faults-vision-starvation-stop.toml"),
+    ),
+    (
+        "faults-vision-occlusion-short",
+        include_str!("../../../../scenarios/faults-vision-occlusion-short.toml"),
+    ),
 ];
+
+/// The built-ins of the two families (`paper-*` and `vpf-*`), without the `faults-*` ones.
+pub fn family_builtins() -> impl Iterator<Item = &'static (&'static str, &'static str)> {
+    BUILTINS
+        .iter()
+        .filter(|(n, _)| n.starts_with("paper-") || n.starts_with("vpf-"))
+}
 
 #[cfg(test)]
 mod tests {
     use super::super::{CameraPreset, Scenario};
-    use super::BUILTINS;
+    use super::{family_builtins, BUILTINS};
     use crate::sim::world::World;
     use vpf_protocol::{ControlMode, ControlParams, MeasurementKind};
 
     #[test]
     fn every_builtin_parses_and_builds() {
-        let families = |prefix: &str| {
-            BUILTINS
-                .iter()
-                .filter(|(n, _)| n.starts_with(prefix))
-                .count()
-        };
-        assert_eq!((families("paper-"), families("vpf-")), (6, 6));
+        assert_eq!(BUILTINS.len(), 16);
+        assert_eq!(family_builtins().count(), 12);
         for (name, text) in BUILTINS {
             let s = Scenario::builtin(name).unwrap().unwrap();
             assert_eq!(&s.name, name);
@@ -92,13 +102,20 @@ mod tests {
                 World::build(&s, std::path::Path::new(".")).unwrap();
             }
         }
-        for (name, _) in BUILTINS.iter().filter(|(n, _)| !n.starts_with("faults-")) {
+        for (name, _) in family_builtins() {
             let s = Scenario::builtin(name).unwrap().unwrap();
             assert_eq!(&s.name, name);
             assert_eq!(&s.origin, name);
             assert!(!s.description.is_empty());
             let w = World::build(&s, std::path::Path::new(".")).unwrap();
             assert!((w.path.length_m() - 54.0).abs() < 0.01);
+            // Every built-in's 12-point scene asks for fewer inliers than the default 30.
+            assert_eq!(s.estimator.min_inliers, 8, "{name}");
+            if name.starts_with("faults-") {
+                assert!(!s.vision_faults.is_empty(), "{name}");
+                continue;
+            }
+            assert!(s.vision_faults.is_empty(), "{name}");
             // Each family has its twin.
             let twin = match name.strip_prefix("paper-") {
                 Some(rest) => format!("vpf-{rest}"),
@@ -170,7 +187,7 @@ mod tests {
 
     #[test]
     fn paper_parameters_of_the_builtins() {
-        for (name, _) in BUILTINS.iter().filter(|(n, _)| !n.starts_with("faults-")) {
+        for (name, _) in family_builtins() {
             let s = Scenario::builtin(name).unwrap().unwrap();
             let setup = paper_setup(name);
             let p = s.base_control_params().unwrap();
@@ -268,6 +285,39 @@ mod tests {
             }
             // No measured figures in the comments.
             assert!(!text.contains("mean 0."), "{name}");
+        }
+    }
+
+    #[test]
+    fn the_fault_builtins_are_vpf_6_2_ffrtw_with_an_occlusion() {
+        use crate::sim::scenario::vision_faults::Span;
+        let base = Scenario::builtin("vpf-6.2-ffrtw").unwrap().unwrap();
+        let params = base.base_control_params().unwrap();
+        // (name, occlusion longer than the stop time)
+        for (name, stops) in [
+            ("faults-vision-starvation-stop", true),
+            ("faults-vision-occlusion-short", false),
+        ] {
+            let s = Scenario::builtin(name).unwrap().unwrap();
+            assert_eq!(s.base_control_params().unwrap(), params, "{name}");
+            let same = Scenario {
+                origin: base.origin.clone(),
+                name: base.name.clone(),
+                description: base.description.clone(),
+                controller: base.controller,
+                vision_faults: base.vision_faults.clone(),
+                ..s.clone()
+            };
+            assert_eq!(same, base, "{name}: only the vision faults differ");
+            let spans = s.vision_faults.occlusion_spans(name).unwrap();
+            let [Span::Time { from_s, to_s }] = spans[..] else {
+                panic!("{name}: one occlusion in time expected, got {spans:?}");
+            };
+            let length_ms = (to_s - from_s) * 1e3;
+            let stop_ms = f64::from(params.measurement_stop_ms);
+            let timeout_ms = f64::from(params.measurement_timeout_ms);
+            assert_eq!(length_ms > stop_ms, stops, "{name}");
+            assert!(length_ms > timeout_ms, "{name}");
         }
     }
 }

@@ -15,6 +15,7 @@ pub mod controller;
 pub mod geometry;
 pub mod restarts;
 pub mod sections;
+pub mod vision_faults;
 
 pub use builtins::BUILTINS;
 pub use controller::{paper_k_m, ControllerSection, ScenarioName};
@@ -23,8 +24,9 @@ pub use geometry::{
 };
 pub use sections::{
     EstimatorSection, LinkSection, MetricsSection, NoiseSection, PlantSection, RatesSection, Robot,
-    SweepSection, TeachSection,
+    SweepSection, TeachSection, DEFAULT_MIN_INLIERS,
 };
+pub use vision_faults::VisionFaultsSection;
 
 use super::error::{read_text, SimError};
 use super::teach::Memory;
@@ -90,6 +92,9 @@ pub struct Scenario {
     /// Restarts of the host program or the MCU during the run.
     #[serde(default)]
     pub restarts: restarts::RestartsSection,
+    /// What the camera stops seeing during the run (none by default).
+    #[serde(default)]
+    pub vision_faults: VisionFaultsSection,
     /// A noise sweep (Monte Carlo over several noise levels), if any.
     #[serde(default)]
     pub sweep: Option<SweepSection>,
@@ -171,8 +176,8 @@ impl Scenario {
     }
 
     /// Checks the values no section builder covers: the time limit, the key count and spacing,
-    /// the noise levels, the camera rate, latency and plant step, the metric options and the
-    /// sweep.
+    /// the noise levels, the camera rate, latency and plant step, the metric options, the
+    /// vision faults and the sweep.
     pub fn validate(&self) -> Result<(), SimError> {
         let origin = &self.origin;
         checks::non_negative(origin, "time_limit_s", self.time_limit_s)?;
@@ -180,6 +185,7 @@ impl Scenario {
         self.noise.check(origin)?;
         self.rates.check(origin)?;
         self.metrics.check(origin)?;
+        self.vision_faults.check(origin)?;
         if let Some(sw) = &self.sweep {
             sw.check(origin)?;
         }
