@@ -22,7 +22,7 @@ use serde::Serialize;
 use std::collections::VecDeque;
 use std::io::Write;
 use std::time::Instant;
-use vpf_protocol::{ControllerState, FaultCode, Measurement, Telemetry};
+use vpf_protocol::{ControllerState, Measurement, Telemetry};
 
 /// How long a stop waits for the standstill telemetry [us].
 pub const STOP_WAIT_US: u64 = 3_000_000;
@@ -346,6 +346,7 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
                 m_d: f64::from(t.m_d),
                 v_mps: f64::from(t.v_mps),
                 omega_radps: f64::from(t.omega_radps),
+                faults: t.faults,
             },
         };
         self.recorder.tick(now_us, self.plant.pose(), &tick);
@@ -473,7 +474,7 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
                 .session
                 .faults()
                 .iter()
-                .map(|f: &FaultCode| format!("{f:?}"))
+                .map(|f| format!("{:?} at {:.3} s", f.code, f.t_us as f64 * 1e-6))
                 .collect(),
         };
         Ok(LiveOutput {

@@ -89,6 +89,7 @@ mod tests {
             wheel_left_radps: 4.0,
             wheel_right_radps: 3.5,
             faults: 4,
+            boot_id: 1,
         };
         log.row(0.5, &t).unwrap();
         assert_eq!(log.rows(), 1);
