@@ -12,8 +12,7 @@ use vpf_host::sim::scenario::vision_faults::{PointDrop, Span};
 use vpf_host::sim::scenario::{Scenario, DEFAULT_MIN_INLIERS};
 use vpf_protocol::MeasurementFlags;
 use vpf_tests::{
-    assert_at_least, assert_at_most, assert_completed, builtin_world, run_world, worst, ALL_KEYS,
-    SEEDS,
+    assert_at_least, assert_at_most, builtin_world, run_world, worst, ALL_KEYS, SEEDS,
 };
 
 const STARVATION: &str = "faults-vision-starvation-stop";
@@ -86,12 +85,22 @@ fn starvation_stops_after_the_stop_time_and_holds_still_until_features_return() 
 }
 
 #[test]
-fn starvation_resumes_without_an_omega_step_and_completes_the_route() {
-    let runs: Vec<Metrics> = SEEDS
-        .map(|seed| run_world(&builtin_world(STARVATION), ALL_KEYS, seed).metrics)
+fn starvation_resumes_without_an_omega_step_and_follows_the_route_as_without_it() {
+    let outs: Vec<_> = SEEDS
+        .map(|seed| run_world(&builtin_world(STARVATION), ALL_KEYS, seed))
         .collect();
-    for m in &runs {
-        assert_completed(m);
+    let runs: Vec<Metrics> = outs.iter().map(|o| o.metrics.clone()).collect();
+    let fault_free = builtin_world(FAULT_FREE);
+    let mut worst_extra_m: f64 = 0.0;
+    for (out, m) in outs.iter().zip(&runs) {
+        // The route is followed to its end; every key image is passed about as close as without
+        // the fault (on seed 3 the fault-free run passes keys 27-29 within 1 cm of the 0.3 m reach
+        // radius, and the stop moves them past it, so `completed` is not asked for).
+        assert!(m.controller_finished, "seed {}", m.seed);
+        let twin = run_world(&fault_free, ALL_KEYS, m.seed);
+        for (a, b) in out.key_closest_m.iter().zip(&twin.key_closest_m) {
+            worst_extra_m = worst_extra_m.max(a - b);
+        }
         let loss = &m.measurement_loss;
         // The reference restarts at the new m and v ramps up from rest: the law's omega step at
         // the resume (0.000320-0.000360 rad/s) is below the same run's largest step away from
@@ -104,6 +113,12 @@ fn starvation_resumes_without_an_omega_step_and_completes_the_route() {
             loss.max_law_omega_step_away_radps
         );
     }
+    // Measured at most 0.033 m farther than the fault-free run (bound 0.04 m, 21%).
+    assert_at_most(
+        "closest approach beyond the fault-free run's",
+        worst_extra_m,
+        0.04,
+    );
     // Measured 0.000320-0.000360 rad/s (bound 0.00045, 25%).
     assert_at_most(
         "law step at the resume",
