@@ -148,6 +148,11 @@ impl Controller {
         Ok(())
     }
 
+    /// The plan starts at segment `first_index` (`PlanFrom`; ignored once a segment is taken).
+    pub fn plan_from(&mut self, first_index: u16) {
+        self.plan.expect_first(first_index);
+    }
+
     /// Appends one segment to the plan window.
     pub fn push_segment(&mut self, segment: Segment) -> Result<(), PlanError> {
         self.plan.push(segment)?;

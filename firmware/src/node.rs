@@ -3,8 +3,8 @@
 //!
 //! A board calls [`Node::receive`] with whatever the UART delivered, [`Node::tick`] at
 //! `tick_hz` and sends what [`Node::poll_tx`] writes. Session: `Hello` (answered by `HelloAck`
-//! with [`PLAN_CAPACITY`] and where the controller is), `Configure`, `Segment`s (the node asks
-//! for more with `NeedSegments`), `Start`, then `Measurement`s (and `Heartbeat`s when there is
+//! with [`PLAN_CAPACITY`] and where the controller is), `Configure`, `PlanFrom` and the
+//! `Segment`s (the node asks for more with `NeedSegments`), `Start`, then `Measurement`s (and `Heartbeat`s when there is
 //! nothing else). A `Hello` with a new session id (a restarted host) starts a new session
 //! without touching the route: the host reads the state from `HelloAck` and resumes. The boot id
 //! a board gives [`Node::with_boot_id`] is in `HelloAck` and every `Telemetry`, so a host sees
@@ -194,9 +194,15 @@ impl Node {
                 Ok(()) => self.queue_need_segments(),
                 Err(_) => self.queue_fault(FaultCode::BadConfig),
             },
+            HostToMcu::PlanFrom { first_index } => self.controller.plan_from(first_index),
             HostToMcu::Segment(segment) => {
-                // Duplicates and gaps are dropped; the next NeedSegments asks again.
-                let result = self.controller.push_segment(segment);
+                // Duplicates and gaps are dropped; the next NeedSegments asks again. Nothing is
+                // taken before the plan's first index is known.
+                let result = if self.controller.plan().has_start() {
+                    self.controller.push_segment(segment)
+                } else {
+                    Err(PlanError::NoStart)
+                };
                 self.segments.count(result);
             }
             HostToMcu::Measurement(m) => {

@@ -26,6 +26,8 @@ pub enum PlanError {
     },
     /// The route's last segment was already received.
     AfterLast,
+    /// Sent before the plan's first index (`PlanFrom`) is known.
+    NoStart,
     /// `m_ki`, `taught_distance_m` or `rotation_rad` is not finite, or `taught_distance_m` < 0.
     BadValue,
     /// `field` is finite but outside its plausible range ([`crate::plausibility`]).
@@ -44,6 +46,7 @@ impl core::fmt::Display for PlanError {
                 write!(f, "segment refused: index must be {expected} (the next one)")
             }
             PlanError::AfterLast => write!(f, "segment refused: the route's last segment was received"),
+            PlanError::NoStart => write!(f, "segment refused: the plan's first index (PlanFrom) is not known yet"),
             PlanError::BadValue => write!(
                 f,
                 "segment refused: m_ki, taught_distance_m and rotation_rad must be finite, taught_distance_m >= 0"
@@ -66,6 +69,8 @@ pub struct PlanWindow {
     next_index: Option<u16>,
     /// The segment with `last` was received.
     last_received: bool,
+    /// The index the first segment must have (`PlanFrom`); `None`: any.
+    first_index: Option<u16>,
 }
 
 impl Default for PlanWindow {
@@ -81,7 +86,21 @@ impl PlanWindow {
             ring: Deque::new(),
             next_index: None,
             last_received: false,
+            first_index: None,
         }
+    }
+
+    /// The route's first segment must have `first_index` (until one is taken; later calls with
+    /// the same index change nothing, another one restarts nothing either: it is ignored).
+    pub fn expect_first(&mut self, first_index: u16) {
+        if self.next_index.is_none() {
+            self.first_index = Some(first_index);
+        }
+    }
+
+    /// True once the first index is known (`PlanFrom`) or a segment was taken.
+    pub fn has_start(&self) -> bool {
+        self.first_index.is_some() || self.next_index.is_some()
     }
 
     /// Forgets the route.
@@ -89,7 +108,8 @@ impl PlanWindow {
         *self = Self::new();
     }
 
-    /// Appends `segment`. The first segment of a route may have any index; later ones must follow on.
+    /// Appends `segment`. The first segment of a route must have the index given to
+    /// [`PlanWindow::expect_first`] (any index when none was given); later ones must follow on.
     pub fn push(&mut self, segment: Segment) -> Result<(), PlanError> {
         if !segment.m_ki.is_finite()
             || !segment.taught_distance_m.is_finite()
@@ -99,7 +119,8 @@ impl PlanWindow {
             return Err(PlanError::BadValue);
         }
         check_segment(&segment)?;
-        if let Some(expected) = self.next_index {
+        let expected = self.next_index.or(self.first_index);
+        if let Some(expected) = expected {
             if segment.index < expected {
                 return Err(PlanError::Duplicate);
             }
@@ -161,13 +182,13 @@ impl PlanWindow {
     }
 
     /// `Some(from_index)` when there is room and the route is not complete: the host should send
-    /// segments from `from_index` on. Before the first segment `from_index` is 0, meaning "from
-    /// the start of the route".
+    /// segments from `from_index` on. Before the first segment and its index are known
+    /// `from_index` is 0, meaning "from the start of the route" (`PlanFrom`, then the segments).
     pub fn need(&self) -> Option<u16> {
         if self.last_received || self.room() == 0 {
             None
         } else {
-            Some(self.next_index.unwrap_or(0))
+            Some(self.next_index.or(self.first_index).unwrap_or(0))
         }
     }
 }

@@ -256,6 +256,7 @@ fn a_clock_that_goes_back_faults_and_stops() {
 fn the_node_reports_the_loss_and_the_resume_in_its_messages() {
     let mut node = Node::new();
     node.handle(HostToMcu::Configure(ControlParams::default()), 0);
+    node.handle(HostToMcu::PlanFrom { first_index: 1 }, 0);
     node.handle(HostToMcu::Segment(segment(1, 0.0, false)), 0);
     node.handle(HostToMcu::Segment(segment(2, 0.0, true)), 0);
     node.handle(HostToMcu::Start, 0);

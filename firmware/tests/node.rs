@@ -183,6 +183,7 @@ fn session_streams_segments_sends_telemetry_and_faults_on_link_loss() {
     // target (telemetry) up to `from_index`, so it has room for CAP - (from - target) more.
     let fill = |node: &mut Node, from: u16, target: u16, now: u64| {
         let (first, room) = if from == 0 {
+            node.receive(&frame(&HostToMcu::PlanFrom { first_index: 1 }), now);
             (1, PLAN_CAPACITY as u16)
         } else {
             (from, PLAN_CAPACITY as u16 - (from - target))

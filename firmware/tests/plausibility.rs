@@ -52,6 +52,7 @@ fn running_node(params: ControlParams) -> (Node, u32, u64) {
     let mut node = Node::new();
     node.handle(HostToMcu::Configure(params), 0);
     assert!(node.controller().is_configured());
+    node.handle(HostToMcu::PlanFrom { first_index: 1 }, 0);
     for index in 1..=PLAN_CAPACITY as u16 {
         node.handle(HostToMcu::Segment(segment(index)), 0);
     }
@@ -499,6 +500,7 @@ proptest! {
                     })
                 }
                 Op::Segment([m_ki, taught_distance_m, rotation_rad], stale, last) => {
+                    node.handle(HostToMcu::PlanFrom { first_index: 1 }, now_us);
                     let next = node.controller().plan().next_index().unwrap_or(1);
                     HostToMcu::Segment(Segment {
                         index: if stale { next.saturating_sub(1) } else { next },

@@ -43,6 +43,7 @@ fn running_node() -> (Node, u64, u32) {
     let params = ControlParams::default();
     node.handle(hello(7), 0);
     node.handle(HostToMcu::Configure(params), 0);
+    node.handle(HostToMcu::PlanFrom { first_index: 1 }, 0);
     for i in 1..=20 {
         node.handle(HostToMcu::Segment(segment(i, 0.0, false)), 0);
     }

@@ -310,6 +310,14 @@ pub enum HostToMcu {
     Stop,
     /// Keeps the link alive when there is nothing else to send.
     Heartbeat,
+    /// The plan of the configured route starts at this segment index: the controller takes no
+    /// segment before it and no other first one. Sent before the segments, answering
+    /// `NeedSegments { from_index: 0 }` (so a lost first segment is asked for again instead of
+    /// the route starting at the second).
+    PlanFrom {
+        /// Index of the plan's first segment.
+        first_index: u16,
+    },
     /// `Start` in the middle of a segment, after an MCU reset: the host uploaded the plan from
     /// the key image targeted before the reset and tells how far into that segment the robot
     /// was, so the switching timeout keeps its place. Ignored unless the first segment of the

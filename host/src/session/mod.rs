@@ -26,8 +26,9 @@ use vpf_protocol::{
 /// Time after which an unanswered Hello, Configure or Start is sent again [us].
 pub const RETRY_US: u64 = 200_000;
 
-/// Longest silence of the host once configured: a Heartbeat keeps the controller's link timer
-/// alive when no other message was sent for this long [us].
+/// Period of the Heartbeat once configured, whatever else is sent [us]: on a lossy line a run of
+/// long measurement frames can be lost where a short Heartbeat gets through, so the controller's
+/// link timer does not expire for a few lost frames.
 pub const HEARTBEAT_US: u64 = 50_000;
 
 /// Faults under which a stopped controller is not given `Start` by the host.
@@ -97,8 +98,8 @@ pub struct HostSession {
     phase_sent_us: u64,
     /// When `Start` was last sent [us].
     start_sent_us: Option<u64>,
-    /// When anything was last sent [us].
-    last_sent_us: u64,
+    /// When the last Heartbeat was sent [us].
+    last_heartbeat_us: u64,
     now_us: u64,
 }
 
@@ -129,7 +130,7 @@ impl HostSession {
             frames_sent: 0,
             phase_sent_us: 0,
             start_sent_us: None,
-            last_sent_us: 0,
+            last_heartbeat_us: 0,
             now_us: 0,
         }
     }
@@ -153,7 +154,6 @@ impl HostSession {
     fn send<L: ByteLink + ?Sized>(&mut self, link: &mut L, msg: &HostToMcu) -> io::Result<()> {
         self.bytes_sent += write_frame(link, msg)? as u64;
         self.frames_sent += 1;
-        self.last_sent_us = self.now_us;
         Ok(())
     }
 
@@ -213,7 +213,8 @@ impl HostSession {
             }
         }
         let configured = matches!(self.phase, Phase::Configuring | Phase::Started);
-        if configured && now_us.saturating_sub(self.last_sent_us) >= HEARTBEAT_US {
+        if configured && now_us.saturating_sub(self.last_heartbeat_us) >= HEARTBEAT_US {
+            self.last_heartbeat_us = now_us;
             self.send(link, &HostToMcu::Heartbeat)?;
         }
         Ok(())
@@ -315,13 +316,17 @@ impl HostSession {
     }
 
     /// Sends the segments from `from_index` (0: the start of the route, which is where the
-    /// session resumes from) that fit the window (capacity minus the segments the controller
+    /// session resumes from: `PlanFrom` first) that fit the window (capacity minus the segments the controller
     /// still holds ahead of it).
     fn send_segments<L: ByteLink + ?Sized>(
         &mut self,
         link: &mut L,
         from_index: u16,
     ) -> io::Result<()> {
+        if from_index == 0 {
+            let first_index = self.resume_from;
+            self.send(link, &HostToMcu::PlanFrom { first_index })?;
+        }
         let from_index = from_index.max(self.resume_from);
         let held = from_index.saturating_sub(self.target_index);
         let room = usize::from(self.plan_capacity.saturating_sub(held).max(1));
