@@ -45,3 +45,4 @@ pub mod switching;
 pub use controller::{Controller, MeasurementUse, Status, WheelCommand};
 pub use node::Node;
 pub use plan::PLAN_CAPACITY;
+pub use switching::SwitchCause;

@@ -23,7 +23,7 @@ use crate::drive::BodySpeeds;
 use crate::failsafe::ms_to_us;
 use crate::law::{self, SegmentPlan};
 use crate::smooth::{rt_fade_in_weight, rt_fade_weight, singularity_guard_weight, us_to_seconds};
-use crate::switching::{segment_ended, ImageErrorRises};
+use crate::switching::{segment_end_cause, ImageErrorRises, SwitchCause};
 
 /// The distance clock ends once the driven speed is back to this fraction of the segment's.
 const DISTANCE_CLOCK_END: f32 = 0.99;
@@ -166,15 +166,26 @@ impl SegmentRuntime {
         ds_m
     }
 
-    /// Algorithm 1's exit of the segment loop ([`segment_ended`]).
+    /// Algorithm 1's exit of the segment loop ([`segment_end_cause`]).
     pub fn ended(&self, params: &ControlParams) -> bool {
-        segment_ended(
+        self.end_cause(params).is_some()
+    }
+
+    /// Why the segment ends on this tick, `None` while it lasts: the rule that ended it, or
+    /// `RouteEnd` when it is the route's last segment.
+    pub fn end_cause(&self, params: &ControlParams) -> Option<SwitchCause> {
+        let cause = segment_end_cause(
             params,
             &self.plan,
             self.t_s(),
             self.driven_m,
             &self.image_error_rises,
-        )
+        )?;
+        Some(if self.is_last {
+            SwitchCause::RouteEnd
+        } else {
+            cause
+        })
     }
 
     /// A valid measurement `m` for this segment's target, received at `now_us` while driving

@@ -5,6 +5,7 @@ use vpf_protocol::{ControllerState, Measurement};
 
 use crate::drive::WheelSpeeds;
 use crate::plausibility::measurement_plausible;
+use crate::switching::SwitchCause;
 
 /// One tick's output: wheel speed commands and the body speeds they make.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -54,6 +55,9 @@ pub struct Status {
     pub faults: u16,
     /// Segments ended since `Configure` (key images reached or given up).
     pub switches: u32,
+    /// Why the last segment ended (`None` before the first switch since `Configure`): on the
+    /// tick where `WheelCommand::switched` is set, the cause of that switch.
+    pub last_switch_cause: Option<SwitchCause>,
 }
 
 /// What happened to a measurement.
@@ -94,6 +98,7 @@ impl Status {
             omega_radps: 0.0,
             faults: 0,
             switches: 0,
+            last_switch_cause: None,
         }
     }
 }

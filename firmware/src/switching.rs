@@ -5,7 +5,8 @@
 //! counts only at least that far above the segment's smallest image error), or when the segment timed out:
 //! t > switch_timeout_factor tau (`SwitchTiming::Paper`), or a distance driven since the switch
 //! above switch_timeout_factor s_i (`SwitchTiming::TaughtDistance`, where s_i is known). Never at
-//! t <= tau ([`segment_ended`]).
+//! t <= tau ([`segment_ended`]). [`segment_end_cause`] tells which rule ended it
+//! ([`SwitchCause`]).
 
 use vpf_protocol::{ControlParams, SwitchTiming};
 
@@ -13,6 +14,29 @@ use crate::law::SegmentPlan;
 
 /// Number of consecutive image-error increases (after tau) that trigger a switch (Section 5.2).
 pub const IMAGE_ERROR_RISES_TO_SWITCH: u8 = 2;
+
+/// Why a segment ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwitchCause {
+    /// The image error (19) rose on two consecutive measurements after tau (Algorithm 1's trigger).
+    ImageError,
+    /// The timeout: t > switch_timeout_factor tau, or in the taught-distance form the distance
+    /// driven since the switch above switch_timeout_factor s_i.
+    Timeout,
+    /// The route's last segment ended (by either rule): the route is done.
+    RouteEnd,
+}
+
+impl SwitchCause {
+    /// Short lower-case name: `image-error`, `timeout` or `route-end`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::ImageError => "image-error",
+            Self::Timeout => "timeout",
+            Self::RouteEnd => "route-end",
+        }
+    }
+}
 
 /// Counts consecutive increases of the image error over the measurements of a segment.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -72,6 +96,22 @@ pub fn segment_ended(
     driven_m: f32,
     rises: &ImageErrorRises,
 ) -> bool {
+    segment_end_cause(params, plan, t_s, driven_m, rises).is_some()
+}
+
+/// The switching rule with its cause: `Some(ImageError)` or `Some(Timeout)` when the segment
+/// ends (the image error first when both hold on the same tick), `None` while it lasts; never
+/// `RouteEnd` (the segment does not know it is the last) and never at t <= tau.
+pub fn segment_end_cause(
+    params: &ControlParams,
+    plan: &SegmentPlan,
+    t_s: f32,
+    driven_m: f32,
+    rises: &ImageErrorRises,
+) -> Option<SwitchCause> {
+    if t_s <= plan.tau_s {
+        return None;
+    }
     let factor = params.switch_timeout_factor;
     let timed_out = match params.switch_timing {
         SwitchTiming::TaughtDistance if plan.taught_distance_m > 0.0 => {
@@ -79,7 +119,13 @@ pub fn segment_ended(
         }
         _ => t_s > factor * plan.tau_s,
     };
-    t_s > plan.tau_s && (rises.count() >= IMAGE_ERROR_RISES_TO_SWITCH || timed_out)
+    if rises.count() >= IMAGE_ERROR_RISES_TO_SWITCH {
+        Some(SwitchCause::ImageError)
+    } else if timed_out {
+        Some(SwitchCause::Timeout)
+    } else {
+        None
+    }
 }
 
 #[cfg(test)]
@@ -150,6 +196,36 @@ mod tests {
         assert!(segment_ended(&params, &plan, tau + 0.01, 0.0, &two));
         assert!(!segment_ended(&params, &plan, 1.09 * tau, 0.0, &none));
         assert!(segment_ended(&params, &plan, 1.11 * tau, 0.0, &none));
+    }
+
+    #[test]
+    fn the_cause_is_the_rule_that_ended_the_segment() {
+        let params = ControlParams::default();
+        let straight = plan(&params, 0.0);
+        let tau = straight.tau_s;
+        let end = |t_s: f32, rises: &ImageErrorRises| {
+            segment_end_cause(&params, &straight, t_s, 0.0, rises)
+        };
+        let mut two = ImageErrorRises::new();
+        for e in [1.0, 2.0, 3.0] {
+            two.observe(e, true, 0.0);
+        }
+        let none = ImageErrorRises::new();
+        assert_eq!(end(tau, &two), None, "never at t <= tau");
+        assert_eq!(end(tau + 0.01, &two), Some(SwitchCause::ImageError));
+        assert_eq!(end(1.05 * tau, &none), None);
+        assert_eq!(end(1.11 * tau, &none), Some(SwitchCause::Timeout));
+        // Both rules at once: the image error is told.
+        assert_eq!(end(1.11 * tau, &two), Some(SwitchCause::ImageError));
+        let taught = ControlParams {
+            switch_timing: SwitchTiming::TaughtDistance,
+            ..ControlParams::default()
+        };
+        let long = plan(&taught, 1.8);
+        let by_distance = segment_end_cause(&taught, &long, 2.0 * long.tau_s, 1.99, &none);
+        assert_eq!(by_distance, Some(SwitchCause::Timeout));
+        assert_eq!(SwitchCause::ImageError.name(), "image-error");
+        assert_eq!(SwitchCause::RouteEnd.name(), "route-end");
     }
 
     #[test]

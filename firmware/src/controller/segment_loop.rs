@@ -70,6 +70,7 @@ impl Controller {
         let ended_last = self.segment.is_some_and(|s| s.is_last);
         let _ended = self.plan.pop();
         self.status.switches = self.status.switches.saturating_add(1);
+        self.status.last_switch_cause = self.segment.and_then(|s| s.end_cause(&self.params));
         self.segment = None;
         if ended_last {
             self.begin_stop(ControllerState::Finished);
