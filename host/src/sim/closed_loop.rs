@@ -150,7 +150,12 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                 left_radps: 0.0,
                 right_radps: 0.0,
             },
-            recorder: Recorder::new(&world.path, &setup.memory.keys, sc.start.s_m),
+            recorder: Recorder::new(
+                &world.path,
+                &setup.memory.keys,
+                &setup.memory.segments,
+                sc.start.s_m,
+            ),
             restarts,
             stopped_since_us: None,
         })
@@ -280,12 +285,10 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             self.port.discard_rx(&mut self.link);
             return;
         }
-        let frames = &mut self.recorder.frames;
+        let recorder = &mut self.recorder;
         self.port
             .deliver(&mut self.link, &mut self.mcu, t_us, |m, fate| {
-                if m.flags.is_valid() {
-                    frames.decoded(fate);
-                }
+                recorder.delivered(m, fate);
             });
     }
 
@@ -420,6 +423,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             reach_radius_m: sc.metrics.reach_radius_m,
             switch_distances_m: recorder.switches.iter().map(|e| e.distance_m).collect(),
             switch_ticks: recorder.switch_ticks,
+            switches: recorder.switches,
             distance_m: plant.plant.distance_m(),
             frames,
             link: link_accounting,
@@ -437,7 +441,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             key_poses: setup.memory.keys.iter().map(|k| k.pose).collect(),
             segments: setup.memory.segments.clone(),
             key_odometry: setup.memory.odometry.clone(),
-            switches: recorder.switches,
+            switches: info.switches,
         }
     }
 }

@@ -7,7 +7,7 @@
 
 use crate::link::{Direction, SimLink};
 use vpf_firmware::node::MeasurementStats;
-use vpf_firmware::Node;
+use vpf_firmware::{Node, SwitchCause};
 use vpf_protocol::{ControllerState, DecodeStats, HostToMcu, HostToMcuDecoder, Measurement};
 
 /// What the controller did on one tick, as the recorder needs it.
@@ -19,6 +19,9 @@ pub struct ControllerProbe {
     pub target_index: u16,
     /// The segment ended on this tick.
     pub switched: bool,
+    /// Why it ended, on the tick of a switch (`None` on other ticks, or when the MCU does not
+    /// tell).
+    pub switch_cause: Option<SwitchCause>,
     /// v of the control law, before the drive limits [m/s].
     pub v_law_mps: f64,
     /// omega of the control law (omega_bar + k_t omega_t), before the drive limits [rad/s].
@@ -80,6 +83,7 @@ impl Mcu for Node {
                 state: st.state,
                 target_index,
                 switched: wc.switched,
+                switch_cause: st.last_switch_cause.filter(|_| wc.switched),
                 v_law_mps: f64::from(st.v_law_mps),
                 omega_law_radps: f64::from(st.omega_law_radps),
                 omega_t_radps: f64::from(st.omega_t_radps),

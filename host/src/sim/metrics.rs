@@ -4,7 +4,9 @@
 use super::accounting::{ControllerRejections, FrameAccounting, LinkAccounting};
 use super::error::SimError;
 use super::reach;
+use super::recorder::SwitchEvent;
 use super::restarts::SessionAccounting;
+use super::switch_metrics::{switch_metrics, SwitchMetrics};
 pub use super::trajectory::{trajectory_csv, TickRecord, TRAJECTORY_HEADER};
 use serde::{Deserialize, Serialize};
 
@@ -33,6 +35,8 @@ pub struct RunSummaryInput {
     pub switch_distances_m: Vec<f64>,
     /// Tick indices at which the controller switched segment.
     pub switch_ticks: Vec<usize>,
+    /// Every switch with its cause and the errors at it.
+    pub switches: Vec<SwitchEvent>,
     /// Distance driven [m].
     pub distance_m: f64,
     /// The fate of the camera frames.
@@ -146,6 +150,8 @@ pub struct Metrics {
     pub max_switch_distance_m: f64,
     /// Half width of the switch window of the `*_at_switch_radps` figures [s].
     pub switch_window_s: f64,
+    /// Switches by cause and the along-path error at them.
+    pub switches: SwitchMetrics,
 }
 
 /// Mean and max of an iterator of finite values (0, 0 when empty).
@@ -301,6 +307,7 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         settled_max_position_error_m: settled_max,
         max_switch_distance_m: max_switch_dist,
         switch_window_s: info.switch_window_s,
+        switches: switch_metrics(&info.switches),
     }
 }
 
@@ -347,6 +354,7 @@ mod tests {
             reach_radius_m: 0.3,
             switch_distances_m: vec![0.1, 0.2],
             switch_ticks,
+            switches: Vec::new(),
             distance_m: 1.0,
             frames: FrameAccounting {
                 frames: 10,

@@ -19,6 +19,8 @@
 //! * [`closed_loop`]: camera, host, link, MCU and plant advanced by one event clock.
 //! * [`restarts`]: the host restarts and MCU resets of a run, and the session counters.
 //! * [`recorder`]: the tick records, switches, key approaches and frame fates of a run.
+//! * [`switch_metrics`]: the switch figures of a run (counts by cause, along-path errors).
+//! * [`switch_plot`]: the switch plot of a run.
 //! * [`run`]: the set-up and the closed loop of one run.
 //! * [`montecarlo`]: many seeds and noise levels in parallel, summaries.
 //! * [`output`]: the files a run or a Monte Carlo writes.
@@ -42,6 +44,8 @@ pub mod restarts;
 pub mod run;
 pub mod scenario;
 pub mod scene;
+pub mod switch_metrics;
+pub mod switch_plot;
 pub mod teach;
 pub mod trajectory;
 pub mod world;

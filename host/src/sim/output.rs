@@ -5,7 +5,9 @@ use super::error::SimError;
 use super::metrics::{to_json, trajectory_csv};
 use super::montecarlo::{JobResult, Summary};
 use super::plots::{plot_noise_sweep, plot_run};
+use super::recorder::SwitchEvent;
 use super::run::{RunOutput, World};
+use super::switch_plot::{plot_switches, SWITCH_PLOT};
 use super::teach::OdometryReading;
 use std::path::{Path, PathBuf};
 
@@ -37,19 +39,50 @@ pub fn write_run(dir: &Path, world: &World, out: &RunOutput) -> Result<Vec<PathB
     );
     plot_run(dir, &title, &world.path, &out.key_poses, &out.records)?;
     let sw = dir.join("switches.csv");
-    let mut text = String::from("t_s,key_index,key_s_m,robot_s_m,distance_m\n");
-    for e in &out.switches {
-        text.push_str(&format!(
-            "{:.3},{},{:.4},{:.4},{:.4}\n",
-            e.t_s, e.key_index, e.key_s_m, e.robot_s_m, e.distance_m
-        ));
-    }
-    write(&sw, &text)?;
+    write(&sw, &switches_csv(&out.switches))?;
     let keys = dir.join("keys.csv");
     write(&keys, &keys_csv(out))?;
+    let switch_plot = dir.join(SWITCH_PLOT);
+    plot_switches(&switch_plot, &out.switches)?;
     let mut files = vec![metrics, traj, sw, keys];
     files.extend(super::plots::RUN_PLOTS.iter().map(|f| dir.join(f)));
+    files.push(switch_plot);
     Ok(files)
+}
+
+/// Header of `switches.csv`.
+pub const SWITCHES_HEADER: &str = "t_s,key_index,key_s_m,robot_s_m,distance_m,cause,\
+along_path_error_m,lateral_error_m,heading_error_rad,m0,m_ki";
+
+/// `switches.csv`: one row per switch, with its cause (`image-error`, `timeout`, `route-end`, or
+/// empty when the MCU did not tell), the errors at it and m(0), m_ki of the segment it starts
+/// (empty where there is none).
+pub fn switches_csv(switches: &[SwitchEvent]) -> String {
+    let mut text = format!("{SWITCHES_HEADER}\n");
+    let opt = |v: f64, digits: usize| {
+        if v.is_finite() {
+            format!("{v:.digits$}")
+        } else {
+            String::new()
+        }
+    };
+    for e in switches {
+        text.push_str(&format!(
+            "{:.3},{},{:.4},{:.4},{:.4},{},{:.4},{:.4},{:.5},{},{}\n",
+            e.t_s,
+            e.key_index,
+            e.key_s_m,
+            e.robot_s_m,
+            e.distance_m,
+            e.cause.map_or("", |c| c.name()),
+            e.along_path_error_m,
+            e.lateral_error_m,
+            e.heading_error_rad,
+            opt(e.m0, 5),
+            opt(e.m_ki, 5),
+        ));
+    }
+    text
 }
 
 /// `keys.csv`: per key image where it was taught, the robot's closest approach, whether that is

@@ -20,14 +20,14 @@ pub struct Series<'a> {
     pub color: RGBColor,
 }
 
-fn plot_err<E: std::fmt::Debug>(e: E) -> SimError {
+pub(super) fn plot_err<E: std::fmt::Debug>(e: E) -> SimError {
     SimError::Plot {
         problem: format!("{e:?}"),
     }
 }
 
 /// Range of finite values with a margin; a flat range is widened.
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(super) fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
         lo = lo.min(v);
@@ -41,18 +41,19 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// A chart of f64 x and y on an SVG drawing area.
-type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+pub(super) type Chart<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// The spacing around a chart.
-struct Frame {
+pub(super) struct Frame {
     /// Margin around the chart [px].
-    margin_px: u32,
+    pub margin_px: u32,
     /// Width of the y label area [px].
-    y_label_area_px: u32,
+    pub y_label_area_px: u32,
 }
 
 /// A chart on `area` with its caption, axis ranges and the mesh with the axis labels drawn.
-fn framed_chart<'a, 'b>(
+pub(super) fn framed_chart<'a, 'b>(
     area: &'a DrawingArea<SVGBackend<'b>, Shift>,
     caption: &str,
     frame: Frame,
@@ -76,7 +77,7 @@ fn framed_chart<'a, 'b>(
 }
 
 /// Draws the legend of the labelled series of `chart`.
-fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> Result<(), SimError> {
+pub(super) fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> Result<(), SimError> {
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
