@@ -167,7 +167,12 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
             latency_us: (sc.rates.processing_latency_ms * 1e3).round() as u64,
             next_frame_k: 1,
             pending: VecDeque::new(),
-            recorder: Recorder::new(&world.path, &setup.memory.keys, sc.start.s_m),
+            recorder: Recorder::new(
+                &world.path,
+                &setup.memory.keys,
+                &setup.memory.segments,
+                sc.start.s_m,
+            ),
             log: None,
             last_tick: None,
             last_target: None,
@@ -347,6 +352,8 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
                 v_mps: f64::from(t.v_mps),
                 omega_radps: f64::from(t.omega_radps),
                 faults: t.faults,
+                // Telemetry does not say why a segment ended.
+                switch_cause: None,
             },
         };
         self.recorder.tick(now_us, self.plant.pose(), &tick);

@@ -4,8 +4,10 @@
 use super::accounting::{ControllerRejections, FrameAccounting, LinkAccounting};
 use super::error::SimError;
 use super::reach;
+use super::recorder::SwitchEvent;
 use super::restarts::SessionAccounting;
 pub use super::stop_metrics::MeasurementLossMetrics;
+use super::switch_metrics::{switch_metrics, SwitchMetrics};
 pub use super::trajectory::{trajectory_csv, TickRecord, TRAJECTORY_HEADER};
 use serde::{Deserialize, Serialize};
 
@@ -34,6 +36,8 @@ pub struct RunSummaryInput {
     pub switch_distances_m: Vec<f64>,
     /// Tick indices at which the controller switched segment.
     pub switch_ticks: Vec<usize>,
+    /// Every switch with its cause and the errors at it.
+    pub switches: Vec<SwitchEvent>,
     /// Distance driven [m].
     pub distance_m: f64,
     /// The fate of the camera frames.
@@ -149,6 +153,8 @@ pub struct Metrics {
     pub switch_window_s: f64,
     /// The stops for lost measurements and the resumes after them.
     pub measurement_loss: MeasurementLossMetrics,
+    /// Switches by cause and the along-path error at them.
+    pub switches: SwitchMetrics,
 }
 
 /// Mean and max of an iterator of finite values (0, 0 when empty).
@@ -309,6 +315,7 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
             info.tick_period_s,
             info.switch_window_s,
         ),
+        switches: switch_metrics(&info.switches),
     }
 }
 
@@ -357,6 +364,7 @@ mod tests {
             reach_radius_m: 0.3,
             switch_distances_m: vec![0.1, 0.2],
             switch_ticks,
+            switches: Vec::new(),
             distance_m: 1.0,
             frames: FrameAccounting {
                 frames: 10,
