@@ -9,6 +9,8 @@
 //! * [`session`]: the host side of the protocol session (sim, hardware in the loop, live).
 //! * [`sim`]: the closed-loop simulator (scene, path, plant, metrics, plots, scenarios).
 #![deny(missing_docs)]
+// No unwrap or expect outside tests: data from outside (files, the link, arguments) gives an error.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 
 pub mod camera;
 pub mod geometry;

@@ -1,6 +1,8 @@
 //! Shared helpers of the whole-loop tests (see `tests/tests/`).
 #![deny(missing_docs)]
 
+pub mod bad_input;
+
 use vpf_host::sim::metrics::Metrics;
 use vpf_host::sim::run::{run, RunOptions, RunOutput, World};
 use vpf_host::sim::scenario::Scenario;

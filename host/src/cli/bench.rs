@@ -177,7 +177,7 @@ pub fn run_bench(scenario_name: &str, runs: usize, json: bool) -> anyhow::Result
         return Err(anyhow!("bench: the controller stopped ({:?})", c.state()));
     }
     // Whole closed-loop runs.
-    let loop_world = world_of(scenario_name)?;
+    let loop_world = world_of(scenario_name).map_err(|e| super::BadInput::new(format!("{e:#}")))?;
     let mut walls_s = Vec::new();
     let mut simulated_s = 0.0;
     for seed in 0..runs.max(1) as u64 {

@@ -5,8 +5,53 @@ mod demo;
 mod sim;
 
 use clap::{Parser, Subcommand};
+use std::fmt;
 use std::path::PathBuf;
 use vpf_host::sim::scenario::Scenario;
+
+/// Exit status of `vpf` for bad input: a scenario name or file it refuses, a bad argument (clap's
+/// own usage errors use it too).
+pub const EXIT_BAD_INPUT: i32 = 2;
+
+/// Exit status of `vpf` for any other failure (a run that fails, an output that cannot be written).
+pub const EXIT_FAILURE: i32 = 1;
+
+/// A problem with what the user gave (a scenario file or name, an argument), told on one line.
+#[derive(Debug)]
+pub struct BadInput(String);
+
+impl BadInput {
+    /// Bad input described by `problem` (its lines joined).
+    pub fn new(problem: impl fmt::Display) -> Self {
+        Self(one_line(&problem.to_string()))
+    }
+}
+
+impl fmt::Display for BadInput {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BadInput {}
+
+/// The exit status for `e`: [`EXIT_BAD_INPUT`] for [`BadInput`], else [`EXIT_FAILURE`].
+pub fn exit_code(e: &anyhow::Error) -> i32 {
+    if e.downcast_ref::<BadInput>().is_some() {
+        EXIT_BAD_INPUT
+    } else {
+        EXIT_FAILURE
+    }
+}
+
+/// `text` with its lines trimmed and joined by "; ".
+pub fn one_line(text: &str) -> String {
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
 
 /// Visual path following by direct feedback of a geometric constraint: simulator.
 #[derive(Parser, Debug)]

@@ -1,6 +1,6 @@
 //! `vpf sim`: one run, or a Monte Carlo with `--runs`.
 
-use super::SimArgs;
+use super::{BadInput, SimArgs};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -9,20 +9,21 @@ use vpf_host::sim::montecarlo::{jobs, run_jobs, summarise_runs, FailedStage};
 use vpf_host::sim::output::{write_monte_carlo, write_run};
 use vpf_host::sim::run::{run as run_once, RunOptions, World};
 use vpf_host::sim::scenario::Scenario;
+use vpf_host::sim::SimError;
 
 /// Runs `vpf sim`.
 pub fn run(args: &SimArgs) -> anyhow::Result<()> {
-    let (mut scenario, base) = Scenario::load(&args.scenario)?;
+    let (mut scenario, base) = Scenario::load(&args.scenario).map_err(BadInput::new)?;
     if let Some(seed) = args.seed {
         scenario.seed = seed;
     }
     if args.keys == Some(0) || args.keys == Some(1) {
-        anyhow::bail!("--keys must be at least 2");
+        return Err(BadInput::new("--keys must be at least 2").into());
     }
     if args.runs == Some(0) {
-        anyhow::bail!("--runs must be at least 1");
+        return Err(BadInput::new("--runs must be at least 1").into());
     }
-    let world = World::build(&scenario, &base)?;
+    let world = World::build(&scenario, &base).map_err(BadInput::new)?;
     let out_dir = args
         .out
         .clone()
@@ -43,7 +44,12 @@ fn single(world: &World, args: &SimArgs, out_dir: &std::path::Path) -> anyhow::R
             max_keys: args.keys,
             pixel_sigma_px: None,
         },
-    )?;
+    )
+    .map_err(|e| match e {
+        // A scenario value refused once the teach phase is known (k_m by the rule).
+        SimError::Field { .. } => anyhow::Error::new(BadInput::new(e)),
+        other => anyhow::Error::new(other),
+    })?;
     let files = write_run(out_dir, world, &out)
         .with_context(|| format!("writing the outputs into {}", out_dir.display()))?;
     if args.json {

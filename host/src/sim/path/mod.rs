@@ -52,7 +52,7 @@ impl Path {
             p.validate()?;
         }
         let total: f64 = primitives.iter().map(Primitive::length_m).sum();
-        let n = (total / step_m - 1e-9).ceil().max(1.0) as usize;
+        let n = sample_count(total, step_m)?;
         let mut poses = Vec::with_capacity(n + 1);
         let mut piece_start = start;
         let mut piece_s0 = 0.0;
@@ -123,7 +123,7 @@ impl Path {
             });
         }
         let total = cum[cum.len() - 1];
-        let n = (total / step_m - 1e-9).ceil().max(1.0) as usize;
+        let n = sample_count(total, step_m)?;
         let mut xy = Vec::with_capacity(n + 1);
         let mut j = 0;
         for k in 0..=n {
@@ -314,6 +314,23 @@ impl Path {
             });
         }
         Ok(s)
+    }
+}
+
+/// Most samples a path may have: 50 km at the default 1 cm step (120 MB of poses).
+pub const MAX_SAMPLES: usize = 5_000_000;
+
+/// Sample steps of a path `length_m` long at `step_m`, refused past [`MAX_SAMPLES`].
+fn sample_count(length_m: f64, step_m: f64) -> Result<usize, SimError> {
+    let n = (length_m / step_m - 1e-9).ceil().max(1.0);
+    if n.is_finite() && n <= MAX_SAMPLES as f64 {
+        Ok(n as usize)
+    } else {
+        Err(SimError::Path {
+            problem: format!(
+                "{length_m} m at a sample step of {step_m} m is more than {MAX_SAMPLES} samples"
+            ),
+        })
     }
 }
 

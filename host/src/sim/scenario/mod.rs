@@ -12,6 +12,7 @@ pub mod builtins;
 mod checks;
 pub mod controller;
 pub mod geometry;
+mod parse;
 pub mod sections;
 
 pub use builtins::BUILTINS;
@@ -98,10 +99,7 @@ impl Scenario {
     /// Parses a scenario from TOML text and checks every value that needs no file (scene and
     /// path files are read by [`crate::sim::world::World::build`]); `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, SimError> {
-        let mut s: Scenario = toml::from_str(text).map_err(|e| SimError::Parse {
-            origin: origin.to_string(),
-            problem: e.to_string().trim_end().to_string(),
-        })?;
+        let mut s = parse::parse(text, origin)?;
         s.origin = origin.to_string();
         s.validate()?;
         s.camera.build(origin)?;
