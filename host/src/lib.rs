@@ -10,7 +10,10 @@
 //! * [`sim`]: the closed-loop simulator (scene, path, plant, metrics, plots, scenarios).
 #![deny(missing_docs)]
 // No unwrap or expect outside tests: data from outside (files, the link, arguments) gives an error.
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 pub mod camera;
 pub mod geometry;

@@ -5,7 +5,10 @@
 //! file and the field; a bad argument) exits with status 2, like clap's usage errors; any other
 //! failure with 1.
 
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 mod cli;
 

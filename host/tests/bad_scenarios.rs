@@ -46,7 +46,10 @@ fn every_bad_file_is_listed_and_every_listed_file_exists() {
     let missing = expectations()
         .into_iter()
         .find(|(f, _)| f == "missing-key-count.toml");
-    assert_eq!(missing.map(|(_, e)| e).as_deref(), Some("keys: missing field `count`"));
+    assert_eq!(
+        missing.map(|(_, e)| e).as_deref(),
+        Some("keys: missing field `count`")
+    );
 }
 
 #[test]
@@ -98,11 +101,27 @@ fn bad_arguments_exit_with_status_2_and_one_line() {
             "no-such-scenario",
         ),
         (
-            vec!["sim", "--scenario", "paper-6.2-rt", "--keys", "1", "--out", &out],
+            vec![
+                "sim",
+                "--scenario",
+                "paper-6.2-rt",
+                "--keys",
+                "1",
+                "--out",
+                &out,
+            ],
             "--keys",
         ),
         (
-            vec!["sim", "--scenario", "paper-6.2-rt", "--runs", "0", "--out", &out],
+            vec![
+                "sim",
+                "--scenario",
+                "paper-6.2-rt",
+                "--runs",
+                "0",
+                "--out",
+                &out,
+            ],
             "--runs",
         ),
     ] {

@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use proptest::prelude::*;
+use proptest::strategy::ValueTree;
 use proptest::test_runner::RngSeed;
 use vpf_host::sim::scenario::{Scenario, BUILTINS};
 use vpf_protocol::HostToMcu;
@@ -22,8 +23,22 @@ fn config(cases: u32, seed: u64) -> ProptestConfig {
 
 /// Values a mutation puts in place of a scenario value.
 const TOKENS: [&str; 16] = [
-    "nan", "inf", "-inf", "-1", "0", "1e300", "-1e300", "\"text\"", "[]", "{}", "true",
-    "18446744073709551616", "1e-320", "[1, 2, 3]", "{ a = 1 }", "=",
+    "nan",
+    "inf",
+    "-inf",
+    "-1",
+    "0",
+    "1e300",
+    "-1e300",
+    "\"text\"",
+    "[]",
+    "{}",
+    "true",
+    "18446744073709551616",
+    "1e-320",
+    "[1, 2, 3]",
+    "{ a = 1 }",
+    "=",
 ];
 
 /// A built-in scenario with one line replaced, removed, duplicated or cut short, or a value
@@ -182,9 +197,8 @@ fn every_file_of_the_bad_corpus_is_refused_by_the_loader_naming_the_file() {
             continue;
         }
         let origin = path.display().to_string();
-        let result = Scenario::load(&origin).and_then(|(s, base)| {
-            vpf_host::sim::run::World::build(&s, &base).map(|_| ())
-        });
+        let result = Scenario::load(&origin)
+            .and_then(|(s, base)| vpf_host::sim::run::World::build(&s, &base).map(|_| ()));
         let e = result.expect_err(&origin);
         if let Err(v) = refusal(&e, &origin) {
             panic!("{v}");

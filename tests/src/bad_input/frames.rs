@@ -259,10 +259,7 @@ mod tests {
         let msg = HostToMcu::Hello {
             protocol_version: 3,
         };
-        assert_eq!(
-            frame_body(&body_of(&msg).unwrap()),
-            frame_of(&msg).unwrap()
-        );
+        assert_eq!(frame_body(&body_of(&msg).unwrap()), frame_of(&msg).unwrap());
     }
 
     #[test]

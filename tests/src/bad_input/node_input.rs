@@ -134,9 +134,9 @@ pub fn run_node(data: &[u8]) -> Result<NodeOutcome, Violation> {
 }
 
 impl Harness<'_> {
-    /// Configure, a full plan window of ordinary segments, Start.
+    /// Configure, a full plan window of ordinary segments, Start (whole frames: no input read).
     fn start_route(&mut self, params: ControlParams) -> Result<(), Violation> {
-        self.send(&HostToMcu::Configure(params))?;
+        self.send_whole(&HostToMcu::Configure(params))?;
         for index in 1..=PLAN_CAPACITY as u16 {
             let segment = Segment {
                 index,
@@ -145,9 +145,9 @@ impl Harness<'_> {
                 rotation_rad: 0.02,
                 last: false,
             };
-            self.send(&HostToMcu::Segment(segment))?;
+            self.send_whole(&HostToMcu::Segment(segment))?;
         }
-        self.send(&HostToMcu::Start)
+        self.send_whole(&HostToMcu::Start)
     }
 
     fn op(&mut self) -> Result<(), Violation> {
@@ -264,7 +264,7 @@ impl Harness<'_> {
             image_error_px: self.c.f32(),
             inliers: self.c.u16(),
             age_us,
-            flags: if self.c.u8() % 8 == 0 {
+            flags: if self.c.u8().is_multiple_of(8) {
                 MeasurementFlags::invalid(MeasurementFlags::DEGENERATE)
             } else {
                 MeasurementFlags::valid()
@@ -278,7 +278,7 @@ impl Harness<'_> {
         let ticks = 1 + self.c.u8() % 64;
         let m = f32::from(self.c.u8() as i8) / 256.0;
         for k in 0..ticks {
-            if k % 3 == 0 {
+            if k.is_multiple_of(3) {
                 self.seq = self.seq.wrapping_add(1);
                 let measurement = Measurement {
                     seq: self.seq,
@@ -291,12 +291,18 @@ impl Harness<'_> {
                     age_us: 20_000,
                     flags: MeasurementFlags::valid(),
                 };
-                let frame = frame_of(&HostToMcu::Measurement(measurement))?;
-                self.node.receive(&frame, self.now_us);
+                self.send_whole(&HostToMcu::Measurement(measurement))?;
             }
             let period = self.period_us();
             self.tick(period)?;
         }
+        Ok(())
+    }
+
+    /// Sends `msg` framed, in one piece.
+    fn send_whole(&mut self, msg: &HostToMcu) -> Result<(), Violation> {
+        let frame = frame_of(msg)?;
+        self.node.receive(&frame, self.now_us);
         Ok(())
     }
 
@@ -344,9 +350,9 @@ impl Harness<'_> {
         let period = self.period_us();
         let since = self.last_tick_us.map_or(period, |t| self.now_us - t);
         let step_us = since.max(period).min(MAX_LIMITER_TICKS * period);
-        let allowed = params.drive.max_wheel_accel_radps2 * step_us as f32 * 1.0e-6
-            * (1.0 + ACCEL_SLACK)
-            + ACCEL_SLACK_RADPS;
+        let allowed =
+            params.drive.max_wheel_accel_radps2 * step_us as f32 * 1.0e-6 * (1.0 + ACCEL_SLACK)
+                + ACCEL_SLACK_RADPS;
         let (dl, dr) = ((left - self.wheels.0).abs(), (right - self.wheels.1).abs());
         if dl > allowed || dr > allowed {
             return fail(&format!(
@@ -355,7 +361,11 @@ impl Harness<'_> {
         }
         self.last_tick_us = Some(self.now_us);
         self.wheels = (left, right);
-        self.outcome.max_wheel_abs_radps = self.outcome.max_wheel_abs_radps.max(left.abs()).max(right.abs());
+        self.outcome.max_wheel_abs_radps = self
+            .outcome
+            .max_wheel_abs_radps
+            .max(left.abs())
+            .max(right.abs());
 
         let law = [
             status.v_law_mps,

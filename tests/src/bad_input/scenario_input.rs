@@ -75,11 +75,12 @@ mod tests {
     #[test]
     fn builtins_build_and_garbage_is_refused_well() {
         for (name, text) in vpf_host::sim::scenario::BUILTINS {
-            assert_eq!(check_scenario(text).unwrap(), ScenarioOutcome::Built, "{name}");
+            assert_eq!(
+                check_scenario(text).unwrap(),
+                ScenarioOutcome::Built,
+                "{name}"
+            );
         }
-        assert_eq!(
-            check_scenario("[[[").unwrap(),
-            ScenarioOutcome::Refused
-        );
+        assert_eq!(check_scenario("[[[").unwrap(), ScenarioOutcome::Refused);
     }
 }
