@@ -9,7 +9,9 @@ pub enum SimError {
     Parse {
         /// The file, or the built-in scenario's name.
         origin: String,
-        /// The parser's message (it names the key and the line).
+        /// One line: the field and the parser's message with its line and column
+        /// (`controller.sigma: invalid type: ... (line 5, column 9)`), or, for text that is not
+        /// TOML, the line, its text and the column.
         problem: String,
     },
     /// A scenario value is out of range or inconsistent with another.
