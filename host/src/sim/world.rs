@@ -47,6 +47,19 @@ impl World {
         let origin = scenario.origin.as_str();
         scenario.validate()?;
         let path = scenario.path.build(origin, base_dir)?;
+        // Keys closer than the path's samples mean nothing, and a tiny spacing would place
+        // keys without end.
+        let min_spacing_m = scenario.keys.min_spacing_m;
+        if min_spacing_m < path.step_m() {
+            return Err(SimError::field(
+                origin,
+                "keys.min_spacing_m",
+                format!(
+                    "= {min_spacing_m} must be >= the path's sample step path.step_m = {}",
+                    path.step_m()
+                ),
+            ));
+        }
         let robot = scenario.plant.build(origin)?;
         Ok(Self {
             scenario: scenario.clone(),

@@ -292,6 +292,14 @@ impl Path {
                 problem: "at least two key images are needed".into(),
             });
         }
+        if min_spacing_m < self.step_m {
+            return Err(SimError::Keys {
+                problem: format!(
+                    "key spacing {min_spacing_m} m is below the path's sample step {} m",
+                    self.step_m
+                ),
+            });
+        }
         let mut s = vec![0.0];
         while s.len() < count {
             let gap = if max_spacing_m > min_spacing_m {
