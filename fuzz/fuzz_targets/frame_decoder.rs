@@ -24,7 +24,7 @@ fuzz_target!(|data: &[u8]| {
     if n % (1 << 20) == 0 {
         eprintln!(
             "frame_decoder totals: {n} inputs, {} messages accepted (each re-encoded and \
-             compared), {} non-canonical bodies accepted, {} corrupted frames, 0 false accepts",
+             compared), {} non-canonical bodies refused, {} corrupted frames, 0 false accepts",
             ACCEPTED.load(Relaxed),
             NON_CANONICAL.load(Relaxed),
             CORRUPTED.load(Relaxed)

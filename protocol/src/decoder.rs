@@ -10,6 +10,7 @@
 use core::marker::PhantomData;
 
 use serde::de::DeserializeOwned;
+use serde::Serialize;
 
 use crate::frame::{self, FrameError, DELIMITER, HOST_TO_MCU_MAX_FRAME, MCU_TO_HOST_MAX_FRAME};
 use crate::messages::{HostToMcu, McuToHost};
@@ -23,7 +24,8 @@ pub struct DecodeStats {
     pub crc_errors: u32,
     /// Frames that were not valid COBS.
     pub cobs_errors: u32,
-    /// Frames with a valid CRC that are not a message of the expected type.
+    /// Frames with a valid CRC that are not a message of the expected type (or not its
+    /// canonical encoding).
     pub unknown_message: u32,
     /// Frames longer than the decoder's `N` bytes (delimiter included).
     pub oversize: u32,
@@ -56,7 +58,7 @@ pub type HostToMcuDecoder = Decoder<HostToMcu, HOST_TO_MCU_MAX_FRAME>;
 /// Decoder the host runs on the bytes from the MCU.
 pub type McuToHostDecoder = Decoder<McuToHost, MCU_TO_HOST_MAX_FRAME>;
 
-impl<T: DeserializeOwned, const N: usize> Decoder<T, N> {
+impl<T: DeserializeOwned + Serialize, const N: usize> Decoder<T, N> {
     /// Bytes of a frame body (between delimiters) that fit: `N` minus the delimiter.
     const BODY_CAPACITY: usize = N.saturating_sub(1);
 
@@ -145,7 +147,7 @@ impl<T: DeserializeOwned, const N: usize> Decoder<T, N> {
     }
 }
 
-impl<T: DeserializeOwned, const N: usize> Default for Decoder<T, N> {
+impl<T: DeserializeOwned + Serialize, const N: usize> Default for Decoder<T, N> {
     fn default() -> Self {
         Self::new()
     }

@@ -72,7 +72,8 @@ pub enum FrameError {
     /// The CRC does not match, or the body is too short to carry message and CRC.
     Crc,
     /// The CRC matches but the bytes are not a message of the expected type (unknown variant,
-    /// another protocol version, or bytes left over after the message).
+    /// another protocol version, bytes left over after the message, or a form postcard reads
+    /// but does not write, such as an overlong varint).
     Message,
 }
 
@@ -108,13 +109,16 @@ fn ser_error(e: postcard::Error) -> FrameError {
 }
 
 /// Decodes one frame in place: COBS-decodes `frame` (one trailing `0x00` delimiter is allowed and
-/// ignored), checks the CRC, then deserializes exactly one `T` from the rest.
+/// ignored), checks the CRC, then deserializes exactly one `T` from the rest, which must be the
+/// canonical postcard encoding of that `T`.
 ///
 /// The CRC is checked before deserializing so that a corrupted frame is always reported as
 /// [`FrameError::Crc`] and [`FrameError::Message`] means a genuinely foreign message. The
-/// wire form is postcard's own (`from_bytes_crc32` on the COBS-decoded body accepts the same
-/// frames). `frame` is overwritten with the decoded bytes.
-pub fn decode<T: DeserializeOwned>(frame: &mut [u8]) -> Result<T, FrameError> {
+/// wire form is postcard's own, canonical only: postcard also reads overlong varints (`84 00` is
+/// variant 4, like `04`), which no encoder writes; such a body is refused as
+/// [`FrameError::Message`], so a frame decodes only when it is byte for byte what [`encode`]
+/// makes of its message. `frame` is overwritten with the decoded bytes.
+pub fn decode<T: DeserializeOwned + Serialize>(frame: &mut [u8]) -> Result<T, FrameError> {
     let body = match frame.split_last_mut() {
         Some((&mut DELIMITER, body)) => body,
         _ => frame,
@@ -131,9 +135,41 @@ pub fn decode<T: DeserializeOwned>(frame: &mut [u8]) -> Result<T, FrameError> {
     if CRC32.checksum(message) != u32::from_le_bytes(crc_le) {
         return Err(FrameError::Crc);
     }
-    match postcard::take_from_bytes::<T>(message) {
-        Ok((msg, [])) => Ok(msg),
+    let msg = match postcard::take_from_bytes::<T>(message) {
+        Ok((msg, [])) => msg,
+        _ => return Err(FrameError::Message),
+    };
+    let canonical = Canonical {
+        expected: message,
+        at: 0,
+        same: true,
+    };
+    match postcard::serialize_with_flavor::<T, _, bool>(&msg, canonical) {
+        Ok(true) => Ok(msg),
         _ => Err(FrameError::Message),
+    }
+}
+
+/// A postcard flavor that stores nothing: it compares the bytes it is given with `expected`
+/// (no buffer, so no size limit).
+struct Canonical<'a> {
+    expected: &'a [u8],
+    at: usize,
+    same: bool,
+}
+
+impl postcard::ser_flavors::Flavor for Canonical<'_> {
+    /// True when the serialized bytes are exactly `expected`.
+    type Output = bool;
+
+    fn try_push(&mut self, byte: u8) -> postcard::Result<()> {
+        self.same &= self.expected.get(self.at) == Some(&byte);
+        self.at = self.at.saturating_add(1);
+        Ok(())
+    }
+
+    fn finalize(self) -> postcard::Result<bool> {
+        Ok(self.same && self.at == self.expected.len())
     }
 }
 
@@ -246,6 +282,25 @@ mod tests {
         assert_eq!(n, max_frame_len(250));
         let back: heapless::Vec<u8, 256> = decode(&mut out[..n]).unwrap();
         assert_eq!(&back[..], &data[..]);
+    }
+
+    #[test]
+    fn an_overlong_varint_is_refused_though_postcard_reads_it() {
+        // `04` (variant 4 of an enum, here the value 4 of a u32) written overlong as `84 00`.
+        let mut out = [0u8; 16];
+        let n = encode(&4u32, &mut out).unwrap();
+        assert_eq!(decode::<u32>(&mut out[..n]), Ok(4));
+        let body = [0x84u8, 0x00];
+        assert_eq!(postcard::from_bytes::<u32>(&body), Ok(4));
+        let mut plain = [0u8; 6];
+        plain[..2].copy_from_slice(&body);
+        plain[2..].copy_from_slice(&CRC32.checksum(&body).to_le_bytes());
+        // COBS by hand: one zero inside (`00` of the varint), none in this CRC (checked).
+        assert!(!plain[2..].contains(&0));
+        let mut frame = [
+            0x02, 0x84, 0x05, plain[2], plain[3], plain[4], plain[5], 0x00,
+        ];
+        assert_eq!(decode::<u32>(&mut frame), Err(FrameError::Message));
     }
 
     #[test]

@@ -82,7 +82,7 @@ pub fn pump<L, T, const N: usize>(
 ) -> io::Result<usize>
 where
     L: ByteLink + ?Sized,
-    T: DeserializeOwned,
+    T: DeserializeOwned + serde::Serialize,
 {
     let mut buf = [0u8; 512];
     let mut total = 0;

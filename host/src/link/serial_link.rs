@@ -166,7 +166,7 @@ mod tests {
     }
 
     /// Pumps `link` until `want` messages arrived or 5 s passed.
-    fn collect<T: serde::de::DeserializeOwned, const N: usize>(
+    fn collect<T: serde::de::DeserializeOwned + serde::Serialize, const N: usize>(
         link: &mut SerialLink,
         dec: &mut vpf_protocol::Decoder<T, N>,
         want: usize,

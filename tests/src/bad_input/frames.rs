@@ -6,11 +6,11 @@
 //! * raw bytes: a frame that decodes (one-shot or by the stream decoder) must be exactly the
 //!   frame the encoder makes for that message, so it is a genuine valid frame (its CRC matched
 //!   on its own bytes, not by a flaw of the decoder);
-//! * a message body framed here with its own CRC and COBS: the framing is transparent, it
-//!   delivers exactly what postcard makes of the body (no refusal of a well-framed body, no
-//!   message where postcard refuses the bytes or leaves some over). A body that decodes but is
-//!   not postcard's canonical encoding of its message is counted ([`FrameOutcome`]), not refused:
-//!   the sender's CRC covers it, so it is what the sender meant;
+//! * a message body framed here with its own CRC and COBS: the framing delivers exactly the
+//!   bodies that are postcard's canonical encoding of a message (no refusal of one, no message
+//!   where postcard refuses the bytes or leaves some over), and refuses as an unknown message
+//!   the bodies postcard reads but would not write (overlong varints: `84 00` for `04`),
+//!   counted in [`FrameOutcome::non_canonical`];
 //! * a valid frame with bytes flipped: every message the stream decoder yields is the one sent
 //!   and only from an unchanged frame (a change the CRC missed would be a false accept).
 
@@ -35,7 +35,7 @@ pub struct FrameOutcome {
     pub accepted: u32,
     /// Frames refused.
     pub refused: u32,
-    /// Bodies accepted that are not postcard's canonical form of their message.
+    /// Bodies postcard reads but that are not its canonical form of their message (refused).
     pub non_canonical: u32,
     /// Corrupted frames fed to the stream decoder.
     pub corrupted: u32,
@@ -171,7 +171,9 @@ where
                 )));
             }
             if got != body {
-                outcome.non_canonical += 1;
+                return Err(Violation::new(format!(
+                    "false accept: {body:02x?} is not the canonical form {got:02x?} of {msg:?}"
+                )));
             }
             let streamed_ok = match streamed.as_slice() {
                 [one] => body_of(one)? == got,
@@ -183,6 +185,15 @@ where
                     "the stream decoder gave {streamed:?} for the frame of {msg:?} ({} bytes, \
                      limit {N})",
                     frame_body(body).len()
+                )));
+            }
+        }
+        (Some(expected), Err(FrameError::Message)) if body_of(&expected)? != body => {
+            outcome.non_canonical += 1;
+            outcome.refused += 1;
+            if !streamed.is_empty() {
+                return Err(Violation::new(format!(
+                    "the stream decoder took the non-canonical {body:02x?} as {streamed:?}"
                 )));
             }
         }
