@@ -5,7 +5,8 @@
 //! operations until the input ends ([`ByteCursor`] turns every input into some sequence). After
 //! every tick it checks the invariant of the node's output:
 //! * both wheel commands are finite and within `max_wheel_radps` (with the output check's
-//!   slack), and change by at most `max_wheel_accel_radps2` times the limiter's time step;
+//!   slack), and speed up by at most `max_wheel_accel_radps2` times the limiter's time step
+//!   (slowing down is not bounded here: a stop may use a deceleration of its own);
 //! * the law's outputs in the status and every telemetry float are finite;
 //! * no `InvalidOutput` fault: inside the plausibility ranges the law stays finite, so the
 //!   output check never has to act on what the decoder let through;
@@ -353,10 +354,13 @@ impl Harness<'_> {
         let allowed =
             params.drive.max_wheel_accel_radps2 * step_us as f32 * 1.0e-6 * (1.0 + ACCEL_SLACK)
                 + ACCEL_SLACK_RADPS;
-        let (dl, dr) = ((left - self.wheels.0).abs(), (right - self.wheels.1).abs());
+        let (dl, dr) = (
+            speed_up(self.wheels.0, left),
+            speed_up(self.wheels.1, right),
+        );
         if dl > allowed || dr > allowed {
             return fail(&format!(
-                "wheel step {dl}/{dr} rad/s beyond {allowed} rad/s in {step_us} us"
+                "wheels sped up by {dl}/{dr} rad/s, beyond {allowed} rad/s in {step_us} us"
             ));
         }
         self.last_tick_us = Some(self.now_us);
@@ -427,6 +431,16 @@ impl Harness<'_> {
     }
 }
 
+/// How much faster a wheel turns from `before` to `after` [rad/s]: the rise of |speed| in the
+/// same direction, or the whole new speed after a reversal (0 when it slows down).
+fn speed_up(before: f32, after: f32) -> f32 {
+    if before == 0.0 || before.signum() == after.signum() {
+        (after.abs() - before.abs()).max(0.0)
+    } else {
+        after.abs()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -442,5 +456,14 @@ mod tests {
         assert_eq!(outcome.ticks, 5 * 64);
         assert!(outcome.running_ticks >= 300, "{outcome:?}");
         assert!(outcome.max_wheel_abs_radps > 1.0, "{outcome:?}");
+    }
+
+    #[test]
+    fn speeding_up_counts_the_rise_of_the_magnitude_and_reversals() {
+        assert_eq!(speed_up(1.0, 1.5), 0.5);
+        assert_eq!(speed_up(-1.0, -1.5), 0.5);
+        assert_eq!(speed_up(2.0, 0.5), 0.0);
+        assert_eq!(speed_up(0.5, -0.25), 0.25);
+        assert_eq!(speed_up(0.0, -0.75), 0.75);
     }
 }
