@@ -13,6 +13,7 @@ pub mod builtins;
 mod checks;
 pub mod controller;
 pub mod geometry;
+mod parse;
 pub mod restarts;
 pub mod sections;
 pub mod vision_faults;
@@ -109,17 +110,11 @@ impl Scenario {
     /// path files are read by [`crate::sim::world::World::build`]); `origin` names it in errors.
     /// A file with `base = "NAME"` holds the changes to that built-in scenario.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, SimError> {
-        let parse_error = |e: toml::de::Error| SimError::Parse {
-            origin: origin.to_string(),
-            problem: e.to_string().trim_end().to_string(),
-        };
-        let mut s: Scenario = if text.lines().any(|l| l.trim_start().starts_with("base")) {
-            base::resolve(text, origin)?
-                .try_into()
-                .map_err(parse_error)?
+        let mut s = if text.lines().any(|l| l.trim_start().starts_with("base")) {
+            parse::parse_table(base::resolve(text, origin)?, origin)?
         } else {
-            // Parsed directly, so errors carry the line and column of the file.
-            toml::from_str(text).map_err(parse_error)?
+            // Parsed from the text, so errors carry the line and column of the file.
+            parse::parse(text, origin)?
         };
         s.origin = origin.to_string();
         s.validate()?;
