@@ -5,6 +5,7 @@
 //!
 //! * [`messages`]: the serde message types, versioned by [`PROTOCOL_VERSION`].
 //! * [`frame`]: encoding one message into one frame: postcard, CRC-32 appended, COBS, `0x00` delimiter.
+//! * [`plant_port`]: the plant port of a hardware-in-the-loop rig (wheel commands out, encoder counts in).
 //! * [`decoder`]: a streaming decoder that takes arbitrary chunks, yields whole valid messages and
 //!   drops and counts bad frames.
 //!
@@ -18,6 +19,7 @@
 pub mod decoder;
 pub mod frame;
 pub mod messages;
+pub mod plant_port;
 
 pub use decoder::{DecodeStats, Decoder, HostToMcuDecoder, McuToHostDecoder};
 pub use frame::{

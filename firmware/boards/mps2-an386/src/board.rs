@@ -1,0 +1,228 @@
+//! The board's loop: host bytes into the node as they arrive, one control tick per SysTick
+//! period once the plant has answered the previous tick, the node's frames out on UART0 and the
+//! wheel command out on the plant port.
+
+use cortex_m::peripheral::NVIC;
+use cortex_m_rt::entry;
+use vpf_firmware::Node;
+use vpf_protocol::plant_port::{
+    state_code, BoardPacket, FaultPath, PlantPacket, RxAckReport, TickProbe, TickReport,
+};
+use vpf_protocol::MCU_TO_HOST_MAX_FRAME;
+
+use crate::clock::Clock;
+use crate::fault::{inject, motors_off_and_exit, Irq};
+use crate::plant::PlantPort;
+use crate::uart::{UART0, UART1};
+
+/// Bytes handed to the node per call.
+const HOST_CHUNK: usize = 64;
+/// Room for the node's frames after one tick (its whole TX queue).
+const HOST_TX_BUF: usize = MCU_TO_HOST_MAX_FRAME * vpf_firmware::node::TX_QUEUE_LEN;
+/// Tick rate before the host's `Configure` [Hz] (the protocol's default).
+const DEFAULT_TICK_HZ: u16 = 100;
+
+/// Time of tick `k` counted from a tick `base_k` at `base_us` at `hz`: rounded microseconds.
+fn tick_time_us(base_us: u64, base_k: u32, k: u32, hz: u16) -> u64 {
+    let hz = u64::from(hz.max(1));
+    let n = u64::from(k.saturating_sub(base_k));
+    base_us + (n * 2_000_000 + hz) / (2 * hz)
+}
+
+/// The board's state between loop passes.
+struct Board {
+    node: Node,
+    clock: Clock,
+    plant: PlantPort,
+    /// Ticks done.
+    ticks: u32,
+    /// The tick rate, and the tick and time it took effect at.
+    tick_hz: u16,
+    rate_base: (u32, u64),
+    /// Time of the latest tick: the stamp of the bytes received after it [us].
+    now_us: u64,
+    host_rx_total: u32,
+    host_tx_total: u32,
+    /// Clocks spent on received bytes since the last acknowledgement.
+    rx_counts: u32,
+    expected_rx_total: Option<u32>,
+    acked_rx_total: Option<u32>,
+    /// The plant allowed the next tick once this many host bytes were handled.
+    go: Option<u32>,
+    /// A control period is running.
+    armed: bool,
+}
+
+#[entry]
+fn main() -> ! {
+    let Some(cp) = cortex_m::Peripherals::take() else {
+        motors_off_and_exit(FaultPath::Panic)
+    };
+    UART0.init();
+    UART1.init();
+    // SAFETY: both handlers exist (fault::DefaultHandler dispatches them).
+    unsafe {
+        NVIC::unmask(Irq::Uart0Rx);
+        NVIC::unmask(Irq::Uart1Rx);
+    }
+    let mut board = Board {
+        node: Node::new(),
+        clock: Clock::new(cp.SYST, DEFAULT_TICK_HZ),
+        plant: PlantPort::new(),
+        ticks: 0,
+        tick_hz: DEFAULT_TICK_HZ,
+        rate_base: (0, 0),
+        now_us: 0,
+        host_rx_total: 0,
+        host_tx_total: 0,
+        rx_counts: 0,
+        expected_rx_total: None,
+        acked_rx_total: None,
+        go: None,
+        armed: false,
+    };
+    loop {
+        board.step();
+    }
+}
+
+impl Board {
+    /// One pass of the loop; sleeps when there was nothing to do.
+    fn step(&mut self) {
+        let mut busy = false;
+        // Received bytes wait while a period runs (SysTick is busy pacing, not counting).
+        if !self.armed {
+            busy |= self.host_rx();
+        }
+        self.ack_if_due();
+        match self.plant.poll() {
+            Ok(Some(PlantPacket::Go { host_tx_total, .. })) => {
+                self.go = Some(host_tx_total);
+                busy = true;
+            }
+            Ok(Some(PlantPacket::Expect { host_tx_total })) => {
+                self.expected_rx_total = Some(host_tx_total);
+                self.ack_if_due();
+                busy = true;
+            }
+            Ok(Some(PlantPacket::Inject(fault))) => inject(fault),
+            Ok(None) => {}
+            Err(_) => motors_off_and_exit(FaultPath::PlantPortError),
+        }
+        if let Some(total) = self.go {
+            if !self.armed && self.host_rx_total >= total {
+                self.go = None;
+                self.armed = true;
+                self.clock.arm_period();
+            }
+        }
+        if self.armed && self.clock.take_tick_due() {
+            self.armed = false;
+            self.tick();
+            busy = true;
+        }
+        if !busy {
+            cortex_m::interrupt::free(|_| {
+                // A pending interrupt wakes WFI even while masked; it runs after `free`.
+                if !UART0.has_rx() && !UART1.has_rx() && !self.clock.is_tick_due() {
+                    cortex_m::asm::wfi();
+                }
+            });
+        }
+    }
+
+    /// Hands queued host bytes to the node; true when there were any.
+    fn host_rx(&mut self) -> bool {
+        let mut buf = [0u8; HOST_CHUNK];
+        let n = UART0.drain(&mut buf);
+        if n == 0 {
+            return false;
+        }
+        let (node, now_us) = (&mut self.node, self.now_us);
+        let ((), counts) = self
+            .clock
+            .measure(|| node.receive(buf.get(..n).unwrap_or(&[]), now_us));
+        self.rx_counts = self.rx_counts.saturating_add(counts);
+        self.host_rx_total = self.host_rx_total.wrapping_add(n as u32);
+        true
+    }
+
+    /// One `RxAck` when the bytes the host announced have all been handled.
+    fn ack_if_due(&mut self) {
+        let Some(expected) = self.expected_rx_total else {
+            return;
+        };
+        if self.host_rx_total != expected || self.acked_rx_total == Some(expected) {
+            return;
+        }
+        self.acked_rx_total = Some(expected);
+        let d = self.node.decode_stats();
+        let m = self.node.measurement_stats();
+        self.plant.send(&BoardPacket::RxAck(RxAckReport {
+            host_rx_total: self.host_rx_total,
+            frames_ok: d.frames_ok,
+            frames_dropped: d
+                .crc_errors
+                .saturating_add(d.cobs_errors)
+                .saturating_add(d.unknown_message)
+                .saturating_add(d.oversize),
+            used: m.used,
+            not_running: m.not_running,
+            other_target: m.other_target,
+            old: m.old,
+            invalid: m.invalid,
+            crc_errors: d.crc_errors,
+            cobs_errors: d.cobs_errors,
+            unknown_message: d.unknown_message,
+            systick_counts: self.rx_counts,
+        }));
+        self.rx_counts = 0;
+    }
+
+    /// The control tick: the node's tick, its frames to the host, the wheel command to the plant.
+    fn tick(&mut self) {
+        let now_us = tick_time_us(self.rate_base.1, self.rate_base.0, self.ticks, self.tick_hz);
+        let target_index = self.node.controller().target_index();
+        let node = &mut self.node;
+        let (cmd, counts) = self.clock.measure(|| node.tick(now_us));
+        self.now_us = now_us;
+
+        let mut out = [0u8; HOST_TX_BUF];
+        let n = self.node.poll_tx(&mut out);
+        UART0.send(out.get(..n).unwrap_or(&[]));
+        self.host_tx_total = self.host_tx_total.wrapping_add(n as u32);
+
+        let status = self.node.controller().status();
+        self.plant.send(&BoardPacket::Tick(TickReport {
+            tick: self.ticks,
+            time_us: now_us,
+            left_radps: cmd.left_radps,
+            right_radps: cmd.right_radps,
+            probe: TickProbe {
+                state: state_code(status.state),
+                target_index,
+                switched: cmd.switched,
+                v_law_mps: status.v_law_mps,
+                omega_law_radps: status.omega_law_radps,
+                omega_t_radps: status.omega_t_radps,
+                m_d: status.m_d,
+                v_mps: cmd.v_mps,
+                omega_radps: cmd.omega_radps,
+            },
+            host_tx_total: self.host_tx_total,
+            tick_systick_counts: counts,
+        }));
+        let _ = self.plant.encoder_counts();
+        self.ticks = self.ticks.wrapping_add(1);
+
+        // A new rate (after Configure) counts from the next tick.
+        let hz = self.node.controller().params().tick_hz.max(1);
+        if hz != self.tick_hz {
+            let next_us =
+                tick_time_us(self.rate_base.1, self.rate_base.0, self.ticks, self.tick_hz);
+            self.rate_base = (self.ticks, next_us);
+            self.tick_hz = hz;
+            self.clock.set_rate(hz);
+        }
+    }
+}

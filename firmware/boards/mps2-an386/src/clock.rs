@@ -1,0 +1,90 @@
+//! SysTick, in two roles that never overlap: it paces the control loop (one interrupt one
+//! control period after the plant allowed the next tick) and, between interrupts, it is the
+//! stopwatch that counts the cost of a tick or of received bytes in processor clocks.
+//!
+//! Under QEMU's `-icount shift=N` one instruction takes 2^N ns of virtual time and SysTick
+//! counts the 25 MHz processor clock (40 ns), so a count of c clocks is c * 40 / 2^N
+//! instructions (docs/method.md §8).
+
+use core::sync::atomic::{AtomicBool, Ordering};
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m::peripheral::SYST;
+
+/// Processor clock of the mps2-an386 [Hz].
+pub const SYSCLK_HZ: u32 = 25_000_000;
+/// Largest SysTick reload.
+const MAX_RELOAD: u32 = 0x00FF_FFFF;
+
+/// Set by the SysTick interrupt: a control period has passed.
+static TICK_DUE: AtomicBool = AtomicBool::new(false);
+
+/// SysTick as pacer and stopwatch.
+pub struct Clock {
+    syst: SYST,
+    period_counts: u32,
+}
+
+impl Clock {
+    /// Takes SysTick (stopped) for a loop at `tick_hz`.
+    pub fn new(mut syst: SYST, tick_hz: u16) -> Self {
+        syst.disable_interrupt();
+        syst.disable_counter();
+        syst.set_clock_source(SystClkSource::Core);
+        let mut clock = Self {
+            syst,
+            period_counts: 0,
+        };
+        clock.set_rate(tick_hz);
+        clock
+    }
+
+    /// The control rate [Hz] (0 is taken as 1; periods beyond SysTick's range are clipped).
+    pub fn set_rate(&mut self, tick_hz: u16) {
+        self.period_counts = (SYSCLK_HZ / u32::from(tick_hz.max(1))).clamp(2, MAX_RELOAD + 1);
+    }
+
+    /// Starts one control period; its end raises the SysTick interrupt.
+    pub fn arm_period(&mut self) {
+        self.syst.disable_counter();
+        self.syst.set_reload(self.period_counts - 1);
+        self.syst.clear_current();
+        self.syst.enable_interrupt();
+        self.syst.enable_counter();
+    }
+
+    /// True (once) when the armed period has passed.
+    pub fn take_tick_due(&self) -> bool {
+        TICK_DUE.swap(false, Ordering::AcqRel)
+    }
+
+    /// True when the armed period has passed (without taking it).
+    pub fn is_tick_due(&self) -> bool {
+        TICK_DUE.load(Ordering::Acquire)
+    }
+
+    /// Runs `f` and returns its result and the processor clocks it took (interrupts masked, so
+    /// the count is the function's alone). SysTick is stopped afterwards.
+    pub fn measure<R>(&mut self, f: impl FnOnce() -> R) -> (R, u32) {
+        self.syst.disable_interrupt();
+        self.syst.disable_counter();
+        self.syst.set_reload(MAX_RELOAD);
+        self.syst.clear_current();
+        cortex_m::interrupt::free(|_| {
+            self.syst.enable_counter();
+            let start = SYST::get_current();
+            let r = f();
+            let end = SYST::get_current();
+            self.syst.disable_counter();
+            (r, start.wrapping_sub(end) & MAX_RELOAD)
+        })
+    }
+}
+
+/// The SysTick interrupt: the period is over; SysTick stops until the next one is armed.
+pub fn on_systick() {
+    // SAFETY: only the SysTick control register is written, from its own interrupt.
+    let syst = unsafe { &*SYST::PTR };
+    // SAFETY: disabling the counter and its interrupt (CSR = 0) has no other effect.
+    unsafe { syst.csr.write(0) };
+    TICK_DUE.store(true, Ordering::Release);
+}

@@ -1,0 +1,109 @@
+//! CMSDK APB UART (mps2-an386 UART0 at 0x4000_4000, UART1 at 0x4000_5000): polled transmit,
+//! interrupt-driven receive into a fixed queue per UART.
+//!
+//! The RX interrupt moves every received byte into its queue; when the queue is full it masks
+//! its own interrupt and leaves the byte in the UART (the line is flow-controlled: nothing is
+//! lost) until [`Uart::drain`] has made room.
+
+use core::cell::RefCell;
+use core::ptr::{read_volatile, write_volatile};
+use cortex_m::interrupt::{self, Mutex};
+use heapless::Deque;
+
+/// Bytes each RX queue holds (more than one host-to-MCU frame).
+pub const RX_QUEUE_LEN: usize = 512;
+
+const DATA: usize = 0x00;
+const STATE: usize = 0x04;
+const CTRL: usize = 0x08;
+const INTSTATUS: usize = 0x0C;
+const BAUDDIV: usize = 0x10;
+
+const STATE_TX_FULL: u32 = 1 << 0;
+const STATE_RX_FULL: u32 = 1 << 1;
+const CTRL_TX_EN: u32 = 1 << 0;
+const CTRL_RX_EN: u32 = 1 << 1;
+const CTRL_RX_IE: u32 = 1 << 3;
+const INT_RX: u32 = 1 << 1;
+
+/// One CMSDK UART and its RX queue.
+pub struct Uart {
+    base: usize,
+    rx: Mutex<RefCell<Deque<u8, RX_QUEUE_LEN>>>,
+}
+
+/// The host link.
+pub static UART0: Uart = Uart::new(0x4000_4000);
+/// The plant port.
+pub static UART1: Uart = Uart::new(0x4000_5000);
+
+impl Uart {
+    const fn new(base: usize) -> Self {
+        Self {
+            base,
+            rx: Mutex::new(RefCell::new(Deque::new())),
+        }
+    }
+
+    fn read(&self, offset: usize) -> u32 {
+        // SAFETY: a CMSDK UART register of this board's memory map.
+        unsafe { read_volatile((self.base + offset) as *const u32) }
+    }
+
+    fn write(&self, offset: usize, value: u32) {
+        // SAFETY: a CMSDK UART register of this board's memory map.
+        unsafe { write_volatile((self.base + offset) as *mut u32, value) }
+    }
+
+    /// Enables transmit, receive and the receive interrupt.
+    pub fn init(&self) {
+        self.write(BAUDDIV, 16);
+        self.write(CTRL, CTRL_TX_EN | CTRL_RX_EN | CTRL_RX_IE);
+    }
+
+    /// Sends `bytes`, waiting while the transmitter is full.
+    pub fn send(&self, bytes: &[u8]) {
+        for &b in bytes {
+            while self.read(STATE) & STATE_TX_FULL != 0 {}
+            self.write(DATA, u32::from(b));
+        }
+    }
+
+    /// The receive interrupt: queues received bytes; masks itself while the queue is full.
+    pub fn on_rx_interrupt(&self) {
+        interrupt::free(|cs| {
+            let mut q = self.rx.borrow(cs).borrow_mut();
+            while self.read(STATE) & STATE_RX_FULL != 0 {
+                if q.is_full() {
+                    self.write(CTRL, CTRL_TX_EN | CTRL_RX_EN);
+                    break;
+                }
+                let _ = q.push_back((self.read(DATA) & 0xFF) as u8);
+            }
+            self.write(INTSTATUS, INT_RX);
+        });
+    }
+
+    /// Moves queued bytes into `out`; returns how many. Unmasks the receive interrupt.
+    pub fn drain(&self, out: &mut [u8]) -> usize {
+        let n = interrupt::free(|cs| {
+            let mut q = self.rx.borrow(cs).borrow_mut();
+            let mut n = 0;
+            for slot in out.iter_mut() {
+                match q.pop_front() {
+                    Some(b) => *slot = b,
+                    None => break,
+                }
+                n += 1;
+            }
+            n
+        });
+        self.write(CTRL, CTRL_TX_EN | CTRL_RX_EN | CTRL_RX_IE);
+        n
+    }
+
+    /// True when bytes wait in the queue.
+    pub fn has_rx(&self) -> bool {
+        interrupt::free(|cs| !self.rx.borrow(cs).borrow().is_empty())
+    }
+}
