@@ -2,6 +2,7 @@
 
 mod bench;
 mod demo;
+mod hil;
 mod sim;
 
 use clap::{Parser, Subcommand};
@@ -20,6 +21,8 @@ struct Cli {
 enum Command {
     /// Runs a scenario (closed loop: camera, estimator, link, firmware controller, robot).
     Sim(SimArgs),
+    /// Runs a scenario with the firmware on the emulated board (QEMU mps2-an386) behind the link.
+    Hil(hil::HilArgs),
     /// Lists the built-in scenarios.
     Scenarios,
     /// A whole route of the paper's 6.2 set-up with FF+RT and the project's extensions
@@ -72,6 +75,7 @@ pub fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Sim(args) => sim::run(&args),
+        Command::Hil(args) => hil::run(&args),
         Command::Scenarios => {
             for (name, description) in Scenario::list_builtins() {
                 println!("{name:<18} {description}");

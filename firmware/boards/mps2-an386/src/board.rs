@@ -13,10 +13,10 @@ use vpf_protocol::MCU_TO_HOST_MAX_FRAME;
 use crate::clock::Clock;
 use crate::fault::{inject, motors_off_and_exit, Irq};
 use crate::plant::PlantPort;
-use crate::uart::{UART0, UART1};
+use crate::uart::{RX_QUEUE_LEN, UART0, UART1};
 
 /// Bytes handed to the node per call.
-const HOST_CHUNK: usize = 64;
+const HOST_CHUNK: usize = RX_QUEUE_LEN;
 /// Room for the node's frames after one tick (its whole TX queue).
 const HOST_TX_BUF: usize = MCU_TO_HOST_MAX_FRAME * vpf_firmware::node::TX_QUEUE_LEN;
 /// Tick rate before the host's `Configure` [Hz] (the protocol's default).
@@ -124,15 +124,20 @@ impl Board {
         if !busy {
             cortex_m::interrupt::free(|_| {
                 // A pending interrupt wakes WFI even while masked; it runs after `free`.
-                if !UART0.has_rx() && !UART1.has_rx() && !self.clock.is_tick_due() {
+                if !self.host_rx_ready() && !UART1.has_rx() && !self.clock.is_tick_due() {
                     cortex_m::asm::wfi();
                 }
             });
         }
     }
 
-    /// Hands queued host bytes to the node; true when there were any.
+    /// Hands queued host bytes to the node once all the rig announced are in (or the queue is
+    /// full), so the node sees the rig's writes whole and their cost does not depend on how
+    /// the bytes trickled in; true when there were any.
     fn host_rx(&mut self) -> bool {
+        if !self.host_rx_ready() {
+            return false;
+        }
         let mut buf = [0u8; HOST_CHUNK];
         let n = UART0.drain(&mut buf);
         if n == 0 {
@@ -145,6 +150,17 @@ impl Board {
         self.rx_counts = self.rx_counts.saturating_add(counts);
         self.host_rx_total = self.host_rx_total.wrapping_add(n as u32);
         true
+    }
+
+    /// True when queued host bytes are to be handed to the node now.
+    fn host_rx_ready(&self) -> bool {
+        let queued = UART0.rx_len();
+        let announced = self
+            .expected_rx_total
+            .map_or(0, |e| e.wrapping_sub(self.host_rx_total) as usize);
+        // The rig announces every write on the plant port first (`Expect`); that packet may
+        // arrive after the bytes themselves, so bytes wait until one covers them.
+        queued >= RX_QUEUE_LEN || (announced > 0 && queued >= announced)
     }
 
     /// One `RxAck` when the bytes the host announced have all been handled.

@@ -6,7 +6,7 @@
 //! counts the 25 MHz processor clock (40 ns), so a count of c clocks is c * 40 / 2^N
 //! instructions (docs/method.md §8).
 
-use core::sync::atomic::{AtomicBool, Ordering};
+use core::sync::atomic::{compiler_fence, AtomicBool, Ordering};
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 
@@ -14,6 +14,9 @@ use cortex_m::peripheral::SYST;
 pub const SYSCLK_HZ: u32 = 25_000_000;
 /// Largest SysTick reload.
 const MAX_RELOAD: u32 = 0x00FF_FFFF;
+
+/// SysTick CSR: CLKSOURCE = processor clock (0 would be the 1 MHz reference clock).
+const CSR_CLKSOURCE_CORE: u32 = 1 << 2;
 
 /// Set by the SysTick interrupt: a control period has passed.
 static TICK_DUE: AtomicBool = AtomicBool::new(false);
@@ -46,6 +49,7 @@ impl Clock {
     /// Starts one control period; its end raises the SysTick interrupt.
     pub fn arm_period(&mut self) {
         self.syst.disable_counter();
+        self.syst.set_clock_source(SystClkSource::Core);
         self.syst.set_reload(self.period_counts - 1);
         self.syst.clear_current();
         self.syst.enable_interrupt();
@@ -67,12 +71,16 @@ impl Clock {
     pub fn measure<R>(&mut self, f: impl FnOnce() -> R) -> (R, u32) {
         self.syst.disable_interrupt();
         self.syst.disable_counter();
+        self.syst.set_clock_source(SystClkSource::Core);
         self.syst.set_reload(MAX_RELOAD);
         self.syst.clear_current();
         cortex_m::interrupt::free(|_| {
             self.syst.enable_counter();
             let start = SYST::get_current();
-            let r = f();
+            // Keep the work between the two reads (volatile reads alone do not order it).
+            compiler_fence(Ordering::SeqCst);
+            let r = core::hint::black_box(f());
+            compiler_fence(Ordering::SeqCst);
             let end = SYST::get_current();
             self.syst.disable_counter();
             (r, start.wrapping_sub(end) & MAX_RELOAD)
@@ -84,7 +92,7 @@ impl Clock {
 pub fn on_systick() {
     // SAFETY: only the SysTick control register is written, from its own interrupt.
     let syst = unsafe { &*SYST::PTR };
-    // SAFETY: disabling the counter and its interrupt (CSR = 0) has no other effect.
-    unsafe { syst.csr.write(0) };
+    // SAFETY: stops the counter and its interrupt; the clock source stays the processor clock.
+    unsafe { syst.csr.write(CSR_CLKSOURCE_CORE) };
     TICK_DUE.store(true, Ordering::Release);
 }

@@ -72,6 +72,8 @@ impl Uart {
     /// The receive interrupt: queues received bytes; masks itself while the queue is full.
     pub fn on_rx_interrupt(&self) {
         interrupt::free(|cs| {
+            // Clear first: a byte arriving after the last read raises the interrupt again.
+            self.write(INTSTATUS, INT_RX);
             let mut q = self.rx.borrow(cs).borrow_mut();
             while self.read(STATE) & STATE_RX_FULL != 0 {
                 if q.is_full() {
@@ -80,7 +82,6 @@ impl Uart {
                 }
                 let _ = q.push_back((self.read(DATA) & 0xFF) as u8);
             }
-            self.write(INTSTATUS, INT_RX);
         });
     }
 
@@ -99,7 +100,16 @@ impl Uart {
             n
         });
         self.write(CTRL, CTRL_TX_EN | CTRL_RX_EN | CTRL_RX_IE);
+        // A byte that arrived while the interrupt was masked raised none: fetch it now.
+        if self.read(STATE) & STATE_RX_FULL != 0 {
+            self.on_rx_interrupt();
+        }
         n
+    }
+
+    /// Bytes waiting in the queue.
+    pub fn rx_len(&self) -> usize {
+        interrupt::free(|cs| self.rx.borrow(cs).borrow().len())
     }
 
     /// True when bytes wait in the queue.

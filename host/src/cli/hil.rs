@@ -1,0 +1,106 @@
+//! `vpf hil`: one run of a scenario with the firmware on the emulated board (QEMU mps2-an386).
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use vpf_host::hil::{default_firmware, run_hil, HilOptions, QemuConfig};
+use vpf_host::sim::metrics::to_json;
+use vpf_host::sim::output::write_run;
+use vpf_host::sim::run::{RunOptions, World};
+use vpf_host::sim::scenario::Scenario;
+
+/// Arguments of `vpf hil`.
+#[derive(clap::Args, Debug)]
+pub struct HilArgs {
+    /// A built-in scenario name (see `vpf scenarios`) or a TOML file.
+    #[arg(long)]
+    pub scenario: String,
+    /// The board's firmware image (default: what `cargo board` builds).
+    #[arg(long)]
+    pub firmware: Option<PathBuf>,
+    /// Output directory (default: out/hil/<scenario name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Seed (default: the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Use only the first N key images (a shortened run).
+    #[arg(long)]
+    pub keys: Option<usize>,
+    /// Print metrics.json and the firmware's figures as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `vpf hil`.
+pub fn run(args: &HilArgs) -> anyhow::Result<()> {
+    let (mut scenario, base) = Scenario::load(&args.scenario)?;
+    if let Some(seed) = args.seed {
+        scenario.seed = seed;
+    }
+    if matches!(args.keys, Some(0 | 1)) {
+        anyhow::bail!("--keys must be at least 2");
+    }
+    let world = World::build(&scenario, &base)?;
+    let firmware = args.firmware.clone().unwrap_or_else(default_firmware);
+    let opts = HilOptions {
+        run: RunOptions {
+            seed: None,
+            max_keys: args.keys,
+            pixel_sigma_px: None,
+        },
+        qemu: QemuConfig::new(firmware)?,
+        cut_host_link_at_us: None,
+    };
+    let bar = ProgressBar::new(1);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:40}] {msg} simulated (limit; the run ends when the route does)",
+    ) {
+        bar.set_style(style);
+    }
+    if args.json {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let out = run_hil(&world, &opts, &mut |t_us, limit_us| {
+        bar.set_length(limit_us.max(1));
+        bar.set_position(t_us.min(limit_us));
+        bar.set_message(format!("{:.1} s", t_us as f64 * 1e-6));
+    })?;
+    bar.finish_and_clear();
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join("hil").join(&scenario.name));
+    let mut files = write_run(&out_dir, &world, &out.run)
+        .with_context(|| format!("writing the outputs into {}", out_dir.display()))?;
+    let firmware_json = out_dir.join("firmware.json");
+    std::fs::write(&firmware_json, serde_json::to_string_pretty(&out.figures)?)
+        .with_context(|| format!("writing {}", firmware_json.display()))?;
+    files.push(firmware_json);
+    if args.json {
+        println!(
+            "{{\"metrics\": {}, \"firmware\": {}}}",
+            to_json(&out.run.metrics)?,
+            serde_json::to_string(&out.figures)?
+        );
+        return Ok(());
+    }
+    let m = &out.run.metrics;
+    eprintln!(
+        "{} on the emulated board: completed {} ({}/{} key images reached), {:.1} s, mean position \
+         error {:.3} m, max {:.3} m, {} ticks",
+        m.scenario,
+        m.completed,
+        m.key_images_reached,
+        m.key_images_total,
+        m.duration_s,
+        m.mean_position_error_m,
+        m.max_position_error_m,
+        out.figures.ticks
+    );
+    eprint!("{}", out.figures.table());
+    for f in files {
+        eprintln!("  wrote {}", f.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,72 @@
+//! One run of a scenario with the emulated board as the MCU: the same world, set-up and closed
+//! loop as `vpf sim`, the firmware running on QEMU's mps2-an386 instead of in process.
+
+use super::board_mcu::{BoardLog, BoardMcu};
+use super::elf::image_size_of;
+use super::error::HilError;
+use super::figures::FirmwareFigures;
+use super::qemu::QemuConfig;
+use crate::sim::closed_loop::{ClosedLoop, Flow};
+use crate::sim::run::{prepare, RunOptions, RunOutput, World};
+
+/// How to run the board.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HilOptions {
+    /// Seed, key count, noise.
+    pub run: RunOptions,
+    /// The emulator and the firmware image.
+    pub qemu: QemuConfig,
+    /// Cut the host link (both ways) from this time on [us] (a failsafe test).
+    pub cut_host_link_at_us: Option<u64>,
+}
+
+/// Everything a run on the board produced.
+#[derive(Clone, Debug)]
+pub struct HilOutput {
+    /// The run's outputs, as `vpf sim` writes them.
+    pub run: RunOutput,
+    /// What the rig saw of the board.
+    pub log: BoardLog,
+    /// The firmware's cost figures.
+    pub figures: FirmwareFigures,
+}
+
+/// Runs `world`'s scenario with the board; `progress(t_us, limit_us)` is called as the loop's
+/// time advances. Fails when the board could not be started or stopped answering, or took a
+/// fault path.
+pub fn run_hil(
+    world: &World,
+    opts: &HilOptions,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<HilOutput, HilError> {
+    let image = image_size_of(&opts.qemu.firmware)?;
+    let setup = prepare(world, &opts.run)?;
+    let mut mcu = BoardMcu::start(opts.qemu.clone())?;
+    if let Some(t) = opts.cut_host_link_at_us {
+        mcu.cut_host_link_at(t);
+    }
+    let log = mcu.log();
+    let mut closed_loop = ClosedLoop::new(world, &setup, mcu)?;
+    let mut steps: u64 = 0;
+    let end = loop {
+        let flow = closed_loop.step()?;
+        steps += 1;
+        if steps % 256 == 0 {
+            progress(closed_loop.next_event_us(), setup.limit_us);
+        }
+        if log.borrow().error.is_some() {
+            break Flow::Stopped;
+        }
+        if flow != Flow::Continue {
+            break flow;
+        }
+    };
+    progress(setup.limit_us, setup.limit_us);
+    let run = closed_loop.finish(end == Flow::Finished);
+    let log = log.borrow().clone();
+    if let Some(e) = &log.error {
+        return Err(HilError::Failed(e.clone()));
+    }
+    let figures = FirmwareFigures::from_log(&log, image);
+    Ok(HilOutput { run, log, figures })
+}
