@@ -77,6 +77,8 @@ pub struct BoardMcu {
     last_time_us: u64,
     /// From this time on the host link is cut (nothing written or read).
     cut_host_link_at_us: Option<u64>,
+    /// At the first tick from this time on, the board is made to take this fault path.
+    inject_at: Option<(u64, FaultPath)>,
     failed: bool,
 }
 
@@ -99,6 +101,7 @@ impl BoardMcu {
             counts_per_rad: 2048.0 / std::f64::consts::TAU,
             last_time_us: 0,
             cut_host_link_at_us: None,
+            inject_at: None,
             failed: false,
         })
     }
@@ -113,23 +116,25 @@ impl BoardMcu {
         Rc::clone(&self.log)
     }
 
-    /// Asks the board to take `fault`'s path; returns what it reported and QEMU's exit status.
-    pub fn inject(&mut self, fault: FaultPath) -> Result<(FaultPath, Option<i32>), HilError> {
-        self.send_plant(&PlantPacket::Inject(fault))?;
-        loop {
-            match self.read_packet() {
-                Ok(BoardPacket::MotorsOff(f)) => {
-                    let status = self.board.wait_exit(Duration::from_secs(10));
-                    return Ok((f, status));
-                }
-                Ok(_) => {}
-                Err(e) => return Err(e),
-            }
-        }
+    /// At the first tick from `t_us` on, instead of letting the board tick, makes it take
+    /// `fault`'s path (a malformed packet for [`FaultPath::PlantPortError`], an `Inject`
+    /// otherwise); what it reported lands in the log. A test of the fault paths.
+    pub fn inject_at(&mut self, t_us: u64, fault: FaultPath) {
+        self.inject_at = Some((t_us, fault));
     }
 
-    /// Writes raw bytes to the plant port (a test of its error path).
-    pub fn write_plant_raw(&mut self, bytes: &[u8]) -> Result<(), HilError> {
+    /// Makes the board take `fault`'s path; returns what it reported and QEMU's exit status.
+    pub fn inject(&mut self, fault: FaultPath) -> Result<(FaultPath, Option<i32>), HilError> {
+        if fault == FaultPath::PlantPortError {
+            self.write_plant_raw(&[0x00, 0x00])?;
+        } else {
+            self.send_plant(&PlantPacket::Inject(fault))?;
+        }
+        self.await_motors_off()
+    }
+
+    /// Writes raw bytes to the plant port.
+    fn write_plant_raw(&mut self, bytes: &[u8]) -> Result<(), HilError> {
         use std::io::Write;
         self.board
             .plant
@@ -353,6 +358,20 @@ impl Mcu for BoardMcu {
     fn tick(&mut self, now_us: u64) -> McuTick {
         if self.failed {
             return self.stopped_tick();
+        }
+        if let Some((t_us, fault)) = self.inject_at {
+            if now_us >= t_us {
+                self.inject_at = None;
+                let e = match self.inject(fault) {
+                    Ok((f, status)) => HilError::BoardExited {
+                        fault: Some(f),
+                        status,
+                    },
+                    Err(e) => e,
+                };
+                self.fail(e);
+                return self.stopped_tick();
+            }
         }
         match self.try_tick(now_us) {
             Ok(t) => t,

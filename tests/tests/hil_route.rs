@@ -1,0 +1,51 @@
+//! A short route on the emulated board (QEMU mps2-an386): the firmware image in the loop
+//! completes it within the simulator's bounds for the same scenario and seed, its clock agrees
+//! with the loop's, and its cost figures are counted.
+
+mod hil_common;
+
+use vpf_host::hil::{run_hil, HilOptions};
+use vpf_host::sim::run::RunOptions;
+use vpf_tests::{builtin_world, run_world};
+
+#[test]
+fn a_short_route_on_the_emulated_board_stays_within_the_simulators_bounds() {
+    let Some(qemu) = hil_common::qemu() else {
+        return;
+    };
+    let world = builtin_world("paper-6.2-rt");
+    let keys = 8;
+    let sim = run_world(&world, keys, 1).metrics;
+    let opts = HilOptions {
+        run: RunOptions {
+            seed: Some(1),
+            max_keys: Some(keys),
+            pixel_sigma_px: None,
+        },
+        qemu,
+        cut_host_link_at_us: None,
+    };
+    let out = run_hil(&world, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    let hil = &out.run.metrics;
+    assert!(sim.completed, "the simulator's run must complete: {sim:?}");
+    assert!(hil.completed, "on the board: {hil:?}");
+    assert_eq!(hil.key_images_reached, keys);
+    let ratio = hil.mean_position_error_m / sim.mean_position_error_m;
+    assert!(
+        (0.8..=1.2).contains(&ratio),
+        "mean position error {} m on the board, {} m in the simulator",
+        hil.mean_position_error_m,
+        sim.mean_position_error_m
+    );
+    assert!(hil.max_position_error_m <= 1.2 * sim.max_position_error_m + 0.01);
+    assert!((hil.duration_s - sim.duration_s).abs() < 0.05 * sim.duration_s);
+    let f = &out.figures;
+    assert_eq!(
+        f.clock_mismatches, 0,
+        "the board's clock runs with the loop's"
+    );
+    assert!(f.ticks as f64 >= sim.duration_s * 100.0 * 0.99);
+    assert!(f.running_tick.samples > 1000 && f.running_tick.median > 100);
+    assert!(f.measurement_frame_decode.samples > 100);
+    assert!(f.image.flash_bytes > 1024 && f.image.static_ram_bytes > 0);
+}
