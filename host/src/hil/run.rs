@@ -51,7 +51,7 @@ pub fn run_hil(
     let end = loop {
         let flow = closed_loop.step()?;
         steps += 1;
-        if steps % 256 == 0 {
+        if steps.is_multiple_of(256) {
             progress(closed_loop.next_event_us(), setup.limit_us);
         }
         if log.borrow().error.is_some() {
