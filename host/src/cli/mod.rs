@@ -1,6 +1,7 @@
 //! Command-line parsing and the sub-commands of `vpf`.
 
 mod bench;
+mod bench_firmware;
 mod demo;
 mod hil;
 mod sim;
@@ -34,7 +35,11 @@ enum Command {
     },
     /// Speed figures (medians and ratios measured side by side): estimators, controller tick,
     /// closed-loop runs.
+    #[command(args_conflicts_with_subcommands = true)]
     Bench {
+        /// `firmware`: the firmware's cost on the emulated board instead.
+        #[command(subcommand)]
+        target: Option<BenchTarget>,
         /// Scenario of the closed-loop runs.
         #[arg(long, default_value = "paper-6.2-rt")]
         scenario: String,
@@ -45,6 +50,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// What `vpf bench` measures besides its default figures.
+#[derive(Subcommand, Debug)]
+enum BenchTarget {
+    /// Instructions per control tick and per frame on the emulated board (QEMU), flash and RAM.
+    Firmware(bench_firmware::FirmwareBenchArgs),
 }
 
 /// Arguments of `vpf sim`.
@@ -84,6 +96,11 @@ pub fn main() -> anyhow::Result<()> {
         }
         Command::Demo { out } => demo::run(&out),
         Command::Bench {
+            target: Some(BenchTarget::Firmware(args)),
+            ..
+        } => bench_firmware::run(&args),
+        Command::Bench {
+            target: None,
             scenario,
             runs,
             json,
@@ -121,7 +138,7 @@ mod tests {
         let bench = Cli::try_parse_from(["vpf", "bench", "--runs", "2"]).unwrap();
         assert!(matches!(
             bench.command,
-            Command::Bench { runs: 2, json: false, ref scenario } if scenario == "paper-6.2-rt"
+            Command::Bench { runs: 2, json: false, ref scenario, .. } if scenario == "paper-6.2-rt"
         ));
         assert!(bench::run_bench("no-such-scenario", 1, true).is_err());
         let demo = Cli::try_parse_from(["vpf", "demo"]).unwrap();

@@ -35,6 +35,8 @@ pub struct BoardTick {
     pub rx_instructions: u32,
     /// Frames the node decoded since the previous tick.
     pub frames: u32,
+    /// Measurement frames among them.
+    pub measurement_frames: u32,
 }
 
 /// What the rig saw of the board.
@@ -71,6 +73,7 @@ pub struct BoardMcu {
     frame_acc: u32,
     pending_rx_counts: u32,
     pending_frames: u32,
+    pending_measurements: u32,
     /// Integrated wheel commands: the rig's encoder counts [counts].
     encoder_counts: (f64, f64),
     counts_per_rad: f64,
@@ -97,6 +100,7 @@ impl BoardMcu {
             frame_acc: 0,
             pending_rx_counts: 0,
             pending_frames: 0,
+            pending_measurements: 0,
             encoder_counts: (0.0, 0.0),
             counts_per_rad: 2048.0 / std::f64::consts::TAU,
             last_time_us: 0,
@@ -244,6 +248,15 @@ impl BoardMcu {
                         self.frame_acc = 0;
                     }
                     self.pending_frames += frames;
+                    self.pending_measurements +=
+                        (a.used + a.not_running + a.other_target + a.old + a.invalid)
+                            .saturating_sub(
+                                self.ack.used
+                                    + self.ack.not_running
+                                    + self.ack.other_target
+                                    + self.ack.old
+                                    + self.ack.invalid,
+                            );
                     self.pending_rx_counts =
                         self.pending_rx_counts.saturating_add(a.systick_counts);
                     self.ack = a;
@@ -303,9 +316,11 @@ impl BoardMcu {
             tick_instructions: self.config.instructions(report.tick_systick_counts),
             rx_instructions: self.config.instructions(self.pending_rx_counts),
             frames: self.pending_frames,
+            measurement_frames: self.pending_measurements,
         });
         self.pending_rx_counts = 0;
         self.pending_frames = 0;
+        self.pending_measurements = 0;
         let p = report.probe;
         let state = state_from_code(p.state)
             .ok_or_else(|| HilError::Protocol(format!("unknown controller state {}", p.state)))?;

@@ -52,6 +52,8 @@ pub struct FirmwareFigures {
     pub running_tick_without_frame: Spread,
     /// Running ticks with a frame decoded since the previous tick: tick plus decoding.
     pub running_tick_with_frame: Spread,
+    /// Running ticks after exactly one frame, a measurement: tick plus its decoding.
+    pub running_tick_with_measurement: Spread,
     /// Every tick in any state, decoding included (the worst case of any mode).
     pub any_tick_with_decoding: Spread,
     /// Decoding one frame (any message) in the node.
@@ -84,6 +86,10 @@ impl FirmwareFigures {
                 (t.report.probe.state == running && t.frames > 0)
                     .then_some(t.tick_instructions + t.rx_instructions)
             }),
+            running_tick_with_measurement: pick(&|t| {
+                (t.report.probe.state == running && t.frames == 1 && t.measurement_frames == 1)
+                    .then_some(t.tick_instructions + t.rx_instructions)
+            }),
             any_tick_with_decoding: pick(&|t| Some(t.tick_instructions + t.rx_instructions)),
             frame_decode: Spread::of(log.frame_instructions.clone()),
             measurement_frame_decode: Spread::of(log.measurement_frame_instructions.clone()),
@@ -96,7 +102,7 @@ impl FirmwareFigures {
     pub fn table(&self) -> String {
         let row = |name: &str, s: &Spread, goal: u32| {
             format!(
-                "  {name:<40} median {:>6}  max {:>6}  ({} samples; goal max <= {goal}{})\n",
+                "  {name:<48} median {:>6}  max {:>6}  ({} samples; goal max <= {goal}{})\n",
                 s.median,
                 s.max,
                 s.samples,
@@ -115,7 +121,12 @@ impl FirmwareFigures {
             GOAL_TICK_INSTRUCTIONS,
         );
         t += &row(
-            "  with a frame decoded before it",
+            "  after one measurement frame, decoding included",
+            &self.running_tick_with_measurement,
+            GOAL_TICK_INSTRUCTIONS,
+        );
+        t += &row(
+            "  after any frames, decoding included",
             &self.running_tick_with_frame,
             GOAL_TICK_INSTRUCTIONS,
         );
@@ -136,7 +147,7 @@ impl FirmwareFigures {
         );
         let size = |name: &str, v: u64, goal: u64| {
             format!(
-                "  {name:<40} {v:>7} bytes ({:.1} KiB; goal <= {} KiB{})\n",
+                "  {name:<48} {v:>7} bytes ({:.1} KiB; goal <= {} KiB{})\n",
                 v as f64 / 1024.0,
                 goal / 1024,
                 if v <= goal { ", met" } else { ", not met" }
