@@ -2,7 +2,7 @@
 
 use core::f32::consts::{FRAC_PI_2, PI};
 
-use libm::{atanf, cosf, expf, fabsf, sinf, tanhf};
+use libm::{atanf, expf, fabsf, tanhf};
 use vpf_protocol::{ControlMode, ControlParams, Feedforward, Segment};
 
 use crate::smooth::smoothstep;
@@ -216,7 +216,8 @@ pub fn filter_gain(dt_s: f32, filter_s: f32) -> f32 {
 }
 
 /// (13): m_d(t) = m(0)/2 (1 + cos(pi t / tau)) and m_d'(t) = -(pi m(0) / (2 tau)) sin(pi t / tau)
-/// for 0 <= t <= tau, both 0 after tau (and for tau <= 0). t < 0 is taken as 0.
+/// for 0 <= t <= tau, both 0 after tau (and for tau <= 0). t < 0 is taken as 0. Sine and cosine
+/// in f32 ([`crate::trig`], within 3e-7).
 pub fn reference(m0: f32, t_s: f32, tau_s: f32) -> Reference {
     if tau_s <= 0.0 || t_s > tau_s {
         return Reference {
@@ -225,9 +226,10 @@ pub fn reference(m0: f32, t_s: f32, tau_s: f32) -> Reference {
         };
     }
     let phase = PI * t_s.max(0.0) / tau_s;
+    let (sin_phase, cos_phase) = crate::trig::sin_cos(phase);
     Reference {
-        m_d: 0.5 * m0 * (1.0 + cosf(phase)),
-        m_d_dot: -(PI * m0 / (2.0 * tau_s)) * sinf(phase),
+        m_d: 0.5 * m0 * (1.0 + cos_phase),
+        m_d_dot: -(PI * m0 / (2.0 * tau_s)) * sin_phase,
     }
 }
 

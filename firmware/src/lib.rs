@@ -16,6 +16,7 @@
 //! * [`switching`]: the switching rule and the image-error rise count.
 //! * [`failsafe`]: the link and measurement timeouts.
 //! * `omega_bar`: the feedforward omega_bar of FF+RT on every tick.
+//! * [`trig`]: f32-only sine and cosine for (13), with a stated error bound.
 //! * [`drive`]: differential-drive kinematics and wheel limits.
 //! * [`motor`], [`encoder`], [`speed_loop`]: the wheel hardware side (embedded-hal).
 //! * [`node`]: the protocol-facing layer a board (or the simulator) runs.
@@ -41,6 +42,7 @@ pub mod smooth;
 pub mod speed_loop;
 pub mod status;
 pub mod switching;
+pub mod trig;
 
 pub use controller::{Controller, MeasurementUse, Status, WheelCommand};
 pub use node::Node;
