@@ -9,16 +9,17 @@
 //!
 //! Error bound: |sin_cos(x) - (sin x, cos x)| <= [`MAX_ABS_ERROR`] for |x| <= [`REDUCTION_LIMIT`]
 //! (rounding of the `f32` evaluation; checked against libm's `f64` functions on a dense grid in
-//! the tests). Beyond that limit, or for a non-finite x, libm's functions are used.
+//! the tests). Beyond that limit, and for a non-finite x, the result is (NaN, NaN), which the
+//! controller's output check refuses (the phase of (13) stays in [0, pi]); no `f64` code is
+//! linked.
 
 use core::f32::consts::FRAC_2_PI;
 
 /// The error bound of [`sin_cos`] on |x| <= [`REDUCTION_LIMIT`].
 pub const MAX_ABS_ERROR: f32 = 3.0e-7;
 
-/// Largest |x| reduced here (|k| < 2^11, and r's own rounding, at most half an ulp of x,
-/// stays below the bound; the reference's phase is in [0, pi]).
-pub const REDUCTION_LIMIT: f32 = 8.0;
+/// Largest |x| reduced here: |k| < 2^11, so k times the first two parts of pi/2 is exact.
+pub const REDUCTION_LIMIT: f32 = 3_000.0;
 
 /// pi/2 in three parts (Cody-Waite): a head of 8 significant bits and a middle of 12, so k
 /// times either is exact in `f32` for |k| < 2^11, and the `f32` tail.
@@ -49,12 +50,12 @@ fn cos_kernel(r: f32) -> f32 {
     1.0 + r2 * p
 }
 
-/// (sin x, cos x) in `f32` arithmetic (libm's beyond [`REDUCTION_LIMIT`]), within [`MAX_ABS_ERROR`] for |x| <= [`REDUCTION_LIMIT`].
+/// (sin x, cos x) in `f32` arithmetic ((NaN, NaN) beyond [`REDUCTION_LIMIT`]), within [`MAX_ABS_ERROR`] for |x| <= [`REDUCTION_LIMIT`].
 pub fn sin_cos(x: f32) -> (f32, f32) {
     if !(x.abs() <= REDUCTION_LIMIT) {
-        return (libm::sinf(x), libm::cosf(x));
+        return (f32::NAN, f32::NAN);
     }
-    // Round half away from zero without libm: |k| <= 5.
+    // Round half away from zero without libm: |k| <= 1,910.
     let kf = x * FRAC_2_PI;
     let k = if kf >= 0.0 {
         (kf + 0.5) as i32
@@ -104,14 +105,14 @@ mod tests {
     }
 
     #[test]
-    fn exact_points_signs_and_the_fallback() {
+    fn exact_points_signs_and_nan_beyond_the_limit() {
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
         let (s, c) = sin_cos(core::f32::consts::FRAC_PI_2);
         assert!((s - 1.0).abs() < 1e-7 && c.abs() < 1e-7);
         let (s, c) = sin_cos(-core::f32::consts::PI);
         assert!(s.abs() < 1e-6 && (c + 1.0).abs() < 1e-7);
         let (s, c) = sin_cos(1e6);
-        assert_eq!((s, c), (libm::sinf(1e6), libm::cosf(1e6)));
+        assert!(s.is_nan() && c.is_nan());
         let (s, c) = sin_cos(f32::NAN);
         assert!(s.is_nan() && c.is_nan());
         let (s, _) = sin_cos(f32::INFINITY);
