@@ -1,6 +1,6 @@
 //! Sine and cosine in `f32` alone, for the reference (13) on every tick: libm's `sinf`/`cosf`
 //! compute in `f64`, which a Cortex-M4F (single-precision FPU) runs in software (about 1,250
-//! instructions each); these take a few dozen (docs/method.md §8).
+//! instructions each); these take a few dozen (docs/method.md §9).
 //!
 //! Method: x = k pi/2 + r with k = round(2x/pi) and r in [-pi/4, pi/4], the subtraction in two
 //! steps (Cody-Waite: pi/2 as two short `f32` parts plus a tail) so r keeps its accuracy; then odd and

@@ -1,5 +1,5 @@
 //! The plant port of a hardware-in-the-loop rig: a second serial line between a board and a
-//! plant emulator (docs/method.md §8). The board's motor driver writes its wheel command there
+//! plant emulator (docs/method.md §9). The board's motor driver writes its wheel command there
 //! once per control tick; the emulator answers with the encoder counts, which also lets the
 //! board run its next tick (lockstep, so the rig is deterministic).
 //!
@@ -124,7 +124,7 @@ pub struct TickReport {
     /// Bytes written to the host link so far, this tick's frames included.
     pub host_tx_total: u32,
     /// SysTick counts (processor clock) spent in the node's tick, without the UART writes; under
-    /// QEMU's `-icount` a fixed number of instructions per count (docs/method.md §8).
+    /// QEMU's `-icount` a fixed number of instructions per count (docs/method.md §9).
     pub tick_systick_counts: u32,
 }
 

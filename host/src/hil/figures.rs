@@ -1,6 +1,6 @@
 //! The firmware's figures from a run on the emulated board: instructions per control tick
 //! (while the controller runs, with and without a measurement frame to decode), per decoded
-//! frame, and the image's flash and static RAM, beside the goals of docs/method.md §8.
+//! frame, and the image's flash and static RAM, beside the goals of docs/method.md §9.
 
 use serde::Serialize;
 use vpf_protocol::plant_port::state_code;

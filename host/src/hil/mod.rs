@@ -1,6 +1,6 @@
 //! Hardware in the loop on an emulated board: the firmware image of `vpf-board-mps2-an386`
 //! running in QEMU, behind the same [`Mcu`](crate::sim::mcu::Mcu) trait as the in-process
-//! firmware, so `vpf hil` runs the simulator's world against it (docs/method.md §8).
+//! firmware, so `vpf hil` runs the simulator's world against it (docs/method.md §9).
 //!
 //! * [`qemu`]: the QEMU process and its UART sockets.
 //! * [`board_mcu`]: the board as the closed loop's MCU (host link on UART0, plant port on UART1).

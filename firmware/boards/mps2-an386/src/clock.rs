@@ -4,7 +4,7 @@
 //!
 //! Under QEMU's `-icount shift=N` one instruction takes 2^N ns of virtual time and SysTick
 //! counts the 25 MHz processor clock (40 ns), so a count of c clocks is c * 40 / 2^N
-//! instructions (docs/method.md §8).
+//! instructions (docs/method.md §9).
 
 use core::sync::atomic::{compiler_fence, AtomicBool, Ordering};
 use cortex_m::peripheral::syst::SystClkSource;
