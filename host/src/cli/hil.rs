@@ -77,6 +77,28 @@ pub fn run(args: &HilArgs) -> anyhow::Result<()> {
     std::fs::write(&firmware_json, serde_json::to_string_pretty(&out.figures)?)
         .with_context(|| format!("writing {}", firmware_json.display()))?;
     files.push(firmware_json);
+    let ticks_csv = out_dir.join("firmware_ticks.csv");
+    let mut csv = String::from(
+        "t_us,state,target_index,switched,left_radps,right_radps,tick_instructions,rx_instructions,frames,measurement_frames\n",
+    );
+    for t in &out.log.ticks {
+        let r = &t.report;
+        csv += &format!(
+            "{},{},{},{},{},{},{},{},{},{}\n",
+            r.time_us,
+            r.probe.state,
+            r.probe.target_index,
+            u8::from(r.probe.switched),
+            r.left_radps,
+            r.right_radps,
+            t.tick_instructions,
+            t.rx_instructions,
+            t.frames,
+            t.measurement_frames
+        );
+    }
+    std::fs::write(&ticks_csv, csv).with_context(|| format!("writing {}", ticks_csv.display()))?;
+    files.push(ticks_csv);
     if args.json {
         println!(
             "{{\"metrics\": {}, \"firmware\": {}}}",
