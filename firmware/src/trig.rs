@@ -52,7 +52,7 @@ fn cos_kernel(r: f32) -> f32 {
 
 /// (sin x, cos x) in `f32` arithmetic ((NaN, NaN) beyond [`REDUCTION_LIMIT`]), within [`MAX_ABS_ERROR`] for |x| <= [`REDUCTION_LIMIT`].
 pub fn sin_cos(x: f32) -> (f32, f32) {
-    if !(x.abs() <= REDUCTION_LIMIT) {
+    if x.is_nan() || x.abs() > REDUCTION_LIMIT {
         return (f32::NAN, f32::NAN);
     }
     // Round half away from zero without libm: |k| <= 1,910.
