@@ -126,3 +126,34 @@ pub fn run(args: &HilArgs) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(scenario: &str, keys: Option<usize>, firmware: &str) -> HilArgs {
+        HilArgs {
+            scenario: scenario.into(),
+            firmware: Some(PathBuf::from(firmware)),
+            out: Some(std::env::temp_dir().join("vpf-hil-cli-test-unused")),
+            seed: None,
+            keys,
+            json: false,
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_named_errors() {
+        let e = run(&args("no-such-scenario", None, "x")).unwrap_err();
+        assert!(e.to_string().contains("neither a built-in"), "{e}");
+        let e = run(&args("paper-6.2-rt", Some(1), "x")).unwrap_err();
+        assert!(e.to_string().contains("--keys"), "{e}");
+        // A missing image (or, on a machine without QEMU, the emulator) is named.
+        let e = run(&args("paper-6.2-rt", Some(3), "/no/such/firmware.elf")).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("/no/such/firmware.elf") || text.contains("qemu-system-arm"),
+            "{text}"
+        );
+    }
+}
