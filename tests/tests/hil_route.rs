@@ -1,6 +1,6 @@
 //! A short route on the emulated board (QEMU mps2-an386): the firmware image in the loop
 //! completes it within the simulator's bounds for the same scenario and seed, its clock agrees
-//! with the loop's, and its cost figures are counted.
+//! with the loop's, its cost figures are counted, and a second run repeats the first exactly.
 
 mod hil_common;
 
@@ -48,4 +48,11 @@ fn a_short_route_on_the_emulated_board_stays_within_the_simulators_bounds() {
     assert!(f.running_tick.samples > 1000 && f.running_tick.median > 100);
     assert!(f.measurement_frame_decode.samples > 100);
     assert!(f.image.flash_bytes > 1024 && f.image.static_ram_bytes > 0);
+
+    // Deterministic for a seed: a second run gives the same metrics and instruction counts.
+    let again = run_hil(&world, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    let json = |m| vpf_host::sim::metrics::to_json(m).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(json(&again.run.metrics), json(hil));
+    assert_eq!(again.figures, out.figures);
+    assert_eq!(again.log.ticks, out.log.ticks);
 }
