@@ -1,7 +1,9 @@
 //! Command-line parsing and the sub-commands of `vpf`.
 
 mod bench;
+mod bench_firmware;
 mod demo;
+mod hil;
 mod run;
 mod sim;
 
@@ -69,6 +71,8 @@ enum Command {
     /// Runs a scenario's simulated world (camera, estimator, robot) against a real controller on
     /// a serial port, in wall-clock time; Ctrl-C stops the robot.
     Run(RunArgs),
+    /// Runs a scenario with the firmware on the emulated board (QEMU mps2-an386) behind the link.
+    Hil(hil::HilArgs),
     /// Lists the built-in scenarios.
     Scenarios,
     /// A whole route of the paper's 6.2 set-up with FF+RT and the project's extensions
@@ -80,7 +84,11 @@ enum Command {
     },
     /// Speed figures (medians and ratios measured side by side): estimators, controller tick,
     /// closed-loop runs.
+    #[command(args_conflicts_with_subcommands = true)]
     Bench {
+        /// `firmware`: the firmware's cost on the emulated board instead.
+        #[command(subcommand)]
+        target: Option<BenchTarget>,
         /// Scenario of the closed-loop runs.
         #[arg(long, default_value = "paper-6.2-rt")]
         scenario: String,
@@ -91,6 +99,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// What `vpf bench` measures besides its default figures.
+#[derive(Subcommand, Debug)]
+enum BenchTarget {
+    /// Instructions per control tick and per frame on the emulated board (QEMU), flash and RAM.
+    Firmware(bench_firmware::FirmwareBenchArgs),
 }
 
 /// Arguments of `vpf sim`.
@@ -175,6 +190,7 @@ pub fn main() -> anyhow::Result<()> {
     match cli.command {
         Command::Sim(args) => sim::run(&args),
         Command::Run(args) => run::run(&args),
+        Command::Hil(args) => hil::run(&args),
         Command::Scenarios => {
             for (name, description) in Scenario::list_builtins() {
                 println!("{name:<30} {description}");
@@ -183,6 +199,11 @@ pub fn main() -> anyhow::Result<()> {
         }
         Command::Demo { out } => demo::run(&out),
         Command::Bench {
+            target: Some(BenchTarget::Firmware(args)),
+            ..
+        } => bench_firmware::run(&args),
+        Command::Bench {
+            target: None,
             scenario,
             runs,
             json,
@@ -223,7 +244,7 @@ mod tests {
         let bench = Cli::try_parse_from(["vpf", "bench", "--runs", "2"]).unwrap();
         assert!(matches!(
             bench.command,
-            Command::Bench { runs: 2, json: false, ref scenario } if scenario == "paper-6.2-rt"
+            Command::Bench { runs: 2, json: false, ref scenario, .. } if scenario == "paper-6.2-rt"
         ));
         assert!(bench::run_bench("no-such-scenario", 1, true).is_err());
         let demo = Cli::try_parse_from(["vpf", "demo"]).unwrap();
