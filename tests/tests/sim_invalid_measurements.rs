@@ -98,10 +98,10 @@ fn a_lossy_link_still_completes_and_every_lost_frame_is_accounted_for() {
         );
         assert_eq!(
             d.frames_sent,
-            d.frames_decoded + d.frames_lost,
+            d.frames_decoded + d.frames_lost.unwrap_or(u64::MAX),
             "{name}: {d:?}"
         );
-        assert!(d.frames_lost > 0, "{name}: {d:?}");
+        assert!(d.frames_lost > Some(0), "{name}: {d:?}");
         let rejected = d.frames_rejected_crc
             + d.frames_rejected_cobs
             + d.frames_rejected_oversize
@@ -109,7 +109,7 @@ fn a_lossy_link_still_completes_and_every_lost_frame_is_accounted_for() {
         assert!(rejected > 0, "{name}: {d:?}");
     }
     // Measurement frames are a part of the host's frames.
-    assert!(m.link.host_to_mcu.frames_lost >= m.frames_lost_on_link);
+    assert!(m.link.host_to_mcu.frames_lost >= Some(m.frames_lost_on_link));
 }
 
 #[test]

@@ -16,8 +16,8 @@ pub mod sim_link;
 
 pub use serial_link::{SerialLink, SerialLinkError};
 pub use sim_link::{
-    Direction, FaultConfig, LineConfig, LineStats, SimEndpoint, SimLink, SimLinkConfig,
-    SimLinkConfigError,
+    BurstConfig, Direction, FaultConfig, LineConfig, LineStats, Outage, OutageDirection,
+    SimEndpoint, SimLink, SimLinkConfig, SimLinkConfigError,
 };
 
 /// A byte stream to the peer: a simulated line or a serial port.
@@ -176,6 +176,7 @@ mod tests {
             faults: FaultConfig {
                 drop_probability: 1e-4,
                 bit_flip_probability: 1e-4,
+                burst: None,
             },
             ..LineConfig::default()
         };

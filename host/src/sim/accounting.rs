@@ -12,14 +12,23 @@ use vpf_protocol::DecodeStats;
 pub struct DirectionAccounting {
     /// Bytes the sender wrote.
     pub bytes_sent: u64,
-    /// Bytes lost: refused by the full transmit queue or dropped on the line.
+    /// Bytes lost: refused by the full transmit queue, dropped on the line, in a burst or in an
+    /// outage.
     pub bytes_dropped: u64,
     /// Of those, refused by the full transmit queue.
     pub bytes_dropped_queue_full: u64,
-    /// Of those, dropped on the line.
+    /// Of those, dropped on the line by the independent byte loss.
     pub bytes_dropped_on_line: u64,
+    /// Of those, dropped inside a burst.
+    pub bytes_dropped_in_burst: u64,
+    /// Of those, dropped in an outage.
+    pub bytes_dropped_outage: u64,
     /// Bytes delivered with at least one bit flipped.
     pub bytes_bit_flipped: u64,
+    /// Bursts of errors started.
+    pub bursts: u64,
+    /// Bytes put on the wire inside a burst.
+    pub bytes_in_bursts: u64,
     /// Frames the sender wrote.
     pub frames_sent: u64,
     /// Frames the receiver decoded into a message.
@@ -32,8 +41,11 @@ pub struct DirectionAccounting {
     pub frames_rejected_oversize: u64,
     /// Frames with a valid CRC that are no message the receiver knows.
     pub frames_rejected_unknown: u64,
-    /// Frames sent but never decoded (lost, corrupted, or on the line when the run ended).
-    pub frames_lost: u64,
+    /// Frames sent but never decoded (lost, corrupted, or on the line when the run ended);
+    /// `None` when the receiver decoded more frames than were sent (counts that do not add up).
+    pub frames_lost: Option<u64>,
+    /// Whether the receiver decoded no more frames than were sent; false is a counting error.
+    pub frames_consistent: bool,
 }
 
 impl DirectionAccounting {
@@ -46,14 +58,19 @@ impl DirectionAccounting {
             bytes_dropped: line.bytes_dropped(),
             bytes_dropped_queue_full: line.bytes_dropped_queue_full,
             bytes_dropped_on_line: line.bytes_dropped_on_line,
+            bytes_dropped_in_burst: line.bytes_dropped_in_burst,
+            bytes_dropped_outage: line.bytes_dropped_outage,
             bytes_bit_flipped: line.bytes_corrupted,
+            bursts: line.bursts,
+            bytes_in_bursts: line.bytes_in_bursts,
             frames_sent,
             frames_decoded: decoded,
             frames_rejected_crc: u64::from(decoder.crc_errors),
             frames_rejected_cobs: u64::from(decoder.cobs_errors),
             frames_rejected_oversize: u64::from(decoder.oversize),
             frames_rejected_unknown: u64::from(decoder.unknown_message),
-            frames_lost: frames_sent.saturating_sub(decoded),
+            frames_lost: frames_sent.checked_sub(decoded),
+            frames_consistent: decoded <= frames_sent,
         }
     }
 }
@@ -204,10 +221,14 @@ mod tests {
     fn a_direction_counts_lost_frames() {
         let line = LineStats {
             bytes_written: 100,
-            bytes_delivered: 90,
+            bytes_delivered: 86,
             bytes_dropped_queue_full: 4,
             bytes_dropped_on_line: 6,
+            bytes_dropped_in_burst: 3,
+            bytes_dropped_outage: 1,
             bytes_corrupted: 2,
+            bursts: 1,
+            bytes_in_bursts: 5,
         };
         let dec = DecodeStats {
             frames_ok: 7,
@@ -217,7 +238,12 @@ mod tests {
             oversize: 1,
         };
         let d = DirectionAccounting::new(&line, 10, &dec);
-        assert_eq!((d.bytes_dropped, d.frames_lost), (10, 3));
+        assert_eq!((d.bytes_dropped, d.frames_lost), (14, Some(3)));
+        assert_eq!((d.bytes_dropped_in_burst, d.bytes_dropped_outage), (3, 1));
         assert_eq!(d.frames_rejected_crc, 2);
+        assert!(d.frames_consistent);
+        // More frames decoded than sent: reported, not read as 0 lost.
+        let d = DirectionAccounting::new(&line, 6, &dec);
+        assert_eq!((d.frames_lost, d.frames_consistent), (None, false));
     }
 }

@@ -99,7 +99,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
     /// The loop of `setup` in `world` with `mcu` behind the link; the host opens the session.
     pub fn new(world: &'a World, setup: &'a RunSetup, mcu: M) -> Result<Self, SimError> {
         let sc = &world.scenario;
-        let mut link = SimLink::new(setup.link).map_err(SimError::Link)?;
+        let mut link = SimLink::new(setup.link.clone()).map_err(SimError::Link)?;
         let mut session = HostSession::new(setup.params, setup.memory.segments.clone());
         session
             .open(&mut link.host(), 0)

@@ -45,6 +45,11 @@ pub const STREAM_ODOMETRY: u64 = 5;
 pub const STREAM_LINK_HOST_TO_MCU: u64 = 6;
 /// Seed stream of the simulated link's MCU -> host faults.
 pub const STREAM_LINK_MCU_TO_HOST: u64 = 7;
+/// Seed stream of the simulated link's host -> MCU burst errors (the burst chain and the faults
+/// inside bursts).
+pub const STREAM_LINK_BURST_HOST_TO_MCU: u64 = 8;
+/// Seed stream of the simulated link's MCU -> host burst errors.
+pub const STREAM_LINK_BURST_MCU_TO_HOST: u64 = 9;
 
 /// Simulated time allowed for the session set-up on top of the route's limit [s].
 const SETUP_ALLOWANCE_S: f64 = 5.0;
@@ -209,7 +214,6 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
     } else {
         2.0 * nominal_s
     } + SETUP_ALLOWANCE_S;
-    let line = world.line;
     Ok(RunSetup {
         seed,
         estimator: EstimatorConfig {
@@ -222,7 +226,10 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
         params,
         pixel_sigma_px: sigma_px,
         camera_height_m,
-        link: SimLinkConfig::symmetric(line, seed),
+        link: SimLinkConfig {
+            seed,
+            ..world.link.clone()
+        },
         limit_us: (limit_s * 1e6) as u64,
     })
 }

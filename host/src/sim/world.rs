@@ -9,7 +9,7 @@ use super::scenario::{Robot, Scenario};
 use super::scene::Scene;
 use super::teach::{Memory, OdometryModel};
 use crate::camera::Camera;
-use crate::link::LineConfig;
+use crate::link::SimLinkConfig;
 use vpf_protocol::ControlParams;
 
 /// A scenario with its parts built.
@@ -29,8 +29,8 @@ pub struct World {
     pub camera: Camera,
     /// The robot's start pose.
     pub start: Pose,
-    /// The serial line (both directions).
-    pub line: LineConfig,
+    /// The serial link: both directions and the outages (its seed is each run's own).
+    pub link: SimLinkConfig,
     /// The simulated robot and the drive parameters of the firmware.
     pub robot: Robot,
     /// The teach drive's wheel odometry.
@@ -53,7 +53,7 @@ impl World {
             start: scenario.start.build(origin, &path)?,
             scene: scenario.scene.build(origin, base_dir)?,
             camera: scenario.camera.build(origin)?,
-            line: scenario.link.build(origin)?,
+            link: scenario.link.build(origin)?,
             odometry: scenario.teach.build(origin, robot.wheels.track_width_m)?,
             base_params: scenario.base_control_params()?,
             robot,

@@ -2,12 +2,8 @@
 
 use std::collections::VecDeque;
 
-use rand::distr::{Bernoulli, Distribution};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-
-use super::{Direction, FaultConfig, LineConfig, SimLinkConfigError};
-use crate::sim::run::{STREAM_LINK_HOST_TO_MCU, STREAM_LINK_MCU_TO_HOST};
+use super::faults::{ByteFate, Faults};
+use super::{Direction, FaultConfig, LineConfig, Outage, SimLinkConfigError};
 
 /// Line time of one byte in units of `1/baud` microseconds: 10 bits (start, 8 data, stop) times
 /// 10^6 microseconds per second.
@@ -22,52 +18,27 @@ pub struct LineStats {
     pub bytes_delivered: u64,
     /// Bytes refused because the transmit queue was full.
     pub bytes_dropped_queue_full: u64,
-    /// Bytes lost on the line (fault injection).
+    /// Bytes lost on the line by the independent byte loss (fault injection).
     pub bytes_dropped_on_line: u64,
-    /// Bytes sent with at least one bit flipped (fault injection).
+    /// Bytes lost inside a burst (and not by the independent loss).
+    pub bytes_dropped_in_burst: u64,
+    /// Bytes lost in an outage.
+    pub bytes_dropped_outage: u64,
+    /// Bytes sent with at least one bit flipped (fault injection, bursts included).
     pub bytes_corrupted: u64,
+    /// Bursts started.
+    pub bursts: u64,
+    /// Bytes put on the wire inside a burst.
+    pub bytes_in_bursts: u64,
 }
 
 impl LineStats {
     /// All dropped bytes.
     pub const fn bytes_dropped(&self) -> u64 {
-        self.bytes_dropped_queue_full + self.bytes_dropped_on_line
-    }
-}
-
-/// Compiled fault draws of one direction.
-#[derive(Clone, Debug)]
-struct Faults {
-    drop: Option<Bernoulli>,
-    flip: Option<Bernoulli>,
-}
-
-impl Faults {
-    fn new(direction: Direction, cfg: FaultConfig) -> Result<Self, SimLinkConfigError> {
-        let one = |field: &'static str, p: f64| -> Result<Option<Bernoulli>, SimLinkConfigError> {
-            let bad = SimLinkConfigError::BadProbability {
-                direction,
-                field,
-                value: p,
-            };
-            if p == 0.0 {
-                return Ok(None);
-            }
-            Bernoulli::new(p).map(Some).map_err(|_| bad)
-        };
-        Ok(Self {
-            drop: one("drop_probability", cfg.drop_probability)?,
-            flip: one("bit_flip_probability", cfg.bit_flip_probability)?,
-        })
-    }
-}
-
-/// The seed stream of a direction's faults, one of the run's table of streams (so the link's
-/// faults never draw the numbers of another random purpose on the same seed).
-const fn fault_stream(direction: Direction) -> u64 {
-    match direction {
-        Direction::HostToMcu => STREAM_LINK_HOST_TO_MCU,
-        Direction::McuToHost => STREAM_LINK_MCU_TO_HOST,
+        self.bytes_dropped_queue_full
+            + self.bytes_dropped_on_line
+            + self.bytes_dropped_in_burst
+            + self.bytes_dropped_outage
     }
 }
 
@@ -83,7 +54,6 @@ pub(super) struct Line {
     /// (arrival time, byte), arrival times non-decreasing.
     in_flight: VecDeque<(u64, u8)>,
     faults: Faults,
-    rng: ChaCha8Rng,
     stats: LineStats,
 }
 
@@ -91,22 +61,20 @@ impl Line {
     pub(super) fn new(
         direction: Direction,
         cfg: &LineConfig,
+        outages: &[Outage],
         seed: u64,
     ) -> Result<Self, SimLinkConfigError> {
         if cfg.baud == 0 {
             return Err(SimLinkConfigError::ZeroBaud(direction));
         }
         let ticks_per_us = u64::from(cfg.baud);
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(fault_stream(direction));
         Ok(Self {
             ticks_per_us,
             latency_ticks: cfg.latency_us.saturating_mul(ticks_per_us),
             tx_queue_bytes: cfg.tx_queue_bytes,
             line_free_at: 0,
             in_flight: VecDeque::new(),
-            faults: Faults::new(direction, cfg.faults)?,
-            rng,
+            faults: Faults::new(direction, &cfg.faults, outages, ticks_per_us, seed)?,
             stats: LineStats::default(),
         })
     }
@@ -130,24 +98,26 @@ impl Line {
                     continue;
                 }
             }
-            let done = self.line_free_at.max(now).saturating_add(BYTE_TICKS);
+            let start = self.line_free_at.max(now);
+            let done = start.saturating_add(BYTE_TICKS);
             self.line_free_at = done;
-            if let Some(drop) = self.faults.drop {
-                if drop.sample(&mut self.rng) {
+            let wire = match self.faults.apply(start, byte) {
+                ByteFate::LostInOutage => {
+                    self.stats.bytes_dropped_outage += 1;
+                    continue;
+                }
+                ByteFate::LostOnLine => {
                     self.stats.bytes_dropped_on_line += 1;
                     continue;
                 }
-            }
-            let mut wire = byte;
-            if let Some(flip) = self.faults.flip {
-                for bit in 0..8 {
-                    if flip.sample(&mut self.rng) {
-                        wire ^= 1 << bit;
-                    }
+                ByteFate::LostInBurst => {
+                    self.stats.bytes_dropped_in_burst += 1;
+                    continue;
                 }
-                if wire != byte {
-                    self.stats.bytes_corrupted += 1;
-                }
+                ByteFate::Delivered(wire) => wire,
+            };
+            if wire != byte {
+                self.stats.bytes_corrupted += 1;
             }
             self.in_flight
                 .push_back((done.saturating_add(self.latency_ticks), wire));
@@ -184,27 +154,33 @@ impl Line {
 
     /// The counters.
     pub(super) fn stats(&self) -> LineStats {
-        self.stats
+        let bursts = self.faults.burst_counts();
+        LineStats {
+            bursts: bursts.bursts,
+            bytes_in_bursts: bursts.bytes_in_bursts,
+            ..self.stats
+        }
     }
 
-    /// Replaces the faults from now on; the RNG stream continues.
+    /// Replaces the random faults from now on; the RNG streams and the outages continue.
     pub(super) fn set_faults(
         &mut self,
         direction: Direction,
-        faults: FaultConfig,
+        faults: &FaultConfig,
     ) -> Result<(), SimLinkConfigError> {
-        self.faults = Faults::new(direction, faults)?;
-        Ok(())
+        self.faults.set(direction, faults)
     }
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::faults::{burst_stream, fault_stream};
     use super::*;
     use crate::sim::run::{
         STREAM_FRAME_NOISE, STREAM_KEYS, STREAM_KEY_NOISE, STREAM_ODOMETRY, STREAM_WHEEL_NOISE,
     };
-    use rand::Rng;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     fn first_draws<R: Rng>(rng: &mut R) -> [u64; 4] {
         [(); 4].map(|()| rng.random::<u64>())
@@ -218,15 +194,22 @@ mod tests {
         let key_draws = first_draws(&mut keys);
         let mut line_draws = Vec::new();
         for direction in [Direction::HostToMcu, Direction::McuToHost] {
-            let mut line = Line::new(direction, &LineConfig::default(), seed).unwrap();
-            let draws = first_draws(&mut line.rng);
-            assert_ne!(
-                draws, key_draws,
-                "{direction:?} draws the key-spacing numbers"
-            );
-            line_draws.push(draws);
+            let mut line = Line::new(direction, &LineConfig::default(), &[], seed).unwrap();
+            let (faults, bursts) = line.faults.rng_mut();
+            for draws in [first_draws(faults), first_draws(bursts)] {
+                assert_ne!(
+                    draws, key_draws,
+                    "{direction:?} draws the key-spacing numbers"
+                );
+                line_draws.push(draws);
+            }
         }
-        assert_ne!(line_draws[0], line_draws[1]);
+        for (i, a) in line_draws.iter().enumerate() {
+            assert!(
+                !line_draws[i + 1..].contains(a),
+                "two link streams share draws"
+            );
+        }
         let others = [
             STREAM_KEYS,
             STREAM_KEY_NOISE,
@@ -236,6 +219,7 @@ mod tests {
         ];
         for direction in [Direction::HostToMcu, Direction::McuToHost] {
             assert!(!others.contains(&fault_stream(direction)), "{direction:?}");
+            assert!(!others.contains(&burst_stream(direction)), "{direction:?}");
         }
     }
 }

@@ -12,18 +12,27 @@
 //! lazy: nothing happens between calls, so a tick costs O(bytes moved).
 //!
 //! Optional, per direction: a bounded transmit queue (bytes not yet fully shifted out, the one on
-//! the wire included) that drops and counts bytes written while it is full; and faults from a
-//! seeded ChaCha8 RNG (one stream per direction, so one direction's traffic does not change the
+//! the wire included) that drops and counts bytes written while it is full; and faults from
+//! seeded ChaCha8 RNGs (streams per direction, so one direction's traffic does not change the
 //! other's faults): a byte is lost on the line with `drop_probability` (it still takes line time),
-//! and each bit of a byte is flipped with `bit_flip_probability`. Faults are off by default and
-//! draw no random numbers then.
+//! and each bit of a byte is flipped with `bit_flip_probability`; burst errors ([`BurstConfig`], a
+//! two-state chain per byte with its own stream) lose and flip bytes at their own rates while a
+//! burst lasts. Faults are off by default and draw no random numbers then. Outages
+//! ([`Outage`], one or both directions) lose every byte whose first bit goes onto the wire in
+//! their window.
 
 mod config;
+#[cfg(test)]
+mod fault_tests;
+mod faults;
 mod line;
 #[cfg(test)]
 mod tests;
 
-pub use config::{Direction, FaultConfig, LineConfig, SimLinkConfig, SimLinkConfigError};
+pub use config::{
+    BurstConfig, Direction, FaultConfig, LineConfig, Outage, OutageDirection, SimLinkConfig,
+    SimLinkConfigError,
+};
 pub use line::LineStats;
 
 use std::io;
@@ -41,11 +50,13 @@ pub struct SimLink {
 impl SimLink {
     /// A link at time 0 with both directions idle.
     pub fn new(cfg: SimLinkConfig) -> Result<Self, SimLinkConfigError> {
+        cfg.check_outages()?;
+        let outages = &cfg.outages;
         Ok(Self {
             now_us: 0,
             lines: [
-                Line::new(Direction::HostToMcu, &cfg.host_to_mcu, cfg.seed)?,
-                Line::new(Direction::McuToHost, &cfg.mcu_to_host, cfg.seed)?,
+                Line::new(Direction::HostToMcu, &cfg.host_to_mcu, outages, cfg.seed)?,
+                Line::new(Direction::McuToHost, &cfg.mcu_to_host, outages, cfg.seed)?,
             ],
         })
     }
@@ -105,14 +116,14 @@ impl SimLink {
         self.lines[direction.index()].stats()
     }
 
-    /// Changes the faults of `direction` from now on (e.g. a burst of noise mid-run). The RNG
-    /// stream continues, so runs stay reproducible.
+    /// Changes the random faults of `direction` from now on (e.g. a burst of noise mid-run). The
+    /// RNG streams continue, so runs stay reproducible; the outages stay.
     pub fn set_faults(
         &mut self,
         direction: Direction,
         faults: FaultConfig,
     ) -> Result<(), SimLinkConfigError> {
-        self.lines[direction.index()].set_faults(direction, faults)
+        self.lines[direction.index()].set_faults(direction, &faults)
     }
 }
 

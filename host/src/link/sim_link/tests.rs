@@ -129,7 +129,7 @@ fn a_full_tx_queue_drops_and_counts() {
 
 /// Sends `n` bytes (pattern i % 251) host -> MCU in 1 ms ticks at 1 Mbaud and returns what
 /// arrived and the stats.
-fn run_faulty(faults: FaultConfig, seed: u64, n: usize) -> (Vec<u8>, LineStats) {
+pub(super) fn run_faulty(faults: FaultConfig, seed: u64, n: usize) -> (Vec<u8>, LineStats) {
     let cfg = LineConfig {
         faults,
         ..line(1_000_000, 0)
@@ -154,6 +154,7 @@ fn bit_flips_are_counted_exactly_and_match_the_rate() {
         FaultConfig {
             drop_probability: 0.0,
             bit_flip_probability: p,
+            burst: None,
         },
         7,
         n,
@@ -181,6 +182,7 @@ fn line_drops_are_counted_and_match_the_rate() {
         FaultConfig {
             drop_probability: 0.1,
             bit_flip_probability: 0.0,
+            burst: None,
         },
         11,
         n,
@@ -200,6 +202,7 @@ fn faults_are_reproducible_per_seed_and_off_by_default() {
     let faults = FaultConfig {
         drop_probability: 0.05,
         bit_flip_probability: 0.002,
+        burst: None,
     };
     let a = run_faulty(faults, 42, 20_000);
     let b = run_faulty(faults, 42, 20_000);
@@ -235,6 +238,7 @@ fn set_faults_applies_from_now_on() {
         FaultConfig {
             drop_probability: 1.0,
             bit_flip_probability: 0.0,
+            burst: None,
         },
     )
     .unwrap();
@@ -258,6 +262,7 @@ fn invalid_configs_are_refused() {
             faults: FaultConfig {
                 drop_probability: 0.0,
                 bit_flip_probability: p,
+                burst: None,
             },
             ..LineConfig::default()
         };

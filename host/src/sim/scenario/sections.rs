@@ -2,7 +2,10 @@
 //! link, the robot, the teach odometry, metrics and the noise sweep.
 
 use super::checks::{non_negative, positive, probability};
-use crate::link::{FaultConfig, LineConfig, SimLink, SimLinkConfig, SimLinkConfigError};
+use crate::link::{
+    BurstConfig, FaultConfig, LineConfig, Outage, OutageDirection, SimLink, SimLinkConfig,
+    SimLinkConfigError,
+};
 use crate::sim::error::SimError;
 use crate::sim::plant::{PlantConfig, Wheels};
 use crate::sim::teach::OdometryModel;
@@ -103,8 +106,9 @@ impl RatesSection {
     }
 }
 
-/// The simulated serial line (both directions alike).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// The simulated serial line (both directions alike, each with its own fault streams) and its
+/// outages.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LinkSection {
     /// Line rate [bit/s].
@@ -117,6 +121,47 @@ pub struct LinkSection {
     pub drop_probability: f64,
     /// Probability that a bit is flipped.
     pub bit_flip_probability: f64,
+    /// Burst errors (`[link.burst]`); none: no bursts.
+    pub burst: Option<BurstSection>,
+    /// Outages (`[[link.outages]]`).
+    pub outages: Vec<OutageSection>,
+}
+
+/// Burst errors of the line: a two-state chain per byte ([`BurstConfig`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BurstSection {
+    /// Probability that a byte outside a burst starts one.
+    pub enter_probability: f64,
+    /// Mean burst length [bytes], at least 1.
+    pub mean_length_bytes: f64,
+    /// Probability that a byte inside a burst is lost (default 1).
+    #[serde(default = "one")]
+    pub drop_probability: f64,
+    /// Probability that a bit of a byte inside a burst is flipped (default 0).
+    #[serde(default)]
+    pub bit_flip_probability: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// One outage of the line ([`Outage`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutageSection {
+    /// Start, in simulated time since the host opened the session [s].
+    pub start_s: f64,
+    /// Length [s].
+    pub duration_s: f64,
+    /// The directions cut (default both).
+    #[serde(default = "both")]
+    pub direction: OutageDirection,
+}
+
+fn both() -> OutageDirection {
+    OutageDirection::Both
 }
 
 impl Default for LinkSection {
@@ -127,13 +172,15 @@ impl Default for LinkSection {
             tx_queue_bytes: Some(4096),
             drop_probability: 0.0,
             bit_flip_probability: 0.0,
+            burst: None,
+            outages: Vec::new(),
         }
     }
 }
 
 impl LinkSection {
-    /// The line of both directions, checked by building a link with it.
-    pub fn build(&self, origin: &str) -> Result<LineConfig, SimError> {
+    /// The link (its seed 0: a run sets its own), checked by building a link with it.
+    pub fn build(&self, origin: &str) -> Result<SimLinkConfig, SimError> {
         let line = LineConfig {
             baud: self.baud,
             latency_us: self.latency_us,
@@ -141,10 +188,28 @@ impl LinkSection {
             faults: FaultConfig {
                 drop_probability: self.drop_probability,
                 bit_flip_probability: self.bit_flip_probability,
+                burst: self.burst.map(|b| BurstConfig {
+                    enter_probability: b.enter_probability,
+                    mean_length_bytes: b.mean_length_bytes,
+                    drop_probability: b.drop_probability,
+                    bit_flip_probability: b.bit_flip_probability,
+                }),
             },
         };
-        match SimLink::new(SimLinkConfig::symmetric(line, 0)) {
-            Ok(_) => Ok(line),
+        let link = SimLinkConfig {
+            outages: self
+                .outages
+                .iter()
+                .map(|o| Outage {
+                    start_s: o.start_s,
+                    duration_s: o.duration_s,
+                    direction: o.direction,
+                })
+                .collect(),
+            ..SimLinkConfig::symmetric(line, 0)
+        };
+        match SimLink::new(link.clone()) {
+            Ok(_) => Ok(link),
             Err(SimLinkConfigError::ZeroBaud(_)) => {
                 Err(SimError::field(origin, "link.baud", "= 0 must be >= 1"))
             }
@@ -154,6 +219,23 @@ impl LinkSection {
                     origin,
                     "link",
                     format!(": {field} = {value}"),
+                ))
+            }
+            Err(SimLinkConfigError::BadBurstLength { value, .. }) => Err(SimError::field(
+                origin,
+                "link.burst.mean_length_bytes",
+                format!("= {value} must be >= 1"),
+            )),
+            Err(SimLinkConfigError::BadOutage {
+                index,
+                field,
+                value,
+            }) => {
+                let must = if field == "start_s" { ">= 0" } else { "> 0" };
+                Err(SimError::field(
+                    origin,
+                    &format!("link.outages[{index}].{field}"),
+                    format!("= {value} must be finite and {must}"),
                 ))
             }
         }
