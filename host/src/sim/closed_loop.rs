@@ -5,6 +5,7 @@
 
 use super::accounting::{DirectionAccounting, LinkAccounting};
 use super::error::SimError;
+use super::link_faults::{FaultEvent, OutageTracker};
 use super::mcu::{Mcu, McuPort};
 use super::measure::measure;
 use super::metrics::{summarise, RunSummaryInput};
@@ -17,7 +18,12 @@ use crate::link::{Direction, SimLink};
 use crate::session::{HostSession, Phase};
 use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
-use vpf_protocol::{ControllerState, Measurement};
+use vpf_protocol::{ControllerState, FaultCode, Measurement};
+
+/// A controller that stands stopped this long without running again ends the run [us]: time for
+/// the host to resume it after a link outage, or for it to resume by itself when measurements
+/// return.
+pub const STOPPED_WAIT_US: u64 = 15_000_000;
 
 /// When each kind of event is next due.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -62,10 +68,12 @@ struct CameraStep {
     latency_us: u64,
 }
 
-/// The host: the protocol session and the measurements waiting for their processing latency.
+/// The host: the protocol session, the measurements waiting for their processing latency and
+/// the faults the session received, with the time it read them [us].
 struct HostStep {
     session: HostSession,
     pending: VecDeque<(u64, Measurement)>,
+    faults_received: Vec<(u64, FaultCode)>,
 }
 
 /// How a step left the loop.
@@ -75,7 +83,8 @@ pub enum Flow {
     Continue,
     /// The controller finished its route.
     Finished,
-    /// The controller stopped after having run (a failsafe).
+    /// The controller stopped after having run (a failsafe) and stood stopped for
+    /// [`STOPPED_WAIT_US`].
     Stopped,
     /// The next event is past the time limit.
     TimeUp,
@@ -93,6 +102,9 @@ pub struct ClosedLoop<'a, M: Mcu> {
     mcu: M,
     plant: PlantStep,
     recorder: Recorder<'a>,
+    outages: OutageTracker,
+    /// Since when the controller has stood stopped (its own state), after having run.
+    stopped_since_us: Option<u64>,
 }
 
 impl<'a, M: Mcu> ClosedLoop<'a, M> {
@@ -123,6 +135,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             host: HostStep {
                 session,
                 pending: VecDeque::new(),
+                faults_received: Vec::new(),
             },
             link,
             port: McuPort::new(),
@@ -134,6 +147,8 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                 right_radps: 0.0,
             },
             recorder: Recorder::new(&world.path, &setup.memory.keys, sc.start.s_m),
+            outages: OutageTracker::new(&setup.link.outages),
+            stopped_since_us: None,
         })
     }
 
@@ -161,13 +176,16 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         self.host_poll(t)?;
         // The host's view first; the controller's own state when the host has not heard yet
         // (its Finished telemetry lost or still on the line).
-        let finished = match self.host.session.controller_state() {
-            Some(ControllerState::Finished) => true,
-            Some(ControllerState::Stopped) if self.recorder.started() => return Ok(Flow::Stopped),
-            _ => self.recorder.finished(),
-        };
+        let finished = self.host.session.controller_state() == Some(ControllerState::Finished)
+            || self.recorder.finished();
         if finished {
             return Ok(Flow::Finished);
+        }
+        if self
+            .stopped_since_us
+            .is_some_and(|since| t.saturating_sub(since) >= STOPPED_WAIT_US)
+        {
+            return Ok(Flow::Stopped);
         }
         if t >= self.clock.frame_us() {
             self.camera_frame(t);
@@ -186,6 +204,8 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                 .step(p.left_radps, p.right_radps, dt_us as f64 * 1e-6);
             p.t_us += dt_us;
         }
+        let (left, right) = p.plant.wheel_speeds_radps();
+        self.outages.wheels(t_us, left, right);
         if t_us >= self.clock.next_plant_us {
             self.clock.next_plant_us += step_us;
         }
@@ -193,6 +213,8 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
 
     /// The bytes that reached the MCU, frame by frame; the fate of each measurement is counted.
     fn mcu_receive(&mut self, t_us: u64) {
+        let bytes_before = self.link.stats(Direction::HostToMcu).bytes_delivered;
+        let frames_before = self.mcu.decode_stats().frames_ok;
         let frames = &mut self.recorder.frames;
         self.port
             .deliver(&mut self.link, &mut self.mcu, t_us, |m, fate| {
@@ -200,6 +222,10 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                     frames.decoded(fate);
                 }
             });
+        let bytes = self.link.stats(Direction::HostToMcu).bytes_delivered - bytes_before;
+        let decoded = self.mcu.decode_stats().frames_ok.wrapping_sub(frames_before);
+        self.outages
+            .mcu_received(t_us, bytes, u64::from(decoded));
     }
 
     /// The MCU's tick: a new wheel command, its frames onto the link, a record.
@@ -209,14 +235,28 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         self.plant.left_radps = tick.left_radps;
         self.plant.right_radps = tick.right_radps;
         self.recorder.tick(t_us, self.plant.plant.pose(), &tick);
+        let state = tick.probe.state;
+        self.outages.controller_state(t_us, state);
+        self.stopped_since_us = match state {
+            ControllerState::Stopped if self.recorder.started() => {
+                Some(self.stopped_since_us.unwrap_or(t_us))
+            }
+            _ => None,
+        };
     }
 
     /// The host reads the MCU's frames and answers them.
     fn host_poll(&mut self, t_us: u64) -> Result<(), SimError> {
+        let known = self.host.session.faults().len();
         self.host
             .session
             .poll(&mut self.link.host(), t_us)
-            .map_err(SimError::Session)
+            .map_err(SimError::Session)?;
+        let new = self.host.session.faults().get(known..).unwrap_or_default();
+        self.host
+            .faults_received
+            .extend(new.iter().map(|&code| (t_us, code)));
+        Ok(())
     }
 
     /// A camera frame from the true pose, measured against the controller's target and queued
@@ -285,8 +325,18 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             mcu,
             plant,
             recorder,
+            outages,
             ..
         } = self;
+        let events = |faults: &[(u64, FaultCode)]| -> Vec<FaultEvent> {
+            faults
+                .iter()
+                .map(|&(t_us, code)| FaultEvent {
+                    code,
+                    t_s: t_us as f64 * 1e-6,
+                })
+                .collect()
+        };
         let mut frames = recorder.frames;
         frames.not_sent = host.pending.iter().filter(|p| p.1.flags.is_valid()).count() as u64;
         let link_accounting = LinkAccounting {
@@ -321,6 +371,9 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             tick_period_s: clock.tick_period_s(),
             switch_window_s: sc.metrics.switch_window_s,
             settled_from_key: sc.metrics.settled_from_key,
+            link_outages: outages.reports(),
+            firmware_faults: events(port.faults_sent()),
+            faults_received_by_host: events(&host.faults_received),
         };
         let metrics = summarise(&recorder.records, &info);
         RunOutput {

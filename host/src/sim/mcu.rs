@@ -3,12 +3,16 @@
 //! board behind the same [`Mcu`] trait (its probe then filled from the board's telemetry).
 //!
 //! [`McuPort`] is the MCU's end of a [`SimLink`]: it hands the host's bytes to the MCU one frame at
-//! a time (so the fate of each measurement frame is known), and sends what the MCU writes.
+//! a time (so the fate of each measurement frame is known), and sends what the MCU writes (noting
+//! every `Fault` the MCU reports, before the line can lose it).
 
 use crate::link::{Direction, SimLink};
 use vpf_firmware::node::MeasurementStats;
 use vpf_firmware::Node;
-use vpf_protocol::{ControllerState, DecodeStats, HostToMcu, HostToMcuDecoder, Measurement};
+use vpf_protocol::{
+    ControllerState, DecodeStats, FaultCode, HostToMcu, HostToMcuDecoder, McuToHost,
+    McuToHostDecoder, Measurement,
+};
 
 /// What the controller did on one tick, as the recorder needs it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -164,6 +168,9 @@ pub struct McuPort {
     rx: Vec<u8>,
     tx: [u8; 1024],
     sent: FrameCounter,
+    /// Decodes a copy of what the MCU sends, to note its faults.
+    tx_tap: McuToHostDecoder,
+    faults_sent: Vec<(u64, FaultCode)>,
 }
 
 impl Default for McuPort {
@@ -180,6 +187,8 @@ impl McuPort {
             rx: Vec::new(),
             tx: [0u8; 1024],
             sent: FrameCounter::default(),
+            tx_tap: McuToHostDecoder::new(),
+            faults_sent: Vec::new(),
         }
     }
 
@@ -235,6 +244,11 @@ impl McuPort {
         let tick = mcu.tick(now_us);
         let n = mcu.poll_tx(&mut self.tx);
         self.sent.feed(&self.tx[..n]);
+        for msg in self.tx_tap.feed(&self.tx[..n]) {
+            if let McuToHost::Fault { code } = msg {
+                self.faults_sent.push((now_us, code));
+            }
+        }
         link.send(Direction::McuToHost, &self.tx[..n]);
         tick
     }
@@ -242,6 +256,11 @@ impl McuPort {
     /// Frames the MCU sent.
     pub fn frames_sent(&self) -> u64 {
         self.sent.frames()
+    }
+
+    /// Every `Fault` the MCU sent, with the time it was written to the line [us], in order.
+    pub fn faults_sent(&self) -> &[(u64, FaultCode)] {
+        &self.faults_sent
     }
 }
 

@@ -9,6 +9,7 @@
 //! * [`trajectory`]: the per-tick records and `trajectory.csv`.
 //! * [`reach`]: which key images the robot reached, and the completion rule.
 //! * [`accounting`]: bytes and frames of the link per direction, the fate of every camera frame.
+//! * [`link_faults`]: what the link outages did (stop, standstill, resume) and the faults reported.
 //! * [`plots`]: SVG figures of a run and of a noise sweep.
 //! * [`scenario`]: TOML scenario files, their sections and the built-ins.
 //! * [`world`]: a scenario with every part built, shared by many runs.
@@ -25,6 +26,7 @@
 pub mod accounting;
 pub mod closed_loop;
 pub mod error;
+pub mod link_faults;
 pub mod mcu;
 pub mod measure;
 pub mod metrics;
