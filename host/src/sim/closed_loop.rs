@@ -68,12 +68,10 @@ struct CameraStep {
     latency_us: u64,
 }
 
-/// The host: the protocol session, the measurements waiting for their processing latency and
-/// the faults the session received, with the time it read them [us].
+/// The host: the protocol session and the measurements waiting for their processing latency.
 struct HostStep {
     session: HostSession,
     pending: VecDeque<(u64, Measurement)>,
-    faults_received: Vec<(u64, FaultCode)>,
 }
 
 /// How a step left the loop.
@@ -135,7 +133,6 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             host: HostStep {
                 session,
                 pending: VecDeque::new(),
-                faults_received: Vec::new(),
             },
             link,
             port: McuPort::new(),
@@ -223,9 +220,12 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                 }
             });
         let bytes = self.link.stats(Direction::HostToMcu).bytes_delivered - bytes_before;
-        let decoded = self.mcu.decode_stats().frames_ok.wrapping_sub(frames_before);
-        self.outages
-            .mcu_received(t_us, bytes, u64::from(decoded));
+        let decoded = self
+            .mcu
+            .decode_stats()
+            .frames_ok
+            .wrapping_sub(frames_before);
+        self.outages.mcu_received(t_us, bytes, u64::from(decoded));
     }
 
     /// The MCU's tick: a new wheel command, its frames onto the link, a record.
@@ -247,16 +247,10 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
 
     /// The host reads the MCU's frames and answers them.
     fn host_poll(&mut self, t_us: u64) -> Result<(), SimError> {
-        let known = self.host.session.faults().len();
         self.host
             .session
             .poll(&mut self.link.host(), t_us)
-            .map_err(SimError::Session)?;
-        let new = self.host.session.faults().get(known..).unwrap_or_default();
-        self.host
-            .faults_received
-            .extend(new.iter().map(|&code| (t_us, code)));
-        Ok(())
+            .map_err(SimError::Session)
     }
 
     /// A camera frame from the true pose, measured against the controller's target and queued
@@ -373,7 +367,14 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             settled_from_key: sc.metrics.settled_from_key,
             link_outages: outages.reports(),
             firmware_faults: events(port.faults_sent()),
-            faults_received_by_host: events(&host.faults_received),
+            faults_received_by_host: events(
+                &host
+                    .session
+                    .faults()
+                    .iter()
+                    .map(|e| (e.t_us, e.code))
+                    .collect::<Vec<_>>(),
+            ),
         };
         let metrics = summarise(&recorder.records, &info);
         RunOutput {

@@ -203,12 +203,13 @@ mod tests {
         t.mcu_received(5_100_200, 30, 2);
         t.controller_state(5_200_000, ControllerState::Running);
         let r = t.reports();
-        assert_eq!(r[0].last_byte_to_mcu_s, Some(1.001));
+        let near = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-9);
+        assert!(near(r[0].last_byte_to_mcu_s, 1.001), "{r:?}");
         assert!(r[0].controller_stopped);
-        assert_eq!(r[0].stop_s, Some(1.21));
-        assert_eq!(r[0].standstill_s, Some(1.56));
-        assert!((r[0].time_to_standstill_s.unwrap() - 0.559).abs() < 1e-9);
-        assert_eq!(r[0].resumed_s, Some(3.1));
+        assert!(near(r[0].stop_s, 1.21), "{r:?}");
+        assert!(near(r[0].standstill_s, 1.56), "{r:?}");
+        assert!(near(r[0].time_to_standstill_s, 0.559), "{r:?}");
+        assert!(near(r[0].resumed_s, 3.1), "{r:?}");
         assert!((r[0].duration_s - 2.0).abs() < 1e-9);
         assert!(!r[1].controller_stopped);
         assert_eq!((r[1].standstill_s, r[1].time_to_standstill_s), (None, None));

@@ -48,6 +48,9 @@ fn info(switch_ticks: Vec<usize>) -> RunSummaryInput {
         tick_period_s: 0.01,
         switch_window_s: 0.02,
         settled_from_key: 2,
+        link_outages: Vec::new(),
+        firmware_faults: Vec::new(),
+        faults_received_by_host: Vec::new(),
     }
 }
 
@@ -158,19 +161,34 @@ fn a_run_is_completed_only_by_the_reach_rule() {
 
 #[test]
 fn metrics_json_has_every_documented_key() {
-    let m = summarise(&[rec(0.0, 0.0, 0.0, 1)], &info(vec![]));
+    let mut i = info(vec![]);
+    let mut tracker = crate::sim::link_faults::OutageTracker::new(&[crate::link::Outage {
+        start_s: 1.0,
+        duration_s: 1.0,
+        direction: crate::link::OutageDirection::Both,
+    }]);
+    tracker.mcu_received(900_000, 1, 1);
+    i.link_outages = tracker.reports();
+    i.firmware_faults = vec![FaultEvent {
+        code: vpf_protocol::FaultCode::LinkTimeout,
+        t_s: 1.2,
+    }];
+    i.faults_received_by_host = i.firmware_faults.clone();
+    let m = summarise(&[rec(0.0, 0.0, 0.0, 1)], &i);
     let v: serde_json::Value = serde_json::from_str(&to_json(&m).unwrap()).unwrap();
     let doc = include_str!("../../../docs/scenarios.md");
     let obj = v.as_object().unwrap();
     for (key, value) in obj {
         assert!(doc.contains(&format!("`{key}`")), "{key} is not documented");
-        if let Some(inner) = value.as_object() {
-            for k in inner.keys() {
-                assert!(
-                    doc.contains(&format!("`{k}`")),
-                    "{key}.{k} is not documented"
-                );
-            }
+        // Nested objects, and the objects of a list (an outage, a fault), name their keys too.
+        let inner = value
+            .as_object()
+            .or_else(|| value.as_array().and_then(|a| a.first()?.as_object()));
+        for k in inner.into_iter().flat_map(|o| o.keys()) {
+            assert!(
+                doc.contains(&format!("`{k}`")),
+                "{key}.{k} is not documented"
+            );
         }
     }
     for key in [
@@ -187,6 +205,10 @@ fn metrics_json_has_every_documented_key() {
         "frames_dropped",
         "frames_lost_on_link",
         "link",
+        "link_outages",
+        "stop_time_after_link_loss_s",
+        "firmware_faults",
+        "faults_received_by_host",
     ] {
         assert!(obj.contains_key(key), "missing {key}");
     }
@@ -196,6 +218,10 @@ fn metrics_json_has_every_documented_key() {
         "bytes_bit_flipped",
         "frames_rejected_crc",
         "frames_lost",
+        "frames_consistent",
+        "bytes_dropped_outage",
+        "bytes_dropped_in_burst",
+        "bursts",
     ] {
         assert!(dir.get(key).is_some(), "missing link.host_to_mcu.{key}");
     }

@@ -4,6 +4,9 @@
 //!   timer; no extension of the project.
 //! * `vpf-*`: the same set-ups with the project's best settings; each extension is named in a
 //!   comment of the file.
+//! * `faults-*`: a scenario of the families above with one kind of fault added, named after what
+//!   it adds and, where there are two, the scenario it is added to (`faults-lossy-link-*`: byte
+//!   loss and bit flips; `faults-link-outage-*`: one outage of the link of the given length).
 
 /// The built-in scenarios: (name, TOML text).
 pub const BUILTINS: &[(&str, &str)] = &[
@@ -55,19 +58,56 @@ pub const BUILTINS: &[(&str, &str)] = &[
         "vpf-6.3-noise",
         include_str!("../../../../scenarios/vpf-6.3-noise.toml"),
     ),
+    (
+        "faults-lossy-link-paper-6.2-rt",
+        include_str!("../../../../scenarios/faults-lossy-link-paper-6.2-rt.toml"),
+    ),
+    (
+        "faults-lossy-link-vpf-6.2-rt",
+        include_str!("../../../../scenarios/faults-lossy-link-vpf-6.2-rt.toml"),
+    ),
+    (
+        "faults-link-outage-0.1s",
+        include_str!("../../../../scenarios/faults-link-outage-0.1s.toml"),
+    ),
+    (
+        "faults-link-outage-0.5s",
+        include_str!("../../../../scenarios/faults-link-outage-0.5s.toml"),
+    ),
+    (
+        "faults-link-outage-2s",
+        include_str!("../../../../scenarios/faults-link-outage-2s.toml"),
+    ),
+    (
+        "faults-link-outage-10s",
+        include_str!("../../../../scenarios/faults-link-outage-10s.toml"),
+    ),
 ];
+
+/// The built-ins of the `paper-*` and `vpf-*` families (the paper's experiments).
+pub fn families() -> impl Iterator<Item = &'static (&'static str, &'static str)> {
+    BUILTINS
+        .iter()
+        .filter(|(n, _)| n.starts_with("paper-") || n.starts_with("vpf-"))
+}
 
 #[cfg(test)]
 mod tests {
     use super::super::{CameraPreset, Scenario};
-    use super::BUILTINS;
+    use super::{families, BUILTINS};
     use crate::sim::world::World;
     use vpf_protocol::{ControlMode, ControlParams, MeasurementKind};
 
     #[test]
     fn every_builtin_parses_and_builds() {
-        assert_eq!(BUILTINS.len(), 12);
+        assert_eq!(families().count(), 12);
         for (name, _) in BUILTINS {
+            let s = Scenario::builtin(name).unwrap().unwrap();
+            assert_eq!(&s.name, name);
+            assert!(!s.description.is_empty());
+            World::build(&s, std::path::Path::new(".")).unwrap();
+        }
+        for (name, _) in families() {
             let s = Scenario::builtin(name).unwrap().unwrap();
             assert_eq!(&s.name, name);
             assert_eq!(&s.origin, name);
@@ -145,7 +185,7 @@ mod tests {
 
     #[test]
     fn paper_parameters_of_the_builtins() {
-        for (name, _) in BUILTINS {
+        for (name, _) in families() {
             let s = Scenario::builtin(name).unwrap().unwrap();
             let setup = paper_setup(name);
             let p = s.base_control_params().unwrap();
@@ -244,5 +284,58 @@ mod tests {
             // No measured figures in the comments.
             assert!(!text.contains("mean 0."), "{name}");
         }
+    }
+
+    /// The scenario a `faults-*` built-in adds its fault to.
+    fn base_of(name: &str) -> &'static str {
+        match name.strip_prefix("faults-lossy-link-") {
+            Some("paper-6.2-rt") => "paper-6.2-rt",
+            Some("vpf-6.2-rt") => "vpf-6.2-rt",
+            Some(other) => panic!("no base scenario {other}"),
+            None if name.starts_with("faults-link-outage-") => "vpf-6.2-rt",
+            None => panic!("{name} is no link-fault built-in"),
+        }
+    }
+
+    #[test]
+    fn every_link_fault_builtin_is_its_base_scenario_with_the_link_faults_it_names() {
+        let link_faults = BUILTINS
+            .iter()
+            .filter(|(n, _)| n.starts_with("faults-lossy-link-") || n.starts_with("faults-link-"));
+        let mut count = 0;
+        for (name, _) in link_faults {
+            count += 1;
+            let s = Scenario::builtin(name).unwrap().unwrap();
+            let base = Scenario::builtin(base_of(name)).unwrap().unwrap();
+            // Everything but the names and the link is the base scenario's.
+            let mut same = s.clone();
+            same.name = base.name.clone();
+            same.origin = base.origin.clone();
+            same.description = base.description.clone();
+            same.link = base.link.clone();
+            assert_eq!(same, base, "{name}");
+            assert_eq!((s.link.baud, s.link.latency_us), (115_200, 1_000), "{name}");
+            if name.starts_with("faults-lossy-link-") {
+                assert_eq!(s.link.drop_probability, 0.01, "{name}");
+                let per_byte = 1.0 - (1.0 - s.link.bit_flip_probability).powi(8);
+                assert!((per_byte - 1e-3).abs() < 1e-6, "{name}: {per_byte}");
+                assert!(
+                    s.link.outages.is_empty() && s.link.burst.is_none(),
+                    "{name}"
+                );
+            } else {
+                // The name ends in the outage's length.
+                let length = name["faults-link-outage-".len()..].trim_end_matches('s');
+                let o = &s.link.outages;
+                assert_eq!(o.len(), 1, "{name}");
+                assert_eq!(o[0].duration_s, length.parse::<f64>().unwrap(), "{name}");
+                assert_eq!(o[0].direction, crate::link::OutageDirection::Both);
+                assert_eq!(
+                    (s.link.drop_probability, s.link.bit_flip_probability),
+                    (0.0, 0.0)
+                );
+            }
+        }
+        assert_eq!(count, 6);
     }
 }
