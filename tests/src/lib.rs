@@ -113,3 +113,20 @@ pub fn assert_at_most(what: &str, value: f64, bound: f64) {
 pub fn assert_at_least(what: &str, value: f64, bound: f64) {
     assert!(value >= bound, "{what} = {value} below its bound {bound}");
 }
+
+/// The metrics of `world` over its whole route for seeds `seed, seed + 1, ..., seed + runs - 1`
+/// (`seed` the scenario's), run in parallel on all cores like `vpf sim --runs`.
+pub fn parallel_runs(world: &World, runs: usize) -> Vec<Metrics> {
+    let jobs = vpf_host::sim::montecarlo::jobs(world, runs);
+    vpf_host::sim::montecarlo::run_jobs(world, &jobs, None, &|| {})
+        .into_iter()
+        .map(|r| {
+            r.unwrap_or_else(|e| panic!("{} seed {}: {}", world.scenario.name, e.seed, e.reason))
+        })
+        .collect()
+}
+
+/// The mean of `figure` over `runs`.
+pub fn mean_of(runs: &[Metrics], figure: impl Fn(&Metrics) -> f64) -> f64 {
+    runs.iter().map(figure).sum::<f64>() / runs.len().max(1) as f64
+}
