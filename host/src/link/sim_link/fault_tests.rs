@@ -256,8 +256,10 @@ fn bad_bursts_and_outages_are_refused_naming_the_field() {
         (outage(1.0, 0.0), "duration_s"),
         (outage(1.0, f64::INFINITY), "duration_s"),
     ] {
-        let mut cfg = SimLinkConfig::default();
-        cfg.outages = vec![outage(0.0, 1.0), o];
+        let cfg = SimLinkConfig {
+            outages: vec![outage(0.0, 1.0), o],
+            ..SimLinkConfig::default()
+        };
         let err = SimLink::new(cfg).err();
         assert!(
             matches!(
