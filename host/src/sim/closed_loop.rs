@@ -12,6 +12,9 @@ use super::metrics::{summarise, RunSummaryInput};
 use super::plant::Plant;
 use super::recorder::Recorder;
 use super::render::render;
+use super::restarts::{
+    add_decode_stats, add_resync, RestartEvent, RestartSchedule, SessionAccounting,
+};
 use super::run::{RunOutput, RunSetup, World};
 use super::scenario::ScenarioName;
 use crate::link::{Direction, SimLink};
@@ -20,10 +23,12 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
 use vpf_protocol::{ControllerState, FaultCode, Measurement};
 
-/// A controller that stands stopped this long without running again ends the run [us]: time for
-/// the host to resume it after a link outage, or for it to resume by itself when measurements
-/// return.
-pub const STOPPED_WAIT_US: u64 = 15_000_000;
+/// A controller standing in `Stopped` for this long ends the run [us]: longer than any stop the
+/// session recovers from by itself in the scenarios (a link outage, lost features).
+pub const STANDSTILL_END_US: u64 = 30_000_000;
+
+/// Faults under which a stopped controller ends the run at once: only the operator can resume.
+const FINAL_FAULTS: u16 = FaultCode::InvalidOutput.bit() | FaultCode::ClockBackwards.bit();
 
 /// When each kind of event is next due.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -81,8 +86,7 @@ pub enum Flow {
     Continue,
     /// The controller finished its route.
     Finished,
-    /// The controller stopped after having run (a failsafe) and stood stopped for
-    /// [`STOPPED_WAIT_US`].
+    /// The controller stopped after having run (a failsafe).
     Stopped,
     /// The next event is past the time limit.
     TimeUp,
@@ -101,7 +105,8 @@ pub struct ClosedLoop<'a, M: Mcu> {
     plant: PlantStep,
     recorder: Recorder<'a>,
     outages: OutageTracker,
-    /// Since when the controller has stood stopped (its own state), after having run.
+    restarts: RestartSchedule,
+    /// Since when the controller has been standing in `Stopped` [us].
     stopped_since_us: Option<u64>,
 }
 
@@ -109,6 +114,10 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
     /// The loop of `setup` in `world` with `mcu` behind the link; the host opens the session.
     pub fn new(world: &'a World, setup: &'a RunSetup, mcu: M) -> Result<Self, SimError> {
         let sc = &world.scenario;
+        let restarts = RestartSchedule::new(
+            sc.restarts.host_restarts(&sc.origin)?,
+            sc.restarts.mcu_resets(&sc.origin)?,
+        );
         let mut link = SimLink::new(setup.link.clone()).map_err(SimError::Link)?;
         let mut session = HostSession::new(setup.params, setup.memory.segments.clone());
         session
@@ -145,6 +154,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             },
             recorder: Recorder::new(&world.path, &setup.memory.keys, sc.start.s_m),
             outages: OutageTracker::new(&setup.link.outages),
+            restarts,
             stopped_since_us: None,
         })
     }
@@ -156,6 +166,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             .min(self.clock.frame_us())
             .min(self.clock.next_plant_us)
             .min(self.host.pending.front().map_or(u64::MAX, |p| p.0))
+            .min(self.restarts.next_us())
     }
 
     /// Advances the loop to its next event.
@@ -166,29 +177,89 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         }
         self.plant_until(t);
         self.link.advance(t);
+        self.apply_restarts(t)?;
         self.mcu_receive(t);
         if t >= self.clock.tick_us() {
             self.mcu_tick(t);
         }
         self.host_poll(t)?;
-        // The host's view first; the controller's own state when the host has not heard yet
-        // (its Finished telemetry lost or still on the line).
-        let finished = self.host.session.controller_state() == Some(ControllerState::Finished)
-            || self.recorder.finished();
-        if finished {
-            return Ok(Flow::Finished);
-        }
-        if self
-            .stopped_since_us
-            .is_some_and(|since| t.saturating_sub(since) >= STOPPED_WAIT_US)
-        {
-            return Ok(Flow::Stopped);
+        if let Some(end) = self.end_of_run(t) {
+            return Ok(end);
         }
         if t >= self.clock.frame_us() {
             self.camera_frame(t);
         }
         self.send_due_measurements(t)?;
         Ok(Flow::Continue)
+    }
+
+    /// `Finished` when the controller finished: the host's view first, the controller's own
+    /// state when the host has not heard yet (its Finished telemetry lost or still on the line).
+    /// `Stopped` when, after having run, it stands in `Stopped` under a fault only the operator
+    /// clears, or for [`STANDSTILL_END_US`] (a stop the session did not recover from).
+    fn end_of_run(&mut self, t_us: u64) -> Option<Flow> {
+        let telemetry = self.host.session.telemetry().copied();
+        match telemetry.map(|t| (t.state, t.faults)) {
+            Some((ControllerState::Finished, _)) => return Some(Flow::Finished),
+            Some((ControllerState::Stopped, faults)) if self.recorder.started() => {
+                let since_us = *self.stopped_since_us.get_or_insert(t_us);
+                if faults & FINAL_FAULTS != 0 || t_us - since_us >= STANDSTILL_END_US {
+                    return Some(Flow::Stopped);
+                }
+            }
+            _ => self.stopped_since_us = None,
+        }
+        self.recorder.finished().then_some(Flow::Finished)
+    }
+
+    /// The host restarts and MCU resets due at `t_us` (`[restarts]`).
+    fn apply_restarts(&mut self, t_us: u64) -> Result<(), SimError> {
+        for event in self.restarts.due(t_us) {
+            match event {
+                RestartEvent::HostDown => {
+                    let r = &mut self.restarts.retired_hosts;
+                    let pending = std::mem::take(&mut self.host.pending);
+                    r.measurements_lost +=
+                        pending.iter().filter(|p| p.1.flags.is_valid()).count() as u64;
+                    let s = &self.host.session;
+                    r.frames_sent += s.frames_sent();
+                    r.decode = add_decode_stats(&r.decode, &s.decode_stats());
+                    r.resync = add_resync(&r.resync, &s.resync_stats());
+                    r.faults.extend_from_slice(s.faults());
+                }
+                RestartEvent::HostUp { session_id } => {
+                    let segments = self.setup.memory.segments.clone();
+                    let mut session =
+                        HostSession::new(self.setup.params, segments).with_session_id(session_id);
+                    session
+                        .open(&mut self.link.host(), t_us)
+                        .map_err(SimError::Session)?;
+                    self.host.session = session;
+                    self.stopped_since_us = None;
+                }
+                RestartEvent::McuDown => {
+                    let retired = &mut self.restarts.retired_mcu_decode;
+                    *retired = add_decode_stats(retired, &self.mcu.decode_stats());
+                    // A board without power drives no motor.
+                    self.plant.left_radps = 0.0;
+                    self.plant.right_radps = 0.0;
+                    self.port.discard_rx(&mut self.link);
+                }
+                RestartEvent::McuUp { boot_id } => {
+                    if !self.mcu.reset(boot_id) {
+                        let origin = &self.world.scenario.origin;
+                        let field = "restarts.mcu_reset_at_s";
+                        return Err(SimError::field(
+                            origin,
+                            field,
+                            "asks for a reset of an MCU that cannot be reset from the simulator",
+                        ));
+                    }
+                    self.port.discard_rx(&mut self.link);
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The plant moves with the wheel command held since the last tick.
@@ -210,6 +281,10 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
 
     /// The bytes that reached the MCU, frame by frame; the fate of each measurement is counted.
     fn mcu_receive(&mut self, t_us: u64) {
+        if self.restarts.mcu_down() {
+            self.port.discard_rx(&mut self.link);
+            return;
+        }
         let bytes_before = self.link.stats(Direction::HostToMcu).bytes_delivered;
         let frames_before = self.mcu.decode_stats().frames_ok;
         let frames = &mut self.recorder.frames;
@@ -220,33 +295,29 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                 }
             });
         let bytes = self.link.stats(Direction::HostToMcu).bytes_delivered - bytes_before;
-        let decoded = self
-            .mcu
-            .decode_stats()
-            .frames_ok
-            .wrapping_sub(frames_before);
-        self.outages.mcu_received(t_us, bytes, u64::from(decoded));
+        let decoded = self.mcu.decode_stats().frames_ok.wrapping_sub(frames_before);
+        self.outages
+            .mcu_received(t_us, bytes, u64::from(decoded));
     }
 
     /// The MCU's tick: a new wheel command, its frames onto the link, a record.
     fn mcu_tick(&mut self, t_us: u64) {
         self.clock.tick_k += 1;
+        if self.restarts.mcu_down() {
+            return;
+        }
         let tick = self.port.tick(&mut self.link, &mut self.mcu, t_us);
         self.plant.left_radps = tick.left_radps;
         self.plant.right_radps = tick.right_radps;
         self.recorder.tick(t_us, self.plant.plant.pose(), &tick);
-        let state = tick.probe.state;
-        self.outages.controller_state(t_us, state);
-        self.stopped_since_us = match state {
-            ControllerState::Stopped if self.recorder.started() => {
-                Some(self.stopped_since_us.unwrap_or(t_us))
-            }
-            _ => None,
-        };
+        self.outages.controller_state(t_us, tick.probe.state);
     }
 
     /// The host reads the MCU's frames and answers them.
     fn host_poll(&mut self, t_us: u64) -> Result<(), SimError> {
+        if self.restarts.host_down() {
+            return Ok(());
+        }
         self.host
             .session
             .poll(&mut self.link.host(), t_us)
@@ -258,6 +329,9 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
     /// stopping) there is nothing to measure.
     fn camera_frame(&mut self, t_us: u64) {
         self.clock.frame_k += 1;
+        if self.restarts.host_down() {
+            return;
+        }
         let session = &self.host.session;
         let target = session.target_index();
         let keys = &self.setup.memory.keys;
@@ -320,31 +394,39 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             plant,
             recorder,
             outages,
+            restarts,
             ..
         } = self;
-        let events = |faults: &[(u64, FaultCode)]| -> Vec<FaultEvent> {
+        let events = |faults: &mut dyn Iterator<Item = (u64, FaultCode)>| -> Vec<FaultEvent> {
             faults
-                .iter()
-                .map(|&(t_us, code)| FaultEvent {
+                .map(|(t_us, code)| FaultEvent {
                     code,
                     t_s: t_us as f64 * 1e-6,
                 })
                 .collect()
         };
+        let retired = &restarts.retired_hosts;
         let mut frames = recorder.frames;
-        frames.not_sent = host.pending.iter().filter(|p| p.1.flags.is_valid()).count() as u64;
+        frames.not_sent = host.pending.iter().filter(|p| p.1.flags.is_valid()).count() as u64
+            + retired.measurements_lost;
+        let s = &host.session;
         let link_accounting = LinkAccounting {
             host_to_mcu: DirectionAccounting::new(
                 &link.stats(Direction::HostToMcu),
-                host.session.frames_sent(),
-                &mcu.decode_stats(),
+                retired.frames_sent + s.frames_sent(),
+                &add_decode_stats(&restarts.retired_mcu_decode, &mcu.decode_stats()),
             ),
             mcu_to_host: DirectionAccounting::new(
                 &link.stats(Direction::McuToHost),
                 port.frames_sent(),
-                &host.session.decode_stats(),
+                &add_decode_stats(&retired.decode, &s.decode_stats()),
             ),
         };
+        let session = SessionAccounting::new(
+            &add_resync(&retired.resync, &s.resync_stats()),
+            restarts.host_sessions(),
+            restarts.mcu_boots(),
+        );
         let sc = &world.scenario;
         let final_pose = plant.plant.pose();
         let info = RunSummaryInput {
@@ -362,18 +444,18 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             distance_m: plant.plant.distance_m(),
             frames,
             link: link_accounting,
+            session,
             tick_period_s: clock.tick_period_s(),
             switch_window_s: sc.metrics.switch_window_s,
             settled_from_key: sc.metrics.settled_from_key,
             link_outages: outages.reports(),
-            firmware_faults: events(port.faults_sent()),
+            firmware_faults: events(&mut port.faults_sent().iter().copied()),
             faults_received_by_host: events(
-                &host
-                    .session
-                    .faults()
+                &mut retired
+                    .faults
                     .iter()
-                    .map(|e| (e.t_us, e.code))
-                    .collect::<Vec<_>>(),
+                    .chain(s.faults())
+                    .map(|e| (e.t_us, e.code)),
             ),
         };
         let metrics = summarise(&recorder.records, &info);

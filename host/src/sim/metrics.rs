@@ -5,6 +5,7 @@ use super::accounting::{ControllerRejections, FrameAccounting, LinkAccounting};
 use super::error::SimError;
 use super::link_faults::{stop_time_after_link_loss_s, FaultEvent, OutageReport};
 use super::reach;
+use super::restarts::SessionAccounting;
 pub use super::trajectory::{trajectory_csv, TickRecord, TRAJECTORY_HEADER};
 use serde::{Deserialize, Serialize};
 
@@ -39,6 +40,8 @@ pub struct RunSummaryInput {
     pub frames: FrameAccounting,
     /// The serial link, per direction.
     pub link: LinkAccounting,
+    /// Host sessions, MCU boots and how the host resynchronised.
+    pub session: SessionAccounting,
     /// Controller tick period [s].
     pub tick_period_s: f64,
     /// Half width of the window around a switch for the switch omega steps [s].
@@ -132,6 +135,8 @@ pub struct Metrics {
     pub frames_accounting_consistent: bool,
     /// Bytes and frames of the serial link, per direction.
     pub link: LinkAccounting,
+    /// Host sessions, MCU boots and how the host resynchronised.
+    pub session: SessionAccounting,
     /// Controller ticks while running.
     pub ticks: u64,
     /// Seed of the run.
@@ -304,6 +309,7 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         frames_rejected: f.rejected,
         frames_accounting_consistent: f.consistent(),
         link: info.link,
+        session: info.session,
         ticks: records.len() as u64,
         seed: info.seed,
         pixel_noise_px: info.pixel_noise_px,

@@ -45,6 +45,7 @@ fn info(switch_ticks: Vec<usize>) -> RunSummaryInput {
             ..FrameAccounting::default()
         },
         link: LinkAccounting::default(),
+        session: SessionAccounting::default(),
         tick_period_s: 0.01,
         switch_window_s: 0.02,
         settled_from_key: 2,

@@ -4,9 +4,8 @@
 //!   timer; no extension of the project.
 //! * `vpf-*`: the same set-ups with the project's best settings; each extension is named in a
 //!   comment of the file.
-//! * `faults-*`: a scenario of the families above with one kind of fault added, named after what
-//!   it adds and, where there are two, the scenario it is added to (`faults-lossy-link-*`: byte
-//!   loss and bit flips; `faults-link-outage-*`: one outage of the link of the given length).
+//! * `faults-*`: a `paper-*` or `vpf-*` scenario (its `base`) with faults: restarts of either end,
+//!   a lossy link (`faults-lossy-link-*`), link outages (`faults-link-outage-*`), lost features.
 
 /// The built-in scenarios: (name, TOML text).
 pub const BUILTINS: &[(&str, &str)] = &[
@@ -82,32 +81,42 @@ pub const BUILTINS: &[(&str, &str)] = &[
         "faults-link-outage-10s",
         include_str!("../../../../scenarios/faults-link-outage-10s.toml"),
     ),
+    (
+        "faults-host-restart",
+        include_str!("../../../../scenarios/faults-host-restart.toml"),
+    ),
+    (
+        "faults-mcu-reset",
+        include_str!("../../../../scenarios/faults-mcu-reset.toml"),
+    ),
 ];
-
-/// The built-ins of the `paper-*` and `vpf-*` families (the paper's experiments).
-pub fn families() -> impl Iterator<Item = &'static (&'static str, &'static str)> {
-    BUILTINS
-        .iter()
-        .filter(|(n, _)| n.starts_with("paper-") || n.starts_with("vpf-"))
-}
 
 #[cfg(test)]
 mod tests {
     use super::super::{CameraPreset, Scenario};
-    use super::{families, BUILTINS};
+    use super::BUILTINS;
     use crate::sim::world::World;
     use vpf_protocol::{ControlMode, ControlParams, MeasurementKind};
 
     #[test]
     fn every_builtin_parses_and_builds() {
-        assert_eq!(families().count(), 12);
-        for (name, _) in BUILTINS {
+        let families = |prefix: &str| {
+            BUILTINS
+                .iter()
+                .filter(|(n, _)| n.starts_with(prefix))
+                .count()
+        };
+        assert_eq!((families("paper-"), families("vpf-")), (6, 6));
+        for (name, text) in BUILTINS {
             let s = Scenario::builtin(name).unwrap().unwrap();
             assert_eq!(&s.name, name);
             assert!(!s.description.is_empty());
-            World::build(&s, std::path::Path::new(".")).unwrap();
+            if name.starts_with("faults-") {
+                assert!(text.contains("\nbase = \""), "{name} names its base");
+                World::build(&s, std::path::Path::new(".")).unwrap();
+            }
         }
-        for (name, _) in families() {
+        for (name, _) in BUILTINS.iter().filter(|(n, _)| !n.starts_with("faults-")) {
             let s = Scenario::builtin(name).unwrap().unwrap();
             assert_eq!(&s.name, name);
             assert_eq!(&s.origin, name);
@@ -185,7 +194,7 @@ mod tests {
 
     #[test]
     fn paper_parameters_of_the_builtins() {
-        for (name, _) in families() {
+        for (name, _) in BUILTINS.iter().filter(|(n, _)| !n.starts_with("faults-")) {
             let s = Scenario::builtin(name).unwrap().unwrap();
             let setup = paper_setup(name);
             let p = s.base_control_params().unwrap();
