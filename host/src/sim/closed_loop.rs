@@ -295,9 +295,12 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                 }
             });
         let bytes = self.link.stats(Direction::HostToMcu).bytes_delivered - bytes_before;
-        let decoded = self.mcu.decode_stats().frames_ok.wrapping_sub(frames_before);
-        self.outages
-            .mcu_received(t_us, bytes, u64::from(decoded));
+        let decoded = self
+            .mcu
+            .decode_stats()
+            .frames_ok
+            .wrapping_sub(frames_before);
+        self.outages.mcu_received(t_us, bytes, u64::from(decoded));
     }
 
     /// The MCU's tick: a new wheel command, its frames onto the link, a record.
