@@ -362,3 +362,63 @@ fn metrics_names_are_the_file_names() {
         "taught-distance"
     );
 }
+
+#[test]
+fn link_bursts_and_outages_are_read_and_a_bad_one_is_refused_naming_the_field() {
+    let text = format!(
+        "{BASE}\n[link]\ndrop_probability = 0.01\n[link.burst]\nenter_probability = 1e-3\n\
+         mean_length_bytes = 20\n[[link.outages]]\nstart_s = 60\nduration_s = 2\n\
+         [[link.outages]]\nstart_s = 90\nduration_s = 0.5\ndirection = \"host-to-mcu\"\n"
+    );
+    let s = Scenario::from_toml(&text, "x.toml").unwrap();
+    let link = s.link.build("x.toml").unwrap();
+    let burst = link.host_to_mcu.faults.burst.unwrap();
+    assert_eq!(
+        (burst.enter_probability, burst.mean_length_bytes),
+        (1e-3, 20.0)
+    );
+    // The defaults inside a burst: every byte lost, no flips.
+    assert_eq!(
+        (burst.drop_probability, burst.bit_flip_probability),
+        (1.0, 0.0)
+    );
+    assert_eq!(link.mcu_to_host.faults, link.host_to_mcu.faults);
+    use crate::link::OutageDirection::{Both, HostToMcu};
+    let outages: Vec<_> = link
+        .outages
+        .iter()
+        .map(|o| (o.start_s, o.duration_s, o.direction))
+        .collect();
+    assert_eq!(outages, vec![(60.0, 2.0, Both), (90.0, 0.5, HostToMcu)]);
+    let cases = [
+        (
+            "burst = { enter_probability = 0.1, mean_length_bytes = 0.5 }",
+            "x.toml: link.burst.mean_length_bytes = 0.5 must be >= 1",
+        ),
+        (
+            "burst = { enter_probability = 2.0, mean_length_bytes = 4.0 }",
+            "x.toml: link.burst.enter_probability = 2 must be in [0, 1]",
+        ),
+        (
+            "burst = { enter_probability = 0.1, mean_length_bytes = 4.0, drop_probability = -1.0 }",
+            "x.toml: link.burst.drop_probability = -1 must be in [0, 1]",
+        ),
+        (
+            "outages = [{ start_s = 1.0, duration_s = 1.0 }, { start_s = 1.0, duration_s = 0.0 }]",
+            "x.toml: link.outages[1].duration_s = 0 must be finite and > 0",
+        ),
+        (
+            "outages = [{ start_s = -1.0, duration_s = 1.0 }]",
+            "x.toml: link.outages[0].start_s = -1 must be finite and >= 0",
+        ),
+    ];
+    for (line, expected) in cases {
+        let e = error_with("link", line);
+        assert!(e.starts_with(expected), "{line}: {e}");
+    }
+    let e = error_with(
+        "link",
+        "outages = [{ start_s = 1.0, duration_s = 1.0, direction = \"sideways\" }]",
+    );
+    assert!(e.contains("x.toml") && e.contains("sideways"), "{e}");
+}
