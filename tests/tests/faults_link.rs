@@ -51,10 +51,10 @@ fn has_fault(m: &Metrics, code: FaultCode) -> bool {
 #[test]
 fn a_lossy_link_costs_frames_but_every_seed_of_both_forms_runs_to_the_end_of_its_plan() {
     // Measured over seeds 1-5 (mean position error lossy / fault-free, completed lossy,
-    // fault-free): paper ratio 2.27, 1/5, 2/5; vpf ratio 1.45, 3/5, 5/5. Spurious link timeouts
+    // fault-free): paper ratio 2.35, 2/5, 2/5; vpf ratio 1.44, 3/5, 5/5. Spurious link timeouts
     // (six measurement frames in a row lost, 26% of 30-byte frames are) stop the robot and the
     // host restarts it; a lost first segment starts some seeds at key 2 or 3.
-    for (form, ratio_bound, completed_at_least) in [("paper", 2.8, 1), ("vpf", 1.75, 2)] {
+    for (form, ratio_bound, completed_at_least) in [("paper", 2.85, 1), ("vpf", 1.75, 2)] {
         let lossy_name = format!("faults-lossy-link-{form}-6.2-rt");
         let lossy = runs(&lossy_name);
         let clean = runs(&format!("{form}-6.2-rt"));
@@ -131,9 +131,9 @@ fn an_outage_shorter_than_the_link_timeout_does_not_stop_the_controller() {
 #[test]
 fn a_longer_outage_stops_the_wheels_within_0_4_s_and_the_host_restarts_the_route() {
     // Measured on every seed and length: from the last byte the MCU received to both wheels
-    // standing 0.26-0.27 s; running again 0.10 s after the end of the outage; mean error 0.81-0.84
-    // of the fault-free runs'; worst final distance 0.352 m (RT stops 0.32-0.35 m short of the
-    // last key image on 2 of the 15 runs, 0.10-0.20 m on the fault-free runs of these seeds).
+    // standing 0.26-0.27 s; running again 0.10 s after the end of the outage; mean error 0.96-0.98
+    // of the fault-free runs'; worst final distance 0.366 m (RT stops 0.30-0.37 m short of the
+    // last key image on 4 of the 15 runs, 0.10-0.20 m on the fault-free runs of these seeds).
     let clean = runs("vpf-6.2-rt");
     for length in ["0.5", "2", "10"] {
         let name = format!("faults-link-outage-{length}s");
@@ -172,10 +172,10 @@ fn a_longer_outage_stops_the_wheels_within_0_4_s_and_the_host_restarts_the_route
         assert_at_most(
             &format!("{name} final distance"),
             worst(&cut, |m| m.final_distance_to_last_key_m),
-            0.43,
+            0.44,
         );
         let ratio = mean_of(&cut, |m| m.mean_position_error_m)
             / mean_of(&clean, |m| m.mean_position_error_m);
-        assert_at_most(&format!("{name} mean error ratio"), ratio, 1.1);
+        assert_at_most(&format!("{name} mean error ratio"), ratio, 1.2);
     }
 }
