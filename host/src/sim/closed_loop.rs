@@ -5,6 +5,7 @@
 
 use super::accounting::{DirectionAccounting, LinkAccounting};
 use super::error::SimError;
+use super::link_faults::{FaultEvent, OutageTracker};
 use super::mcu::{Mcu, McuPort};
 use super::measure::measure;
 use super::metrics::{summarise, RunSummaryInput};
@@ -103,6 +104,7 @@ pub struct ClosedLoop<'a, M: Mcu> {
     mcu: M,
     plant: PlantStep,
     recorder: Recorder<'a>,
+    outages: OutageTracker,
     restarts: RestartSchedule,
     /// Since when the controller has been standing in `Stopped` [us].
     stopped_since_us: Option<u64>,
@@ -116,7 +118,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             sc.restarts.host_restarts(&sc.origin)?,
             sc.restarts.mcu_resets(&sc.origin)?,
         );
-        let mut link = SimLink::new(setup.link).map_err(SimError::Link)?;
+        let mut link = SimLink::new(setup.link.clone()).map_err(SimError::Link)?;
         let mut session = HostSession::new(setup.params, setup.memory.segments.clone());
         session
             .open(&mut link.host(), 0)
@@ -156,6 +158,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                 &setup.memory.segments,
                 sc.start.s_m,
             ),
+            outages: OutageTracker::new(&setup.link.outages),
             restarts,
             stopped_since_us: None,
         })
@@ -274,6 +277,8 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                 .step(p.left_radps, p.right_radps, dt_us as f64 * 1e-6);
             p.t_us += dt_us;
         }
+        let (left, right) = p.plant.wheel_speeds_radps();
+        self.outages.wheels(t_us, left, right);
         if t_us >= self.clock.next_plant_us {
             self.clock.next_plant_us += step_us;
         }
@@ -286,10 +291,19 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             return;
         }
         let recorder = &mut self.recorder;
+        let bytes_before = self.link.stats(Direction::HostToMcu).bytes_delivered;
+        let frames_before = self.mcu.decode_stats().frames_ok;
         self.port
             .deliver(&mut self.link, &mut self.mcu, t_us, |m, fate| {
                 recorder.delivered(m, fate);
             });
+        let bytes = self.link.stats(Direction::HostToMcu).bytes_delivered - bytes_before;
+        let decoded = self
+            .mcu
+            .decode_stats()
+            .frames_ok
+            .wrapping_sub(frames_before);
+        self.outages.mcu_received(t_us, bytes, u64::from(decoded));
     }
 
     /// The MCU's tick: a new wheel command, its frames onto the link, a record.
@@ -302,6 +316,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         self.plant.left_radps = tick.left_radps;
         self.plant.right_radps = tick.right_radps;
         self.recorder.tick(t_us, self.plant.plant.pose(), &tick);
+        self.outages.controller_state(t_us, tick.probe.state);
     }
 
     /// The host reads the MCU's frames and answers them.
@@ -389,9 +404,18 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             mcu,
             plant,
             recorder,
+            outages,
             restarts,
             ..
         } = self;
+        let events = |faults: &mut dyn Iterator<Item = (u64, FaultCode)>| -> Vec<FaultEvent> {
+            faults
+                .map(|(t_us, code)| FaultEvent {
+                    code,
+                    t_s: t_us as f64 * 1e-6,
+                })
+                .collect()
+        };
         let retired = &restarts.retired_hosts;
         let mut frames = recorder.frames;
         frames.not_sent = host.pending.iter().filter(|p| p.1.flags.is_valid()).count() as u64
@@ -436,6 +460,15 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             tick_period_s: clock.tick_period_s(),
             switch_window_s: sc.metrics.switch_window_s,
             settled_from_key: sc.metrics.settled_from_key,
+            link_outages: outages.reports(),
+            firmware_faults: events(&mut port.faults_sent().iter().copied()),
+            faults_received_by_host: events(
+                &mut retired
+                    .faults
+                    .iter()
+                    .chain(s.faults())
+                    .map(|e| (e.t_us, e.code)),
+            ),
         };
         let metrics = summarise(&recorder.records, &info);
         RunOutput {
