@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use std::sync::{Mutex, OnceLock};
 use vpf_host::sim::metrics::Metrics;
 use vpf_protocol::FaultCode;
-use vpf_tests::{assert_at_least, assert_at_most, builtin_world, mean_of, parallel_runs, worst};
+use vpf_tests::{assert_at_most, builtin_world, mean_of, parallel_runs, worst};
 
 /// Seeds per scenario (a run of the 54 m route takes about 0.3 s here; 20 seeds of the eight
 /// scenarios took two minutes on two shared cores).
@@ -40,21 +40,16 @@ fn assert_finished_every_seed(name: &str, runs: &[Metrics]) {
     }
 }
 
-fn count(runs: &[Metrics], what: impl Fn(&Metrics) -> bool) -> usize {
-    runs.iter().filter(|m| what(m)).count()
-}
-
+/// True when the firmware reported `code` during the run.
 fn has_fault(m: &Metrics, code: FaultCode) -> bool {
     m.firmware_faults.iter().any(|f| f.code == code)
 }
 
 #[test]
 fn a_lossy_link_costs_frames_but_every_seed_of_both_forms_runs_to_the_end_of_its_plan() {
-    // Measured over seeds 1-5 (mean position error lossy / fault-free, completed lossy,
-    // fault-free): paper ratio 2.35, 2/5, 2/5; vpf ratio 1.44, 3/5, 5/5. Spurious link timeouts
-    // (six measurement frames in a row lost, 26% of 30-byte frames are) stop the robot and the
-    // host restarts it; a lost first segment starts some seeds at key 2 or 3.
-    for (form, ratio_bound, completed_at_least) in [("paper", 2.85, 1), ("vpf", 1.75, 2)] {
+    // No link timeout on any seed: the host's Heartbeat every 50 ms gets through where a run of
+    // lost measurement frames does not; `PlanFrom` makes a lost first segment be asked for again.
+    for (form, ratio_bound) in [("paper", 1.5), ("vpf", 1.5)] {
         let lossy_name = format!("faults-lossy-link-{form}-6.2-rt");
         let lossy = runs(&lossy_name);
         let clean = runs(&format!("{form}-6.2-rt"));
@@ -81,16 +76,30 @@ fn a_lossy_link_costs_frames_but_every_seed_of_both_forms_runs_to_the_end_of_its
                 m.seed
             );
             assert_eq!(m.link_outages.len(), 0);
+            assert!(
+                !has_fault(m, FaultCode::LinkTimeout),
+                "{lossy_name} seed {}",
+                m.seed
+            );
+            assert!(
+                !m.missed_key_images.contains(&0),
+                "{lossy_name} seed {}",
+                m.seed
+            );
+        }
+        // Completed on every seed the fault-free run completed.
+        for (l, c) in lossy.iter().zip(&clean) {
+            assert_eq!(l.seed, c.seed);
+            eprintln!(
+                "{lossy_name} seed {}: completed {} (fault-free {}), mean {:.4} m (fault-free {:.4} m)",
+                l.seed, l.completed, c.completed, l.mean_position_error_m, c.mean_position_error_m
+            );
+            assert!(l.completed || !c.completed, "{lossy_name} seed {}", l.seed);
         }
         let ratio = mean_of(&lossy, |m| m.mean_position_error_m)
             / mean_of(&clean, |m| m.mean_position_error_m);
+        eprintln!("{lossy_name}: ratio of the mean errors {ratio:.3}");
         assert_at_most(&format!("{form} mean error ratio"), ratio, ratio_bound);
-        let completed = count(&lossy, |m| m.completed);
-        assert_at_least(
-            &format!("{form} completed"),
-            completed as f64,
-            completed_at_least as f64,
-        );
     }
 }
 

@@ -38,9 +38,10 @@ impl fmt::Display for BadInput {
 
 impl std::error::Error for BadInput {}
 
-/// The exit status for `e`: [`EXIT_BAD_INPUT`] for [`BadInput`], else [`EXIT_FAILURE`].
+/// The exit status for `e`: [`EXIT_BAD_INPUT`] for [`BadInput`] and [`UsageError`], else
+/// [`EXIT_FAILURE`].
 pub fn exit_code(e: &anyhow::Error) -> i32 {
-    if e.downcast_ref::<BadInput>().is_some() {
+    if e.downcast_ref::<BadInput>().is_some() || e.downcast_ref::<UsageError>().is_some() {
         EXIT_BAD_INPUT
     } else {
         EXIT_FAILURE

@@ -15,10 +15,8 @@ pub fn resolve(text: &str, origin: &str) -> Result<Table, SimError> {
 }
 
 fn resolve_at(text: &str, origin: &str, depth: usize) -> Result<Table, SimError> {
-    let mut table: Table = toml::from_str(text).map_err(|e| SimError::Parse {
-        origin: origin.to_string(),
-        problem: e.to_string().trim_end().to_string(),
-    })?;
+    let mut table: Table =
+        toml::from_str(text).map_err(|e| super::parse::parse_error(origin, text, None, &e))?;
     let Some(base) = table.remove("base") else {
         return Ok(table);
     };

@@ -115,7 +115,7 @@ mod tests {
 
     #[test]
     fn every_builtin_parses_and_builds() {
-        assert_eq!(BUILTINS.len(), 16);
+        assert_eq!(BUILTINS.len(), 22);
         assert_eq!(family_builtins().count(), 12);
         for (name, text) in BUILTINS {
             let s = Scenario::builtin(name).unwrap().unwrap();

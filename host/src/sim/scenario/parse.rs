@@ -27,7 +27,12 @@ pub(super) fn parse_table(table: toml::Table, origin: &str) -> Result<Scenario, 
 }
 
 /// One line: the field (when known), the parser's message, and where in the file.
-fn parse_error(origin: &str, text: &str, field: Option<String>, e: &toml::de::Error) -> SimError {
+pub(super) fn parse_error(
+    origin: &str,
+    text: &str,
+    field: Option<String>,
+    e: &toml::de::Error,
+) -> SimError {
     let message = one_line(e.message());
     let at = e.span().map(|span| line_column(text, span.start));
     let place = at
