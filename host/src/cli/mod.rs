@@ -19,7 +19,8 @@ pub const EXIT_BAD_INPUT: i32 = 2;
 /// Exit status of `vpf` for any other failure (a run that fails, an output that cannot be written).
 pub const EXIT_FAILURE: i32 = 1;
 
-/// A problem with what the user gave (a scenario file or name, an argument), told on one line.
+/// A problem with what the user gave (a scenario file or name, an argument, a port), told on
+/// one line.
 #[derive(Debug)]
 pub struct BadInput(String);
 
@@ -38,10 +39,9 @@ impl fmt::Display for BadInput {
 
 impl std::error::Error for BadInput {}
 
-/// The exit status for `e`: [`EXIT_BAD_INPUT`] for [`BadInput`] and [`UsageError`], else
-/// [`EXIT_FAILURE`].
+/// The exit status for `e`: [`EXIT_BAD_INPUT`] for [`BadInput`], else [`EXIT_FAILURE`].
 pub fn exit_code(e: &anyhow::Error) -> i32 {
-    if e.downcast_ref::<BadInput>().is_some() || e.downcast_ref::<UsageError>().is_some() {
+    if e.downcast_ref::<BadInput>().is_some() {
         EXIT_BAD_INPUT
     } else {
         EXIT_FAILURE
@@ -158,33 +158,6 @@ pub struct RunArgs {
     pub keys: Option<usize>,
 }
 
-/// A problem with the command line or what it names (a scenario, a port): `vpf` exits with
-/// status 2, as for a usage error.
-#[derive(Debug)]
-pub struct UsageError(String);
-
-impl UsageError {
-    /// The error with `message` on one line: a multi-line message (a TOML parse error with its
-    /// source excerpt) keeps its text lines, joined by ": ", and drops the excerpt.
-    pub fn new(message: impl Into<String>) -> Self {
-        let message = message.into();
-        let lines: Vec<&str> = message
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty() && !l.contains('|'))
-            .collect();
-        Self(lines.join(": "))
-    }
-}
-
-impl std::fmt::Display for UsageError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for UsageError {}
-
 /// Parses the command line and runs the sub-command.
 pub fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
@@ -287,13 +260,6 @@ mod tests {
             "-3"
         ])
         .is_err());
-        let multi = UsageError::new(
-            "f.toml: TOML parse error at line 2\n  |\n2 | [keys]\n  | ^^\nmissing field `x`\n",
-        );
-        assert_eq!(
-            multi.to_string(),
-            "f.toml: TOML parse error at line 2: missing field `x`"
-        );
     }
 
     #[test]

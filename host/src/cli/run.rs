@@ -1,7 +1,7 @@
 //! `vpf run`: the simulated world against a real controller on a serial port, in wall-clock
 //! time. Ctrl-C sends `Stop` and waits for the standstill telemetry.
 
-use super::{RunArgs, UsageError};
+use super::{BadInput, RunArgs};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -16,22 +16,20 @@ use vpf_host::sim::run::{prepare, RunOptions, World};
 use vpf_host::sim::scenario::Scenario;
 use vpf_host::sim::trajectory::trajectory_csv;
 
-/// Runs `vpf run`. Errors in the arguments, the scenario or the port are [`UsageError`]s.
+/// Runs `vpf run`. Errors in the arguments, the scenario or the port are [`BadInput`].
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if args.baud == 0 {
-        return Err(UsageError::new("--baud must be a positive number of bits per second").into());
+        return Err(BadInput::new("--baud must be a positive number of bits per second").into());
     }
     if matches!(args.keys, Some(0 | 1)) {
-        return Err(UsageError::new("--keys must be at least 2").into());
+        return Err(BadInput::new("--keys must be at least 2").into());
     }
-    let (mut scenario, base) =
-        Scenario::load(&args.scenario).map_err(|e| UsageError::new(format!("{e}")))?;
+    let (mut scenario, base) = Scenario::load(&args.scenario).map_err(|e| BadInput::new(&e))?;
     if let Some(seed) = args.seed {
         scenario.seed = seed;
     }
-    let world = World::build(&scenario, &base).map_err(|e| UsageError::new(format!("{e}")))?;
-    let link =
-        SerialLink::open(&args.port, args.baud).map_err(|e| UsageError::new(format!("{e}")))?;
+    let world = World::build(&scenario, &base).map_err(|e| BadInput::new(&e))?;
+    let link = SerialLink::open(&args.port, args.baud).map_err(|e| BadInput::new(&e))?;
     let setup = prepare(
         &world,
         &RunOptions {
