@@ -93,33 +93,24 @@ impl RestartSchedule {
     /// The events due at `t_us`, in order; the schedule moves past them.
     pub fn due(&mut self, t_us: u64) -> Vec<RestartEvent> {
         let mut events = Vec::new();
-        while let Some(r) = self.host.get(self.host_k).copied() {
-            if !self.host_down && r.down_us <= t_us {
-                self.host_down = true;
-                events.push(RestartEvent::HostDown);
-            } else if self.host_down && r.up_us <= t_us {
-                self.host_down = false;
-                self.host_k += 1;
-                // Session 1 was the first host's.
-                let session_id = self.host_k as u32 + 1;
-                events.push(RestartEvent::HostUp { session_id });
+        // Session 1 was the first host's, boot 1 the MCU's first.
+        while let Some(up) = step(&self.host, &mut self.host_k, &mut self.host_down, t_us) {
+            events.push(if up {
+                RestartEvent::HostUp {
+                    session_id: self.host_k as u32 + 1,
+                }
             } else {
-                break;
-            }
+                RestartEvent::HostDown
+            });
         }
-        while let Some(r) = self.mcu.get(self.mcu_k).copied() {
-            if !self.mcu_down && r.down_us <= t_us {
-                self.mcu_down = true;
-                events.push(RestartEvent::McuDown);
-            } else if self.mcu_down && r.up_us <= t_us {
-                self.mcu_down = false;
-                self.mcu_k += 1;
-                // Boot 1 was the first.
-                let boot_id = self.mcu_k as u32 + 1;
-                events.push(RestartEvent::McuUp { boot_id });
+        while let Some(up) = step(&self.mcu, &mut self.mcu_k, &mut self.mcu_down, t_us) {
+            events.push(if up {
+                RestartEvent::McuUp {
+                    boot_id: self.mcu_k as u32 + 1,
+                }
             } else {
-                break;
-            }
+                RestartEvent::McuDown
+            });
         }
         events
     }
@@ -132,6 +123,22 @@ impl RestartSchedule {
     /// True while the MCU is off.
     pub fn mcu_down(&self) -> bool {
         self.mcu_down
+    }
+}
+
+/// The next transition of one end due at `t_us`: `Some(false)` it goes down, `Some(true)` it is
+/// back (and `k` moves to its next restart), `None` nothing is due.
+fn step(list: &[Restart], k: &mut usize, down: &mut bool, t_us: u64) -> Option<bool> {
+    let r = list.get(*k)?;
+    if !*down && r.down_us <= t_us {
+        *down = true;
+        Some(false)
+    } else if *down && r.up_us <= t_us {
+        *down = false;
+        *k += 1;
+        Some(true)
+    } else {
+        None
     }
 }
 
