@@ -6,24 +6,13 @@ mod hil_common;
 
 use vpf_host::hil::BoardMcu;
 use vpf_host::sim::closed_loop::{ClosedLoop, Flow};
-use vpf_host::sim::run::{prepare, RunOptions};
-use vpf_tests::builtin_world;
 
 #[test]
 fn cutting_the_host_link_stops_the_motors_within_the_failsafe_bound() {
     let Some(qemu) = hil_common::qemu() else {
         return;
     };
-    let world = builtin_world("paper-6.2-rt");
-    let setup = prepare(
-        &world,
-        &RunOptions {
-            seed: Some(1),
-            max_keys: Some(8),
-            pixel_sigma_px: None,
-        },
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
+    let (world, setup) = hil_common::paper_rt_setup(8);
     let cut_us = 8_000_000;
     let p = &setup.params;
     let tick_us = 1_000_000 / u64::from(p.tick_hz);

@@ -6,25 +6,14 @@ mod hil_common;
 
 use vpf_host::hil::BoardMcu;
 use vpf_host::sim::closed_loop::ClosedLoop;
-use vpf_host::sim::run::{prepare, RunOptions};
 use vpf_protocol::plant_port::{exit_code, FaultPath};
-use vpf_tests::builtin_world;
 
 #[test]
 fn every_fault_path_turns_the_motors_off_and_exits_with_its_code() {
     let Some(qemu) = hil_common::qemu() else {
         return;
     };
-    let world = builtin_world("paper-6.2-rt");
-    let setup = prepare(
-        &world,
-        &RunOptions {
-            seed: Some(1),
-            max_keys: Some(3),
-            pixel_sigma_px: None,
-        },
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
+    let (world, setup) = hil_common::paper_rt_setup(3);
     let fault_us = 3_000_000;
     for fault in FaultPath::ALL {
         let mut mcu = BoardMcu::start(qemu.clone()).unwrap_or_else(|e| panic!("{e}"));

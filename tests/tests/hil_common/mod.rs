@@ -68,3 +68,20 @@ pub fn qemu() -> Option<QemuConfig> {
         Err(e) => skip_or_fail(&e),
     }
 }
+
+/// The world and set-up of `paper-6.2-rt`, seed 1, on its first `keys` key images (the failsafe
+/// and fault tests; the route test sets up its own comparison).
+#[allow(dead_code)]
+pub fn paper_rt_setup(keys: usize) -> (vpf_host::sim::run::World, vpf_host::sim::run::RunSetup) {
+    let world = vpf_tests::builtin_world("paper-6.2-rt");
+    let setup = vpf_host::sim::run::prepare(
+        &world,
+        &vpf_host::sim::run::RunOptions {
+            seed: Some(1),
+            max_keys: Some(keys),
+            pixel_sigma_px: None,
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    (world, setup)
+}
