@@ -1,32 +1,23 @@
 //! `vpf hil`: one run of a scenario with the firmware on the emulated board (QEMU mps2-an386).
 
+use super::RouteArgs;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use vpf_host::hil::{default_firmware, run_hil, HilOptions, QemuConfig};
 use vpf_host::sim::metrics::to_json;
 use vpf_host::sim::output::write_run;
-use vpf_host::sim::run::{RunOptions, World};
-use vpf_host::sim::scenario::Scenario;
+use vpf_host::sim::run::RunOptions;
 
 /// Arguments of `vpf hil`.
 #[derive(clap::Args, Debug)]
 pub struct HilArgs {
-    /// A built-in scenario name (see `vpf scenarios`) or a TOML file.
-    #[arg(long)]
-    pub scenario: String,
+    /// Scenario, seed, output directory (default: out/hil/<scenario name>), key images.
+    #[command(flatten)]
+    pub route: RouteArgs,
     /// The board's firmware image (default: what `cargo board` builds).
     #[arg(long)]
     pub firmware: Option<PathBuf>,
-    /// Output directory (default: out/hil/<scenario name>).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Seed (default: the scenario's).
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Use only the first N key images (a shortened run).
-    #[arg(long)]
-    pub keys: Option<usize>,
     /// Print metrics.json and the firmware's figures as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -34,19 +25,12 @@ pub struct HilArgs {
 
 /// Runs `vpf hil`.
 pub fn run(args: &HilArgs) -> anyhow::Result<()> {
-    let (mut scenario, base) = Scenario::load(&args.scenario)?;
-    if let Some(seed) = args.seed {
-        scenario.seed = seed;
-    }
-    if matches!(args.keys, Some(0 | 1)) {
-        anyhow::bail!("--keys must be at least 2");
-    }
-    let world = World::build(&scenario, &base)?;
+    let world = args.route.world(|_| {})?;
     let firmware = args.firmware.clone().unwrap_or_else(default_firmware);
     let opts = HilOptions {
         run: RunOptions {
             seed: None,
-            max_keys: args.keys,
+            max_keys: args.route.keys,
             pixel_sigma_px: None,
         },
         qemu: QemuConfig::new(firmware)?,
@@ -68,9 +52,8 @@ pub fn run(args: &HilArgs) -> anyhow::Result<()> {
     })?;
     bar.finish_and_clear();
     let out_dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join("hil").join(&scenario.name));
+        .route
+        .out_dir(std::path::Path::new("hil").join(&world.scenario.name));
     let mut files = write_run(&out_dir, &world, &out.run)
         .with_context(|| format!("writing the outputs into {}", out_dir.display()))?;
     let firmware_json = out_dir.join("firmware.json");
@@ -130,14 +113,17 @@ pub fn run(args: &HilArgs) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cli::RouteArgs;
 
     fn args(scenario: &str, keys: Option<usize>, firmware: &str) -> HilArgs {
         HilArgs {
-            scenario: scenario.into(),
+            route: RouteArgs {
+                scenario: scenario.into(),
+                out: Some(std::env::temp_dir().join("vpf-hil-cli-test-unused")),
+                seed: None,
+                keys,
+            },
             firmware: Some(PathBuf::from(firmware)),
-            out: Some(std::env::temp_dir().join("vpf-hil-cli-test-unused")),
-            seed: None,
-            keys,
             json: false,
         }
     }

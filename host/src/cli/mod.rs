@@ -10,6 +10,7 @@ mod sim;
 use clap::{Parser, Subcommand};
 use std::fmt;
 use std::path::PathBuf;
+use vpf_host::sim::run::World;
 use vpf_host::sim::scenario::Scenario;
 
 /// Exit status of `vpf` for bad input: a scenario name or file it refuses, a bad argument (clap's
@@ -109,27 +110,59 @@ enum BenchTarget {
     Firmware(bench_firmware::FirmwareBenchArgs),
 }
 
-/// Arguments of `vpf sim`.
-#[derive(clap::Args, Debug)]
-pub struct SimArgs {
+/// What every command that runs a route takes: the scenario, the seed, where the outputs go and
+/// how much of the route to run.
+#[derive(clap::Args, Debug, Clone, PartialEq, Eq)]
+pub struct RouteArgs {
     /// A built-in scenario name (see `vpf scenarios`) or a TOML file.
     #[arg(long)]
     pub scenario: String,
-    /// Output directory (default: out/<scenario name>).
+    /// Output directory (default: under out/, named after the scenario).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Seed (default: the scenario's).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Use only the first N key images (a shortened run).
+    #[arg(long)]
+    pub keys: Option<usize>,
+}
+
+impl RouteArgs {
+    /// The scenario with `--seed` and then `edit` applied, built into its world; `--keys` checked.
+    /// Every problem is [`BadInput`].
+    pub fn world(&self, edit: impl FnOnce(&mut Scenario)) -> Result<World, BadInput> {
+        if matches!(self.keys, Some(0 | 1)) {
+            return Err(BadInput::new("--keys must be at least 2"));
+        }
+        let (mut scenario, base) = Scenario::load(&self.scenario).map_err(BadInput::new)?;
+        if let Some(seed) = self.seed {
+            scenario.seed = seed;
+        }
+        edit(&mut scenario);
+        World::build(&scenario, &base).map_err(BadInput::new)
+    }
+
+    /// `--out`, or `default` under out/.
+    pub fn out_dir(&self, default: impl AsRef<std::path::Path>) -> PathBuf {
+        self.out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(default))
+    }
+}
+
+/// Arguments of `vpf sim`.
+#[derive(clap::Args, Debug)]
+pub struct SimArgs {
+    /// Scenario, seed, output directory (default: out/<scenario name>), key images.
+    #[command(flatten)]
+    pub route: RouteArgs,
     /// Monte Carlo: this many seeds (per noise level of a sweep), in parallel.
     #[arg(long)]
     pub runs: Option<usize>,
     /// Print metrics.json (or the Monte Carlo summary) on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Use only the first N key images (a shortened run).
-    #[arg(long)]
-    pub keys: Option<usize>,
     /// A measurement on fewer inliers is invalid (default: the scenario's `estimator.min_inliers`).
     #[arg(long)]
     pub min_inliers: Option<usize>,
@@ -144,18 +177,9 @@ pub struct RunArgs {
     /// Baud rate of the port (8N1).
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
-    /// A built-in scenario name (see `vpf scenarios`) or a TOML file.
-    #[arg(long)]
-    pub scenario: String,
-    /// Output directory (default: out/live-<scenario name>).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Seed (default: the scenario's).
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Use only the first N key images (a shortened route).
-    #[arg(long)]
-    pub keys: Option<usize>,
+    /// Scenario, seed, output directory (default: out/live-<scenario name>), key images.
+    #[command(flatten)]
+    pub route: RouteArgs,
 }
 
 /// Parses the command line and runs the sub-command.
@@ -207,8 +231,8 @@ mod tests {
         .unwrap();
         match cli.command {
             Command::Sim(a) => {
-                assert_eq!(a.scenario, "paper-6.2-rt");
-                assert_eq!((a.seed, a.runs, a.json), (Some(4), Some(3), true));
+                assert_eq!(a.route.scenario, "paper-6.2-rt");
+                assert_eq!((a.route.seed, a.runs, a.json), (Some(4), Some(3), true));
                 assert_eq!(a.min_inliers, Some(12));
             }
             other => panic!("{other:?}"),
@@ -241,10 +265,11 @@ mod tests {
         match cli.command {
             Command::Run(a) => {
                 assert_eq!(
-                    (a.port.as_str(), a.scenario.as_str()),
+                    (a.port.as_str(), a.route.scenario.as_str()),
                     ("/dev/ttyACM0", "x.toml")
                 );
-                assert_eq!((a.baud, a.keys, a.seed, a.out), (115_200, None, None, None));
+                let r = a.route;
+                assert_eq!((a.baud, r.keys, r.seed, r.out), (115_200, None, None, None));
             }
             other => panic!("{other:?}"),
         }
@@ -265,12 +290,14 @@ mod tests {
     #[test]
     fn bad_inputs_are_errors_not_panics() {
         let args = |scenario: &str, keys: Option<usize>, runs: Option<usize>| SimArgs {
-            scenario: scenario.into(),
-            out: Some(std::env::temp_dir().join("vpf-cli-test-unused")),
-            seed: None,
+            route: RouteArgs {
+                scenario: scenario.into(),
+                out: Some(std::env::temp_dir().join("vpf-cli-test-unused")),
+                seed: None,
+                keys,
+            },
             runs,
             json: false,
-            keys,
             min_inliers: None,
         };
         let e = sim::run(&args("no-such-scenario", None, None)).unwrap_err();
@@ -290,12 +317,14 @@ mod tests {
     fn a_short_run_writes_its_files() {
         let dir = std::env::temp_dir().join(format!("vpf-cli-run-{}", std::process::id()));
         let a = SimArgs {
-            scenario: "paper-6.2-rt".into(),
-            out: Some(dir.clone()),
-            seed: Some(2),
+            route: RouteArgs {
+                scenario: "paper-6.2-rt".into(),
+                out: Some(dir.clone()),
+                seed: Some(2),
+                keys: Some(3),
+            },
             runs: None,
             json: false,
-            keys: Some(3),
             min_inliers: None,
         };
         sim::run(&a).unwrap();

@@ -4,7 +4,6 @@
 use super::{BadInput, RunArgs};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use vpf_host::link::SerialLink;
@@ -12,8 +11,7 @@ use vpf_host::live::live_loop::LiveOutput;
 use vpf_host::live::telemetry_csv::state_name;
 use vpf_host::live::{LiveEnd, LiveLoop, LiveProgress};
 use vpf_host::sim::output::ensure_dir;
-use vpf_host::sim::run::{prepare, RunOptions, World};
-use vpf_host::sim::scenario::Scenario;
+use vpf_host::sim::run::{prepare, RunOptions};
 use vpf_host::sim::trajectory::trajectory_csv;
 
 /// Runs `vpf run`. Errors in the arguments, the scenario or the port are [`BadInput`].
@@ -21,28 +19,18 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if args.baud == 0 {
         return Err(BadInput::new("--baud must be a positive number of bits per second").into());
     }
-    if matches!(args.keys, Some(0 | 1)) {
-        return Err(BadInput::new("--keys must be at least 2").into());
-    }
-    let (mut scenario, base) = Scenario::load(&args.scenario).map_err(|e| BadInput::new(&e))?;
-    if let Some(seed) = args.seed {
-        scenario.seed = seed;
-    }
-    let world = World::build(&scenario, &base).map_err(|e| BadInput::new(&e))?;
+    let world = args.route.world(|_| {})?;
     let link = SerialLink::open(&args.port, args.baud).map_err(|e| BadInput::new(&e))?;
     let setup = prepare(
         &world,
         &RunOptions {
             seed: None,
-            max_keys: args.keys,
+            max_keys: args.route.keys,
             pixel_sigma_px: None,
         },
     )
     .with_context(|| format!("teaching the route of {}", world.scenario.name))?;
-    let out_dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("live-{}", world.scenario.name)));
+    let out_dir = args.route.out_dir(format!("live-{}", world.scenario.name));
     ensure_dir(&out_dir)?;
     let telemetry_path = out_dir.join("telemetry.csv");
     let telemetry_file = std::fs::File::create(&telemetry_path)

@@ -3,34 +3,24 @@
 use super::{BadInput, SimArgs};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
 use vpf_host::sim::metrics::to_json;
 use vpf_host::sim::montecarlo::{jobs, run_jobs, summarise_runs, FailedStage};
 use vpf_host::sim::output::{write_monte_carlo, write_run};
 use vpf_host::sim::run::{run as run_once, RunOptions, World};
-use vpf_host::sim::scenario::Scenario;
 use vpf_host::sim::SimError;
 
 /// Runs `vpf sim`.
 pub fn run(args: &SimArgs) -> anyhow::Result<()> {
-    let (mut scenario, base) = Scenario::load(&args.scenario).map_err(BadInput::new)?;
-    if let Some(seed) = args.seed {
-        scenario.seed = seed;
-    }
-    if let Some(n) = args.min_inliers {
-        scenario.estimator.min_inliers = n;
-    }
-    if args.keys == Some(0) || args.keys == Some(1) {
-        return Err(BadInput::new("--keys must be at least 2").into());
-    }
     if args.runs == Some(0) {
         return Err(BadInput::new("--runs must be at least 1").into());
     }
-    let world = World::build(&scenario, &base).map_err(BadInput::new)?;
-    let out_dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let world = args.route.world(|scenario| {
+        if let Some(n) = args.min_inliers {
+            scenario.estimator.min_inliers = n;
+        }
+    })?;
+    let scenario = &world.scenario;
+    let out_dir = args.route.out_dir(&scenario.name);
     // A sweep scenario is a Monte Carlo even without --runs (its own runs per level).
     match (args.runs, &scenario.sweep) {
         (Some(n), _) => monte_carlo(&world, n, args, &out_dir),
@@ -44,7 +34,7 @@ fn single(world: &World, args: &SimArgs, out_dir: &std::path::Path) -> anyhow::R
         world,
         &RunOptions {
             seed: None,
-            max_keys: args.keys,
+            max_keys: args.route.keys,
             pixel_sigma_px: None,
         },
     )
@@ -107,7 +97,7 @@ fn monte_carlo(
     if args.json {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
-    let metrics = run_jobs(world, &jobs, args.keys, &|| bar.inc(1));
+    let metrics = run_jobs(world, &jobs, args.route.keys, &|| bar.inc(1));
     bar.finish_and_clear();
     let summary = summarise_runs(&world.scenario.name, &metrics)?;
     // Failed runs are named on the console even with --json (on stderr).
