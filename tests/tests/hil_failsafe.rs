@@ -1,6 +1,6 @@
 //! The host link (UART0) is cut mid-route on the emulated board: the firmware's link failsafe
-//! stops the motors within its bound (the link timeout, then the deceleration at the wheel
-//! acceleration limit, plus a tick).
+//! stops the motors within its bound (the link timeout, then the emergency deceleration of a
+//! link loss from the wheel speed limit, plus two ticks).
 
 mod hil_common;
 
@@ -16,9 +16,13 @@ fn cutting_the_host_link_stops_the_motors_within_the_failsafe_bound() {
     let cut_us = 8_000_000;
     let p = &setup.params;
     let tick_us = 1_000_000 / u64::from(p.tick_hz);
-    let decel_us = (f64::from(p.drive.max_wheel_radps) / f64::from(p.drive.max_wheel_accel_radps2)
-        * 1e6)
-        .ceil() as u64;
+    // The link-loss stop uses the emergency deceleration (the larger of the two limits).
+    let decel_radps2 = p
+        .drive
+        .max_wheel_accel_radps2
+        .max(p.drive.link_loss_decel_radps2);
+    let decel_us =
+        (f64::from(p.drive.max_wheel_radps) / f64::from(decel_radps2) * 1e6).ceil() as u64;
     let bound_us = u64::from(p.link_timeout_ms) * 1000 + decel_us + 2 * tick_us;
     let mut mcu = BoardMcu::start(qemu).unwrap_or_else(|e| panic!("{e}"));
     mcu.cut_host_link_at(cut_us);
