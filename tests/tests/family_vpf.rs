@@ -36,14 +36,14 @@ fn vpf_6_1_switches_smoothly_with_tt_and_eg() {
             // is not always within the 0.3 m reach radius.
             assert_followed_to_the_last_segment(o, 0.64);
         }
-        // Measured 0.00133-0.0125 rad/s (bound 0.015, 20%). The worst, vpf-6.1-eg seed 5, is
-        // the EG measurement's noise near a key image (its baseline shrinks to 0 there: m swung
-        // -0.09, 0.20, -0.10 on consecutive frames 0.8 s before that switch); TT stays below
-        // 0.0023.
+        // Measured 0.00133-0.00300 rad/s (bound 0.0036, 20%). The worst, vpf-6.1-eg seed 4, is
+        // the EG measurement near a key image; without the parallax rule of method.md §7.14 the
+        // EG's noise at short baseline reached 0.0125 there (seed 5: m swung -0.09, 0.20, -0.10
+        // on consecutive frames 0.8 s before a switch). TT stays below 0.0023.
         assert_at_most(
             &format!("{name} law step near switches"),
             worst(&ours, at_switch),
-            0.015,
+            0.0036,
         );
         // Measured mean 0.0297-0.0437 m (bound 0.053 m, 21%).
         assert_at_most(

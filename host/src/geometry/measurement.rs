@@ -9,6 +9,7 @@
 
 use super::epipolar::EpipolarState;
 use super::essential::EssentialProblem;
+use super::parallax::derotated_median_parallax_rad;
 use super::ransac::{ransac, Fit, RansacOptions, RansacProblem};
 use super::sphere::normalised_rays;
 use super::trifocal::{Trifocal, TrifocalProblem};
@@ -72,6 +73,10 @@ pub struct EgMeasurement {
     pub conditioning: Conditioning,
     /// The estimated essential matrix (singular values 1, 1, 0).
     pub essential: Matrix3<f64>,
+    /// Median angle between the pairs once the best rotation about the vertical is removed
+    /// [rad] ([`super::parallax`]): the baseline's trace in the rays, which falls to the pixel
+    /// noise's level near the target, where E describes the noise.
+    pub parallax_rad: f64,
 }
 
 /// Fits with RANSAC or directly on all correspondences; returns the fit and its support.
@@ -155,6 +160,8 @@ pub fn eg_measurement(
     let (fit, inliers) = solve(&problem, opts)?;
     let s = EpipolarState::from_essential(&fit.model)?;
     finite(&[s.e_cx, s.e_tx, s.f1_times_d, s.f2])?;
+    let (_, parallax_rad) =
+        derotated_median_parallax_rad(&current, &target).ok_or(GeometryError::Degenerate)?;
     Ok(EgMeasurement {
         m: s.e_cx,
         e_tx: s.e_tx,
@@ -165,6 +172,7 @@ pub fn eg_measurement(
         inliers,
         conditioning: fit.conditioning,
         essential: fit.model,
+        parallax_rad,
     })
 }
 

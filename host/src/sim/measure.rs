@@ -5,8 +5,9 @@
 //!
 //! * `TOO_FEW_FEATURES`: fewer matched points than the estimator needs, or fewer inliers than
 //!   `min_inliers`;
-//! * `DEGENERATE`: a fit whose conditioning is below `min_conditioning` (the EG's short baseline,
-//!   a planar or collinear scene), an epipole at infinity, or a TT |f2| below `min_abs_f2`;
+//! * `DEGENERATE`: a fit whose conditioning is below `min_conditioning` (a planar or collinear
+//!   scene), an EG pair with less parallax than `min_parallax_rad` (the short baseline near the
+//!   target), an epipole at infinity, or a TT |f2| below `min_abs_f2`;
 //! * `ESTIMATION_FAILED`: RANSAC found no consensus, or a value is not finite.
 
 use super::render::Frame;
@@ -36,6 +37,9 @@ pub struct EstimatorConfig {
     pub min_inliers: usize,
     /// A TT measurement with |f2| below this is flagged DEGENERATE: (14) divides by f2.
     pub min_abs_f2: f64,
+    /// An EG measurement whose derotated median parallax is below this [rad] is flagged
+    /// DEGENERATE: the baseline is too short for E to describe more than the pixel noise.
+    pub min_parallax_rad: f64,
 }
 
 /// Default of [`EstimatorConfig::min_abs_f2`]: far below the firmware's singularity guard
@@ -77,7 +81,8 @@ pub fn measure(
     };
     let (cur_px, tgt_px) = common_pixels(current, &target.frame);
     let image_error = image_error_px(&cur_px, &tgt_px);
-    let estimate: Result<(f64, f64, f64, usize, f64), GeometryError> = match cfg.kind {
+    // (m, f2, f1 d, inliers, conditioning, parallax [rad]; TT needs no baseline of its own).
+    let estimate: Result<(f64, f64, f64, usize, f64, f64), GeometryError> = match cfg.kind {
         MeasurementKind::Tt => {
             let (ids, r) = common_rays(&[&target.frame, &prev.frame, current]);
             let needed = MIN_POINTS.max(cfg.min_inliers);
@@ -87,8 +92,10 @@ pub fn measure(
                     got: ids.len(),
                 })
             } else {
-                tt_measurement(&r[0], &r[1], &r[2], &cfg.tt)
-                    .map(|t| (t.m, t.f2, 0.0, t.inliers, t.conditioning.next_over_largest))
+                tt_measurement(&r[0], &r[1], &r[2], &cfg.tt).map(|t| {
+                    let cond = t.conditioning.next_over_largest;
+                    (t.m, t.f2, 0.0, t.inliers, cond, f64::INFINITY)
+                })
             }
         }
         MeasurementKind::Eg => {
@@ -107,13 +114,14 @@ pub fn measure(
                         e.f1_times_d,
                         e.inliers,
                         e.conditioning.next_over_largest,
+                        e.parallax_rad,
                     )
                 })
             }
         }
     };
     match (estimate, image_error) {
-        (Ok((m, f2, f1_times_d, inliers, cond)), Ok(err)) => {
+        (Ok((m, f2, f1_times_d, inliers, cond, parallax)), Ok(err)) => {
             out.m = m as f32;
             out.f2 = f2 as f32;
             out.f1_times_d = f1_times_d as f32;
@@ -127,7 +135,11 @@ pub fn measure(
                 MeasurementFlags::invalid(MeasurementFlags::ESTIMATION_FAILED)
             } else if inliers < cfg.min_inliers {
                 MeasurementFlags::invalid(MeasurementFlags::TOO_FEW_FEATURES)
-            } else if cond.is_nan() || cond < cfg.min_conditioning || singular_f2 {
+            } else if cond.is_nan()
+                || cond < cfg.min_conditioning
+                || singular_f2
+                || parallax < cfg.min_parallax_rad
+            {
                 MeasurementFlags::invalid(MeasurementFlags::DEGENERATE)
             } else {
                 MeasurementFlags::valid()
@@ -173,6 +185,7 @@ mod tests {
             min_conditioning: 1e-9,
             min_inliers: 0,
             min_abs_f2: DEFAULT_MIN_ABS_F2,
+            min_parallax_rad: 0.0,
         }
     }
 
@@ -300,5 +313,44 @@ mod tests {
         let m = measure(&cfg(MeasurementKind::Eg), &keys, 1, &keys[1].frame);
         assert!(!m.flags.is_valid(), "{m:?}");
         assert_eq!(m.flags.0, MeasurementFlags::DEGENERATE, "{m:?}");
+    }
+
+    #[test]
+    fn an_eg_pair_with_a_short_baseline_and_pixel_noise_is_degenerate_by_parallax() {
+        // With 1 px of noise the conditioning no longer sees the short baseline: E fits the noise.
+        // The parallax rule does, and lets the same frame through 1.2 m before the key.
+        let (cam, scene, keys) = setup();
+        let path = Path::paper_loop();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let rule = EstimatorConfig {
+            min_parallax_rad: crate::sim::scenario::DEFAULT_MIN_PARALLAX_RAD,
+            ..cfg(MeasurementKind::Eg)
+        };
+        let (mut near_flagged, mut near_valid_without_rule) = (0, 0);
+        for _ in 0..20 {
+            let near = path.pose_at(11.5 - 0.02).offset(0.05, 0.0, 0.02);
+            let f = crate::sim::render::render(&cam, &scene, &near, 0.0, 1.0, &mut rng);
+            let m = measure(&rule, &keys, 1, &f);
+            if m.flags.0 == MeasurementFlags::DEGENERATE {
+                near_flagged += 1;
+            }
+            if measure(&cfg(MeasurementKind::Eg), &keys, 1, &f)
+                .flags
+                .is_valid()
+            {
+                near_valid_without_rule += 1;
+            }
+            let far = path.pose_at(11.5 - 1.2).offset(0.05, 0.0, 0.02);
+            let f = crate::sim::render::render(&cam, &scene, &far, 0.0, 1.0, &mut rng);
+            assert!(measure(&rule, &keys, 1, &f).flags.is_valid());
+        }
+        assert_eq!(
+            near_valid_without_rule, 20,
+            "the conditioning alone passes them"
+        );
+        assert!(
+            near_flagged >= 5,
+            "{near_flagged} of 20 flagged 2 cm before the key"
+        );
     }
 }

@@ -234,6 +234,7 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
             min_conditioning: MIN_CONDITIONING,
             min_inliers: sc.estimator.min_inliers,
             min_abs_f2: DEFAULT_MIN_ABS_F2,
+            min_parallax_rad: sc.estimator.min_parallax_rad,
         },
         memory,
         params,

@@ -25,7 +25,7 @@ pub use geometry::{
 };
 pub use sections::{
     EstimatorSection, LinkSection, MetricsSection, NoiseSection, PlantSection, RatesSection, Robot,
-    SweepSection, TeachSection, DEFAULT_MIN_INLIERS,
+    SweepSection, TeachSection, DEFAULT_MIN_INLIERS, DEFAULT_MIN_PARALLAX_RAD,
 };
 pub use vision_faults::VisionFaultsSection;
 
@@ -172,7 +172,7 @@ impl Scenario {
 
     /// Checks the values no section builder covers: the time limit, the key count and spacing,
     /// the noise levels, the camera rate, latency and plant step, the metric options, the
-    /// vision faults and the sweep.
+    /// vision faults, the estimator's parallax rule and the sweep.
     pub fn validate(&self) -> Result<(), SimError> {
         let origin = &self.origin;
         checks::non_negative(origin, "time_limit_s", self.time_limit_s)?;
@@ -181,6 +181,11 @@ impl Scenario {
         self.rates.check(origin)?;
         self.metrics.check(origin)?;
         self.vision_faults.check(origin)?;
+        checks::non_negative(
+            origin,
+            "estimator.min_parallax_rad",
+            self.estimator.min_parallax_rad,
+        )?;
         if let Some(sw) = &self.sweep {
             sw.check(origin)?;
         }

@@ -56,10 +56,17 @@ pub struct EstimatorSection {
     /// §7.13); default [`DEFAULT_MIN_INLIERS`], the paper's real-robot rule. `vpf sim
     /// --min-inliers N` overrides it.
     pub min_inliers: usize,
+    /// An EG measurement whose rays, once the best rotation is removed, differ by a median angle
+    /// below this [rad] is flagged invalid (`DEGENERATE`, method.md §7.14): the baseline to the
+    /// target is too short. Default [`DEFAULT_MIN_PARALLAX_RAD`]; 0 turns the rule off.
+    pub min_parallax_rad: f64,
 }
 
 /// Default of `estimator.min_inliers`: the paper's real robot stopped below 30 matches.
 pub const DEFAULT_MIN_INLIERS: usize = 30;
+
+/// Default of `estimator.min_parallax_rad` (method.md §7.14).
+pub const DEFAULT_MIN_PARALLAX_RAD: f64 = 0.004;
 
 impl Default for EstimatorSection {
     fn default() -> Self {
@@ -68,6 +75,7 @@ impl Default for EstimatorSection {
             full_essential: false,
             ransac: false,
             min_inliers: DEFAULT_MIN_INLIERS,
+            min_parallax_rad: DEFAULT_MIN_PARALLAX_RAD,
         }
     }
 }
