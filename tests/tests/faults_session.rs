@@ -6,6 +6,7 @@
 //! them.
 
 use vpf_host::sim::metrics::Metrics;
+use vpf_host::sim::restarts::SessionAccounting;
 use vpf_host::sim::run::World;
 use vpf_host::sim::scenario::restarts::RestartsSection;
 use vpf_host::sim::scenario::Scenario;
@@ -19,6 +20,23 @@ fn with_restarts_of(base: &str, faults: &str) -> World {
     let mut s = Scenario::builtin(base).unwrap().unwrap();
     s.restarts = restarts;
     World::build(&s, std::path::Path::new(".")).unwrap()
+}
+
+/// Every run's session counts are `expected` (host sessions, MCU boots, MCU resets seen, routes
+/// adopted, configures), and its frame accounting is consistent.
+fn assert_sessions<'a>(runs: impl Iterator<Item = &'a Metrics>, expected: [u32; 5]) {
+    for m in runs {
+        let s: &SessionAccounting = &m.session;
+        let got = [
+            s.host_sessions,
+            s.mcu_boots,
+            s.mcu_resets_seen,
+            s.routes_adopted,
+            s.configures,
+        ];
+        assert_eq!(got, expected, "seed {}: {s:?}", m.seed);
+        assert!(m.frames_accounting_consistent, "seed {}", m.seed);
+    }
 }
 
 /// Each faulty run against the fault-free run of the same seed: mean position error at most
@@ -43,13 +61,8 @@ fn compare(name: &str, faulty: &[Metrics], clean: &[Metrics], ratio_bound: f64) 
 fn a_restarted_host_resumes_the_route_without_configuring_it_again() {
     let ours = runs_of("faults-host-restart");
     let paper = runs_of_world(&with_restarts_of("paper-6.2-rt", "faults-host-restart"));
-    for m in ours.iter().chain(&paper) {
-        // Two new sessions, each adopting the running route: one Configure in all.
-        assert_eq!(m.session.host_sessions, 3, "seed {}", m.seed);
-        assert_eq!(m.session.routes_adopted, 2, "seed {}", m.seed);
-        assert_eq!(m.session.configures, 1, "seed {}", m.seed);
-        assert!(m.frames_accounting_consistent, "seed {}", m.seed);
-    }
+    // Two new sessions, each adopting the running route: one Configure in all.
+    assert_sessions(ours.iter().chain(&paper), [3, 1, 0, 2, 1]);
     // Ours completes every seed, as without faults (mean 0.0256-0.0361 m against 0.0232-0.0380 m
     // fault-free; ratio at most 1.10, bound 1.5).
     for m in &ours {
@@ -69,12 +82,8 @@ fn a_restarted_host_resumes_the_route_without_configuring_it_again() {
 fn after_an_mcu_reset_the_host_configures_again_and_the_route_resumes_where_it_was() {
     let ours = runs_of("faults-mcu-reset");
     let paper = runs_of_world(&with_restarts_of("paper-6.2-rt", "faults-mcu-reset"));
-    for m in ours.iter().chain(&paper) {
-        assert_eq!(m.session.mcu_boots, 3, "seed {}", m.seed);
-        assert_eq!(m.session.mcu_resets_seen, 2, "seed {}", m.seed);
-        assert_eq!(m.session.configures, 3, "seed {}", m.seed);
-        assert!(m.frames_accounting_consistent, "seed {}", m.seed);
-    }
+    // Two resets seen, each followed by a new Configure; no route to adopt after a reset.
+    assert_sessions(ours.iter().chain(&paper), [1, 3, 2, 0, 3]);
     // Ours: every key image reached but, on seed 2, the last (0.335 m from it, the reach radius
     // is 0.3 m; 4 of 5 complete; final distance 0.045-0.335 m, bound 0.41 m, 22%); mean
     // 0.0265-0.0380 m against 0.0232-0.0380 m fault-free (ratio at most 1.14, bound 1.5).
