@@ -45,6 +45,18 @@ fn paper_6_1_eg_steps_where_a_segment_starts_and_tt_does_not() {
     // EG 0.0794-0.127 rad/s; bound 0.165, 22%): TT's advantage is at the switch itself.
     assert_at_most("TT law step near switches", worst(&tt, at_switch), 0.165);
     assert_at_most("EG law step near switches", worst(&eg, at_switch), 0.165);
+    // m against the m of the true poses, over the valid frames (metrics `estimator`): TT RMS
+    // 0.0170-0.0217 (bound 0.026, 20%); EG 0.0222-0.0476, with single frames near a key image
+    // 0.21-0.99 off (its baseline shrinks there). 10-12 inliers a frame in both.
+    assert_at_most(
+        "TT RMS m error",
+        worst(&tt, |m| m.estimator.rms_m_error),
+        0.026,
+    );
+    for m in tt.iter().chain(&eg) {
+        assert!(m.estimator.m_error_frames > 4000, "seed {}", m.seed);
+        assert!(m.estimator.min_inliers >= 8, "seed {}", m.seed);
+    }
 }
 
 fn at_switch(m: &Metrics) -> f64 {

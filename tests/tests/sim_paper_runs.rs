@@ -103,7 +103,14 @@ fn runs_are_deterministic_per_seed() {
     let a = run_builtin("paper-6.2-rt", 4, 7);
     let b = run_builtin("paper-6.2-rt", 4, 7);
     let c = run_builtin("paper-6.2-rt", 4, 8);
-    assert_eq!(a.metrics, b.metrics);
+    // Everything but the estimator's wall times is deterministic for a seed.
+    let deterministic = |m: &vpf_host::sim::metrics::Metrics| {
+        let mut m = m.clone();
+        m.estimator = m.estimator.without_wall_times();
+        m
+    };
+    assert_eq!(deterministic(&a.metrics), deterministic(&b.metrics));
+    assert!(a.metrics.estimator.estimator_ms_median > 0.0);
     assert_eq!(trajectory_csv(&a.records), trajectory_csv(&b.records));
     assert_ne!(
         a.metrics.mean_position_error_m,

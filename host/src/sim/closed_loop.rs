@@ -5,6 +5,7 @@
 
 use super::accounting::{DirectionAccounting, LinkAccounting};
 use super::error::SimError;
+use super::estimator_figures::true_m;
 use super::link_faults::{FaultEvent, OutageTracker};
 use super::mcu::{Mcu, McuPort};
 use super::measure::measure;
@@ -21,6 +22,7 @@ use crate::link::{Direction, SimLink};
 use crate::session::{HostSession, Phase};
 use rand_chacha::ChaCha8Rng;
 use std::collections::VecDeque;
+use std::time::Instant;
 use vpf_protocol::{ControllerState, FaultCode, Measurement};
 
 /// A controller standing in `Stopped` for this long ends the run [us]: longer than any stop the
@@ -358,7 +360,20 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             self.recorder.elapsed_s(t_us),
             self.recorder.arc_length_m(),
         );
+        let started = Instant::now();
         let mut m = measure(&self.setup.estimator, keys, target, &frame);
+        let wall_ms = started.elapsed().as_secs_f64() * 1e3;
+        let i = usize::from(target);
+        let truth = match (i.checked_sub(1).and_then(|p| keys.get(p)), keys.get(i)) {
+            (Some(previous), Some(key)) => true_m(
+                self.setup.estimator.kind,
+                &previous.pose,
+                &key.pose,
+                &self.plant.plant.pose(),
+            ),
+            _ => None,
+        };
+        self.recorder.estimator.frame(&m, wall_ms, truth);
         m.age_us = u32::try_from(self.camera.latency_us).unwrap_or(u32::MAX);
         self.recorder.frame(&m);
         self.host
@@ -462,6 +477,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             settled_from_key: sc.metrics.settled_from_key,
             link_outages: outages.reports(),
             firmware_faults: events(&mut port.faults_sent().iter().copied()),
+            estimator: recorder.estimator.figures(),
             faults_received_by_host: events(
                 &mut retired
                     .faults

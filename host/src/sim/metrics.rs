@@ -3,6 +3,7 @@
 
 use super::accounting::{ControllerRejections, FrameAccounting, LinkAccounting};
 use super::error::SimError;
+pub use super::estimator_figures::EstimatorFigures;
 use super::link_faults::{stop_time_after_link_loss_s, FaultEvent, OutageReport};
 use super::reach;
 use super::recorder::SwitchEvent;
@@ -59,6 +60,8 @@ pub struct RunSummaryInput {
     pub firmware_faults: Vec<FaultEvent>,
     /// Every `Fault` the host session received, with the time it read it.
     pub faults_received_by_host: Vec<FaultEvent>,
+    /// The estimator's inliers, wall time and m error over the run's frames.
+    pub estimator: EstimatorFigures,
 }
 
 /// The contents of `metrics.json` (SI units); every key is described in `docs/scenarios.md`.
@@ -172,6 +175,8 @@ pub struct Metrics {
     pub firmware_faults: Vec<FaultEvent>,
     /// The `Fault` messages the host session received, by code and time read.
     pub faults_received_by_host: Vec<FaultEvent>,
+    /// The estimator: inliers, wall time per measurement and m against the true poses.
+    pub estimator: EstimatorFigures,
 }
 
 /// Mean and max of an iterator of finite values (0, 0 when empty).
@@ -337,6 +342,7 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         link_outages: info.link_outages.clone(),
         firmware_faults: info.firmware_faults.clone(),
         faults_received_by_host: info.faults_received_by_host.clone(),
+        estimator: info.estimator,
     }
 }
 

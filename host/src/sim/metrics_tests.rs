@@ -55,6 +55,7 @@ fn info(switch_ticks: Vec<usize>) -> RunSummaryInput {
         link_outages: Vec::new(),
         firmware_faults: Vec::new(),
         faults_received_by_host: Vec::new(),
+        estimator: Default::default(),
     }
 }
 

@@ -8,6 +8,7 @@
 //! it starts: the m of the first measurement for the new target the controller held.
 
 use super::accounting::FrameAccounting;
+use super::estimator_figures::EstimatorLog;
 use super::mcu::{McuTick, MeasurementFate};
 use super::metrics::TickRecord;
 use super::path::Path;
@@ -64,6 +65,8 @@ pub struct Recorder<'a> {
     pub reach: ReachTracker,
     /// The fate of the camera frames.
     pub frames: FrameAccounting,
+    /// What the frames told of the estimator.
+    pub estimator: EstimatorLog,
     start_us: Option<u64>,
     s_hint_m: f64,
     /// The switch whose new segment has had no measurement held yet.
@@ -92,6 +95,7 @@ impl<'a> Recorder<'a> {
             switch_ticks: Vec::new(),
             reach: ReachTracker::new(keys.iter().map(|k| k.pose).collect()),
             frames: FrameAccounting::default(),
+            estimator: EstimatorLog::default(),
             start_us: None,
             s_hint_m: start_s_m,
             awaiting_m0: None,
