@@ -86,6 +86,7 @@ pub struct Controller {
     gate: MeasurementGate,
     faults: u16,
     status: Status,
+    odometry: odometry_input::OdometryInput,
 }
 
 impl Default for Controller {
@@ -117,6 +118,7 @@ impl Controller {
             gate: MeasurementGate::new(),
             faults: 0,
             status: Status::idle(),
+            odometry: odometry_input::OdometryInput::default(),
         }
     }
 
@@ -279,12 +281,13 @@ impl Controller {
         if resumes && !self.start(now_us) {
             return MeasurementUse::NotRunning;
         }
+        let driven = self.driven();
         let Some(seg) = self.segment.as_mut() else {
             return MeasurementUse::NotRunning;
         };
         self.measurement_watchdog
             .valid_measurement(now_us, m.age_us);
-        seg.take_measurement(&self.params, m, now_us, self.drive.body());
+        seg.take_measurement(&self.params, m, now_us, driven);
         MeasurementUse::Used
     }
 
@@ -306,6 +309,7 @@ impl Controller {
             self.last_tick_us
                 .map_or(now_us, |last_us| last_us.max(now_us)),
         );
+        self.count_distance(dt_us);
 
         let running = self.state == ControllerState::Running;
         if running && self.link.expired(now_us, self.params.link_timeout_ms) {
@@ -463,6 +467,7 @@ impl Controller {
 
 mod failsafes;
 mod law_output;
+mod odometry_input;
 #[cfg(test)]
 mod output_check_tests;
 mod segment_loop;

@@ -19,6 +19,7 @@
 //! * [`trig`]: f32-only sine and cosine for (13), with a stated error bound.
 //! * [`drive`]: differential-drive kinematics and wheel limits.
 //! * [`motor`], [`encoder`], [`speed_loop`]: the wheel hardware side (embedded-hal).
+//! * [`odometry`]: encoder counts to wheel travel and body speeds (the controller's odometry).
 //! * [`node`]: the protocol-facing layer a board (or the simulator) runs.
 #![no_std]
 #![deny(missing_docs)]
@@ -34,6 +35,7 @@ pub mod feedforward;
 pub mod law;
 pub mod motor;
 pub mod node;
+pub mod odometry;
 mod omega_bar;
 pub mod plan;
 pub mod plausibility;

@@ -2,7 +2,8 @@
 //! frames out. It owns the frame decoder, the [`Controller`] and a small TX queue.
 //!
 //! A board calls [`Node::receive`] with whatever the UART delivered, [`Node::tick`] at
-//! `tick_hz` and sends what [`Node::poll_tx`] writes. Session: `Hello` (answered by `HelloAck`
+//! `tick_hz` (or [`Node::tick_with_odometry`] with the wheel travel its encoders measured) and
+//! sends what [`Node::poll_tx`] writes. Session: `Hello` (answered by `HelloAck`
 //! with [`PLAN_CAPACITY`] and where the controller is), `Configure`, `PlanFrom` and the
 //! `Segment`s (the node asks for more with `NeedSegments`), `Start`, then `Measurement`s (and `Heartbeat`s when there is
 //! nothing else). A `Hello` with a new session id (a restarted host) starts a new session
@@ -18,6 +19,7 @@ use vpf_protocol::{
 };
 
 use crate::controller::{Controller, MeasurementUse, WheelCommand};
+use crate::odometry::WheelTravel;
 use crate::plan::{PlanError, PLAN_CAPACITY};
 
 /// Messages the TX queue holds (at most one `Telemetry` and one `NeedSegments` among them).
@@ -226,8 +228,24 @@ impl Node {
     /// One control period at `now_us`: the controller's tick, then `Fault`s for new conditions,
     /// `Telemetry` every `tick_hz / TELEMETRY_HZ` ticks and at each switch, and `NeedSegments`
     /// with the telemetry while the plan window has room.
+    /// The controller's odometry comes from its own wheel command: a board without wheel
+    /// encoders (see [`Node::tick_with_odometry`]).
     pub fn tick(&mut self, now_us: u64) -> WheelCommand {
         let cmd = self.controller.tick(now_us);
+        self.after_tick(cmd)
+    }
+
+    /// [`Node::tick`] for a board with wheel encoders: `travel` is how far each wheel turned
+    /// since the previous tick ([`crate::odometry::WheelOdometry::update`] of the counts read
+    /// just before this tick); the controller's odometry then comes from it
+    /// ([`Controller::tick_with_odometry`]).
+    pub fn tick_with_odometry(&mut self, now_us: u64, travel: WheelTravel) -> WheelCommand {
+        let cmd = self.controller.tick_with_odometry(now_us, travel);
+        self.after_tick(cmd)
+    }
+
+    /// The node's part of a tick after the controller's: faults, telemetry, `NeedSegments`.
+    fn after_tick(&mut self, cmd: WheelCommand) -> WheelCommand {
         self.ticks = self.ticks.wrapping_add(1);
 
         let conditions = self.faults() & CONDITION_FAULTS;

@@ -141,6 +141,12 @@ impl<PWM: SetDutyCycle, DIR: OutputPin, ENC: WheelEncoder> WheelServo<PWM, DIR, 
         Ok(duty)
     }
 
+    /// Reads the wheel's encoder now (None without encoder): the count a board hands to
+    /// [`crate::odometry::WheelOdometry`] before the controller's tick.
+    pub fn count(&mut self) -> Option<i32> {
+        self.feedback.as_mut().map(|fb| fb.encoder.count())
+    }
+
     /// The measured wheel speed [rad/s] (None without encoder).
     pub fn measured_radps(&self) -> Option<f32> {
         self.feedback.as_ref().map(|fb| fb.speed.speed_radps())

@@ -58,6 +58,10 @@ pub struct Status {
     /// Why the last segment ended (`None` before the first switch since `Configure`): on the
     /// tick where `WheelCommand::switched` is set, the cause of that switch.
     pub last_switch_cause: Option<SwitchCause>,
+    /// Distance driven since `Configure` by the controller's odometry [m]: from the wheel
+    /// encoders when the board reports them (`Controller::tick_with_odometry`), else from the
+    /// wheel command.
+    pub odometry_m: f32,
 }
 
 /// What happened to a measurement.
@@ -99,6 +103,7 @@ impl Status {
             faults: 0,
             switches: 0,
             last_switch_cause: None,
+            odometry_m: 0.0,
         }
     }
 }

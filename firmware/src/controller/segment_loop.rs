@@ -13,11 +13,12 @@ impl Controller {
     /// The running part of a tick: segment time, switching rule, then the law.
     pub(super) fn run(&mut self, now_us: u64, dt_us: u64, fresh: bool) -> LawOutput {
         let params = self.params;
+        let driven = self.driven();
         let Some(seg) = self.segment.as_mut() else {
             self.begin_stop(ControllerState::Stopped);
             return LawOutput::default();
         };
-        let ds_m = seg.advance(&params, dt_us, now_us, self.drive.body());
+        let ds_m = seg.advance(&params, dt_us, now_us, driven);
         self.omega_bar.advance(ds_m, &params, &self.plan);
         let switched = seg.ended(&params);
         if switched {
@@ -59,8 +60,9 @@ impl Controller {
     /// follow the distance the deceleration still drives.
     pub(super) fn coast(&mut self, now_us: u64, dt_us: u64) {
         let params = self.params;
+        let driven = self.driven();
         if let Some(seg) = self.segment.as_mut() {
-            let ds_m = seg.advance(&params, dt_us, now_us, self.drive.body());
+            let ds_m = seg.advance(&params, dt_us, now_us, driven);
             self.omega_bar.advance(ds_m, &params, &self.plan);
         }
     }

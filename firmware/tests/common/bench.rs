@@ -1,5 +1,6 @@
 //! A controller driven tick by tick with a scripted camera (no plant): for the rule tests.
 
+use vpf_firmware::odometry::WheelTravel;
 use vpf_firmware::{Controller, WheelCommand};
 use vpf_protocol::{ControlParams, ControllerState, Measurement, MeasurementFlags, Segment};
 
@@ -39,6 +40,11 @@ pub struct Bench {
     pub seq: u32,
     pub last_camera_us: u64,
     pub link_alive: bool,
+    /// With encoders: the wheels turn this fraction of their command (1: as commanded), and
+    /// the controller gets that travel ([`Controller::tick_with_odometry`]). None: no encoders.
+    pub wheel_scale: Option<f32>,
+    /// The command of the last tick, held by the wheels until this one.
+    pub last_cmd: WheelCommand,
 }
 
 impl Bench {
@@ -57,6 +63,8 @@ impl Bench {
             seq: 0,
             last_camera_us: 0,
             link_alive: true,
+            wheel_scale: None,
+            last_cmd: WheelCommand::default(),
         }
     }
 
@@ -78,7 +86,22 @@ impl Bench {
         if self.link_alive {
             self.c.link_activity(self.now_us);
         }
-        let cmd = self.c.tick(self.now_us);
+        let cmd = match self.wheel_scale {
+            Some(scale) => {
+                let dt_s = if self.ticks == 0 {
+                    0.0
+                } else {
+                    TICK_US as f32 * 1e-6
+                };
+                let travel = WheelTravel {
+                    left_rad: self.last_cmd.left_radps * scale * dt_s,
+                    right_rad: self.last_cmd.right_radps * scale * dt_s,
+                };
+                self.c.tick_with_odometry(self.now_us, travel)
+            }
+            None => self.c.tick(self.now_us),
+        };
+        self.last_cmd = cmd;
         self.ticks += 1;
         self.now_us += TICK_US;
         cmd

@@ -1,6 +1,8 @@
 //! The emulated board as the closed loop's [`Mcu`]: host bytes go to UART0, each tick is a
-//! `Go` on the plant port answered by the board's `Tick` (lockstep), and what the board wrote
-//! to UART0 up to that tick is read back. The board stamps every tick with its own clock (its
+//! `Go` on the plant port carrying the plant's encoder counts, answered by the board's `Tick`
+//! with the duties its motor drivers then hold (lockstep), and what the board wrote to UART0 up
+//! to that tick is read back. The closed loop's plant turns the duties into wheel motion with
+//! the same motor model as in the simulator ([`crate::sim::motor`]). The board stamps every tick with its own clock (its
 //! tick count at its tick rate); the rig checks the stamp against the loop's time.
 //!
 //! The [`Mcu`] trait cannot fail: the first error is kept in the [`BoardLog`] (the run is then
@@ -12,6 +14,7 @@ use std::rc::Rc;
 use std::time::Duration;
 
 use vpf_firmware::node::MeasurementStats;
+use vpf_firmware::odometry::EncoderCounts;
 use vpf_protocol::plant_port::{
     board_packet_len, state_from_code, BoardPacket, FaultPath, PlantPacket, RxAckReport,
     TickReport, MAX_LEN,
@@ -74,10 +77,6 @@ pub struct BoardMcu {
     pending_rx_counts: u32,
     pending_frames: u32,
     pending_measurements: u32,
-    /// Integrated wheel commands: the rig's encoder counts [counts].
-    encoder_counts: (f64, f64),
-    counts_per_rad: f64,
-    last_time_us: u64,
     /// From this time on the host link is cut (nothing written or read).
     cut_host_link_at_us: Option<u64>,
     /// At the first tick from this time on, the board is made to take this fault path.
@@ -101,9 +100,6 @@ impl BoardMcu {
             pending_rx_counts: 0,
             pending_frames: 0,
             pending_measurements: 0,
-            encoder_counts: (0.0, 0.0),
-            counts_per_rad: 2048.0 / std::f64::consts::TAU,
-            last_time_us: 0,
             cut_host_link_at_us: None,
             inject_at: None,
             failed: false,
@@ -278,11 +274,10 @@ impl BoardMcu {
         }
     }
 
-    fn try_tick(&mut self, now_us: u64) -> Result<McuTick, HilError> {
-        let (l, r) = self.encoder_counts;
+    fn try_tick(&mut self, now_us: u64, encoders: EncoderCounts) -> Result<McuTick, HilError> {
         self.send_plant(&PlantPacket::Go {
-            left_count: l.round() as i64 as i32,
-            right_count: r.round() as i64 as i32,
+            left_count: encoders.left,
+            right_count: encoders.right,
             host_tx_total: self.host_tx_total,
         })?;
         let report = loop {
@@ -304,10 +299,6 @@ impl BoardMcu {
         if !self.cut(now_us) {
             self.from_board.extend_from_slice(&buf);
         }
-        let dt_s = now_us.saturating_sub(self.last_time_us) as f64 * 1e-6;
-        self.last_time_us = now_us;
-        self.encoder_counts.0 += f64::from(report.left_radps) * dt_s * self.counts_per_rad;
-        self.encoder_counts.1 += f64::from(report.right_radps) * dt_s * self.counts_per_rad;
         let mut log = self.log.borrow_mut();
         if report.time_us != now_us {
             log.clock_mismatches += 1;
@@ -329,6 +320,8 @@ impl BoardMcu {
         Ok(McuTick {
             left_radps: f64::from(report.left_radps),
             right_radps: f64::from(report.right_radps),
+            left_duty: f64::from(report.left_duty),
+            right_duty: f64::from(report.right_duty),
             probe: ControllerProbe {
                 state,
                 target_index: p.target_index,
@@ -343,6 +336,7 @@ impl BoardMcu {
                 faults: 0,
                 // The plant port does not say why a segment ended.
                 switch_cause: None,
+                odometry_m: Some(f64::from(report.odometry_m)),
             },
         })
     }
@@ -351,6 +345,8 @@ impl BoardMcu {
         McuTick {
             left_radps: 0.0,
             right_radps: 0.0,
+            left_duty: 0.0,
+            right_duty: 0.0,
             probe: ControllerProbe {
                 state: ControllerState::Stopped,
                 target_index: 0,
@@ -363,6 +359,7 @@ impl BoardMcu {
                 omega_radps: 0.0,
                 faults: 0,
                 switch_cause: None,
+                odometry_m: None,
             },
         }
     }
@@ -378,7 +375,7 @@ impl Mcu for BoardMcu {
         }
     }
 
-    fn tick(&mut self, now_us: u64) -> McuTick {
+    fn tick(&mut self, now_us: u64, encoders: EncoderCounts) -> McuTick {
         if self.failed {
             return self.stopped_tick();
         }
@@ -396,7 +393,7 @@ impl Mcu for BoardMcu {
                 return self.stopped_tick();
             }
         }
-        match self.try_tick(now_us) {
+        match self.try_tick(now_us, encoders) {
             Ok(t) => t,
             Err(e) => {
                 self.fail(e);

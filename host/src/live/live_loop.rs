@@ -294,13 +294,15 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
         }
     }
 
-    /// The plant moves with the wheel command of the latest telemetry.
+    /// The plant moves with the wheel command of the latest telemetry (the real board's wheels
+    /// are not in the simulated world: its wheels follow the command).
     fn plant_until(&mut self, t_us: u64) {
         let step_us = self.world.scenario.rates.plant_step_us.max(1);
         while self.plant_t_us < t_us {
             let dt_us = (t_us - self.plant_t_us).min(step_us);
             let (left, right) = self.wheels_radps;
-            self.plant.step(left, right, dt_us as f64 * 1e-6);
+            self.plant
+                .step_wheel_speeds(left, right, dt_us as f64 * 1e-6);
             self.plant_t_us += dt_us;
         }
     }
@@ -341,6 +343,9 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
         let tick = McuTick {
             left_radps: self.wheels_radps.0,
             right_radps: self.wheels_radps.1,
+            // Telemetry carries no duties.
+            left_duty: 0.0,
+            right_duty: 0.0,
             probe: ControllerProbe {
                 state: t.state,
                 target_index: left_index,
@@ -354,6 +359,7 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
                 faults: t.faults,
                 // Telemetry does not say why a segment ended.
                 switch_cause: None,
+                odometry_m: None,
             },
         };
         self.recorder.tick(now_us, self.plant.pose(), &tick);

@@ -59,12 +59,12 @@ impl EventClock {
     }
 }
 
-/// The plant and the wheel command it holds between ticks.
+/// The plant and the motor drivers' duties it holds between ticks.
 struct PlantStep {
     plant: Plant,
     t_us: u64,
-    left_radps: f64,
-    right_radps: f64,
+    left_duty: f64,
+    right_duty: f64,
 }
 
 /// The camera: frames rendered from the true pose, with their own noise stream.
@@ -149,8 +149,8 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             plant: PlantStep {
                 plant: setup.plant(world),
                 t_us: 0,
-                left_radps: 0.0,
-                right_radps: 0.0,
+                left_duty: 0.0,
+                right_duty: 0.0,
             },
             recorder: Recorder::new(
                 &world.path,
@@ -246,8 +246,8 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                     let retired = &mut self.restarts.retired_mcu_decode;
                     *retired = add_decode_stats(retired, &self.mcu.decode_stats());
                     // A board without power drives no motor.
-                    self.plant.left_radps = 0.0;
-                    self.plant.right_radps = 0.0;
+                    self.plant.left_duty = 0.0;
+                    self.plant.right_duty = 0.0;
                     self.port.discard_rx(&mut self.link);
                 }
                 RestartEvent::McuUp { boot_id } => {
@@ -267,14 +267,14 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         Ok(())
     }
 
-    /// The plant moves with the wheel command held since the last tick.
+    /// The plant moves with the duties held since the last tick.
     fn plant_until(&mut self, t_us: u64) {
         let p = &mut self.plant;
         let step_us = self.clock.plant_step_us;
         while p.t_us < t_us {
             let dt_us = (t_us - p.t_us).min(step_us);
             p.plant
-                .step(p.left_radps, p.right_radps, dt_us as f64 * 1e-6);
+                .step(p.left_duty, p.right_duty, dt_us as f64 * 1e-6);
             p.t_us += dt_us;
         }
         let (left, right) = p.plant.wheel_speeds_radps();
@@ -306,15 +306,19 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         self.outages.mcu_received(t_us, bytes, u64::from(decoded));
     }
 
-    /// The MCU's tick: a new wheel command, its frames onto the link, a record.
+    /// The MCU's tick: it reads the encoders, sets new duties, its frames go onto the link, a
+    /// record.
     fn mcu_tick(&mut self, t_us: u64) {
         self.clock.tick_k += 1;
         if self.restarts.mcu_down() {
             return;
         }
-        let tick = self.port.tick(&mut self.link, &mut self.mcu, t_us);
-        self.plant.left_radps = tick.left_radps;
-        self.plant.right_radps = tick.right_radps;
+        let encoders = self.plant.plant.encoder_counts();
+        let tick = self
+            .port
+            .tick(&mut self.link, &mut self.mcu, t_us, encoders);
+        self.plant.left_duty = tick.left_duty;
+        self.plant.right_duty = tick.right_duty;
         self.recorder.tick(t_us, self.plant.plant.pose(), &tick);
         self.outages.controller_state(t_us, tick.probe.state);
     }

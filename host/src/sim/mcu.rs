@@ -1,6 +1,8 @@
-//! The MCU step of the closed loop: whatever runs the controller behind the serial line. The
-//! simulator runs the firmware [`Node`] in process; a hardware-in-the-loop run puts an emulated
-//! board behind the same [`Mcu`] trait (its probe then filled from the board's telemetry).
+//! The MCU step of the closed loop: whatever runs the controller behind the serial line and
+//! drives the wheels. The simulator runs the firmware [`Node`] in process on a board with motor
+//! drivers and encoders ([`super::sim_board::SimBoard`]); a hardware-in-the-loop run puts an
+//! emulated board behind the same [`Mcu`] trait (its probe then filled from the board's
+//! reports). Either way the MCU reads the plant's encoder counts and answers with duties.
 //!
 //! [`McuPort`] is the MCU's end of a [`SimLink`]: it hands the host's bytes to the MCU one frame at
 //! a time (so the fate of each measurement frame is known), and sends what the MCU writes (noting
@@ -8,7 +10,8 @@
 
 use crate::link::{Direction, SimLink};
 use vpf_firmware::node::MeasurementStats;
-use vpf_firmware::{Node, SwitchCause};
+use vpf_firmware::odometry::EncoderCounts;
+use vpf_firmware::{Node, SwitchCause, WheelCommand};
 use vpf_protocol::{
     ControllerState, DecodeStats, FaultCode, HostToMcu, HostToMcuDecoder, McuToHost,
     McuToHostDecoder, Measurement,
@@ -40,15 +43,23 @@ pub struct ControllerProbe {
     pub omega_radps: f64,
     /// Active fault bits after the tick ([`vpf_protocol::FaultCode::bit`]).
     pub faults: u16,
+    /// Distance driven since `Configure` by the controller's odometry [m] (`None` when the MCU
+    /// does not tell).
+    pub odometry_m: Option<f64>,
 }
 
-/// One tick of the MCU: the wheel speed commands and the probe of the controller.
+/// One tick of the MCU: the wheel speed commands, the duties of the motor drivers and the probe
+/// of the controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct McuTick {
     /// Left wheel speed command [rad/s].
     pub left_radps: f64,
     /// Right wheel speed command [rad/s].
     pub right_radps: f64,
+    /// Duty of the left motor driver until the next tick [-1, 1].
+    pub left_duty: f64,
+    /// Duty of the right motor driver until the next tick [-1, 1].
+    pub right_duty: f64,
     /// The controller's internals on this tick.
     pub probe: ControllerProbe,
 }
@@ -57,8 +68,8 @@ pub struct McuTick {
 pub trait Mcu {
     /// Bytes from the host that arrived at `now_us`.
     fn receive(&mut self, bytes: &[u8], now_us: u64);
-    /// One control period at `now_us`.
-    fn tick(&mut self, now_us: u64) -> McuTick;
+    /// One control period at `now_us`, the wheel encoders reading `encoders`.
+    fn tick(&mut self, now_us: u64, encoders: EncoderCounts) -> McuTick;
     /// Writes the frames the MCU has queued into `out`; returns the bytes written.
     fn poll_tx(&mut self, out: &mut [u8]) -> usize;
     /// The counters of the MCU's frame decoder.
@@ -73,49 +84,31 @@ pub trait Mcu {
     }
 }
 
-impl Mcu for Node {
-    fn receive(&mut self, bytes: &[u8], now_us: u64) {
-        Node::receive(self, bytes, now_us);
-    }
-
-    fn tick(&mut self, now_us: u64) -> McuTick {
-        let target_index = self.controller().target_index();
-        let wc = Node::tick(self, now_us);
-        let st = self.controller().status();
-        McuTick {
-            left_radps: f64::from(wc.left_radps),
-            right_radps: f64::from(wc.right_radps),
-            probe: ControllerProbe {
-                state: st.state,
-                target_index,
-                switched: wc.switched,
-                switch_cause: st.last_switch_cause.filter(|_| wc.switched),
-                v_law_mps: f64::from(st.v_law_mps),
-                omega_law_radps: f64::from(st.omega_law_radps),
-                omega_t_radps: f64::from(st.omega_t_radps),
-                m_d: f64::from(st.m_d),
-                v_mps: f64::from(wc.v_mps),
-                omega_radps: f64::from(wc.omega_radps),
-                faults: st.faults,
-            },
-        }
-    }
-
-    fn poll_tx(&mut self, out: &mut [u8]) -> usize {
-        Node::poll_tx(self, out)
-    }
-
-    fn decode_stats(&self) -> DecodeStats {
-        Node::decode_stats(self)
-    }
-
-    fn measurement_stats(&self) -> MeasurementStats {
-        Node::measurement_stats(self)
-    }
-
-    fn reset(&mut self, boot_id: u32) -> bool {
-        *self = Node::with_boot_id(boot_id);
-        true
+/// One tick of the firmware `node` by `tick` (its plain or odometry tick), with the
+/// probe of its controller; the duties are 0 (the board running the node sets them).
+pub fn node_tick(node: &mut Node, tick: impl FnOnce(&mut Node) -> WheelCommand) -> McuTick {
+    let target_index = node.controller().target_index();
+    let wc = tick(node);
+    let st = node.controller().status();
+    McuTick {
+        left_radps: f64::from(wc.left_radps),
+        right_radps: f64::from(wc.right_radps),
+        left_duty: 0.0,
+        right_duty: 0.0,
+        probe: ControllerProbe {
+            state: st.state,
+            target_index,
+            switched: wc.switched,
+            switch_cause: st.last_switch_cause.filter(|_| wc.switched),
+            v_law_mps: f64::from(st.v_law_mps),
+            omega_law_radps: f64::from(st.omega_law_radps),
+            omega_t_radps: f64::from(st.omega_t_radps),
+            m_d: f64::from(st.m_d),
+            v_mps: f64::from(wc.v_mps),
+            omega_radps: f64::from(wc.omega_radps),
+            faults: st.faults,
+            odometry_m: Some(f64::from(st.odometry_m)),
+        },
     }
 }
 
@@ -261,8 +254,9 @@ impl McuPort {
         link: &mut SimLink,
         mcu: &mut M,
         now_us: u64,
+        encoders: EncoderCounts,
     ) -> McuTick {
-        let tick = mcu.tick(now_us);
+        let tick = mcu.tick(now_us, encoders);
         let n = mcu.poll_tx(&mut self.tx);
         self.sent.feed(&self.tx[..n]);
         for msg in self.tx_tap.feed(&self.tx[..n]) {

@@ -4,7 +4,9 @@
 //!
 //! * [`path`]: the taught path (primitives or a polyline), closest point, key placement.
 //! * [`scene`]: the 3D points the camera sees.
-//! * [`plant`]: the robot (unicycle (1) driven by wheel speeds).
+//! * [`plant`]: the robot (unicycle (1) on two wheels turned by their motors).
+//! * [`motor`]: the wheel motors and encoders (`[motor]`), one model for the simulator and the HIL rig.
+//! * [`sim_board`]: the firmware node on a board with motor drivers, encoders and the wheel speed loop.
 //! * [`metrics`]: ground-truth errors and `metrics.json`.
 //! * [`trajectory`]: the per-tick records and `trajectory.csv`.
 //! * [`reach`]: which key images the robot reached, and the completion rule.
@@ -35,6 +37,7 @@ pub mod link_faults;
 pub mod mcu;
 pub mod measure;
 pub mod metrics;
+pub mod motor;
 pub mod montecarlo;
 pub mod output;
 pub mod path;
@@ -48,6 +51,7 @@ pub mod restarts;
 pub mod run;
 pub mod scenario;
 pub mod scene;
+pub mod sim_board;
 pub mod stop_metrics;
 pub mod switch_metrics;
 pub mod switch_plot;

@@ -9,7 +9,7 @@ use super::run::{prepare, run_prepared, RunOptions, World};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use vpf_firmware::Node;
+use super::sim_board::SimBoard;
 
 /// One run to do.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,7 +80,7 @@ pub fn run_job(world: &World, job: &Job, max_keys: Option<usize>) -> JobResult {
         pixel_sigma_px: Some(job.pixel_sigma_px),
     };
     let setup = prepare(world, &opts).map_err(|e| fail(FailedStage::SetUp, e))?;
-    run_prepared(world, &setup, Node::new())
+    run_prepared(world, &setup, SimBoard::new(&world.scenario.motor))
         .map(|o| o.metrics)
         .map_err(|e| fail(FailedStage::Loop, e))
 }

@@ -1,7 +1,10 @@
-//! The robot: a unicycle (1) driven by wheel speed commands through the differential-drive
-//! geometry, with an optional first-order motor lag and seeded wheel-speed noise.
+//! The robot: a unicycle (1) on two wheels, each turned by its motor model under the duty of the
+//! board's motor driver and read by its encoder ([`super::motor`]), with seeded wheel-speed noise
+//! (slip the encoders do not see).
 
+use super::motor::{Encoder, Motor, MotorSection};
 use super::pose::Pose;
+use vpf_firmware::odometry::EncoderCounts;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
@@ -26,14 +29,20 @@ impl Wheels {
     }
 }
 
-/// Actuator imperfections.
+/// Imperfections of the ground contact.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantConfig {
-    /// First-order motor time constant [s]; 0 applies commands at once.
-    pub motor_tau_s: f64,
-    /// Standard deviation of Gaussian noise added to each wheel speed at each step [rad/s].
+    /// Standard deviation of Gaussian noise added to each wheel's ground speed at each step
+    /// [rad/s]: slip the encoders do not see.
     pub wheel_noise_radps: f64,
+}
+
+/// One wheel: its motor and its encoder.
+#[derive(Clone, Copy, Debug)]
+struct Wheel {
+    motor: Motor,
+    encoder: Encoder,
 }
 
 /// The simulated robot.
@@ -41,28 +50,37 @@ pub struct PlantConfig {
 pub struct Plant {
     pose: Pose,
     wheels: Wheels,
-    config: PlantConfig,
-    left_radps: f64,
-    right_radps: f64,
+    left: Wheel,
+    right: Wheel,
     noise: Option<Normal<f64>>,
     rng: ChaCha8Rng,
     distance_m: f64,
 }
 
 impl Plant {
-    /// A robot standing still at `pose`. `rng` feeds the wheel noise.
-    pub fn new(pose: Pose, wheels: Wheels, config: PlantConfig, rng: ChaCha8Rng) -> Self {
+    /// A robot standing still at `pose`, its wheels driven by the motors of `motor`. `rng`
+    /// feeds the wheel noise.
+    pub fn new(
+        pose: Pose,
+        wheels: Wheels,
+        config: PlantConfig,
+        motor: &MotorSection,
+        rng: ChaCha8Rng,
+    ) -> Self {
         let noise = if config.wheel_noise_radps > 0.0 {
             Normal::new(0.0, config.wheel_noise_radps).ok()
         } else {
             None
         };
+        let wheel = |right| {
+            let (motor, encoder) = motor.wheel(right);
+            Wheel { motor, encoder }
+        };
         Self {
             pose,
             wheels,
-            config,
-            left_radps: 0.0,
-            right_radps: 0.0,
+            left: wheel(false),
+            right: wheel(true),
             noise,
             rng,
             distance_m: 0.0,
@@ -79,30 +97,53 @@ impl Plant {
         self.distance_m
     }
 
-    /// Actual wheel speeds (left, right) [rad/s], after the motor lag.
+    /// Wheel speeds (left, right) of the motors [rad/s].
     pub fn wheel_speeds_radps(&self) -> (f64, f64) {
-        (self.left_radps, self.right_radps)
+        (self.left.motor.speed_radps(), self.right.motor.speed_radps())
     }
 
-    /// Advances by `dt_s` with commanded wheel speeds: motor lag, noise, then the exact
-    /// integration of (1) at constant (v, omega) over the step.
-    pub fn step(&mut self, cmd_left_radps: f64, cmd_right_radps: f64, dt_s: f64) {
+    /// Wheel angles (left, right) turned since the start [rad].
+    pub fn wheel_angles_rad(&self) -> (f64, f64) {
+        (self.left.motor.angle_rad(), self.right.motor.angle_rad())
+    }
+
+    /// What the encoders read now.
+    pub fn encoder_counts(&self) -> EncoderCounts {
+        EncoderCounts {
+            left: self.left.encoder.count(self.left.motor.angle_rad()),
+            right: self.right.encoder.count(self.right.motor.angle_rad()),
+        }
+    }
+
+    /// Advances by `dt_s` with the duties (left, right) of the motor drivers: the motors, the
+    /// noise, then the exact integration of (1) at the mean body speeds of the step.
+    pub fn step(&mut self, left_duty: f64, right_duty: f64, dt_s: f64) {
         if dt_s.is_nan() || dt_s <= 0.0 {
             return;
         }
-        let (cl, cr) = (
-            finite_or_zero(cmd_left_radps),
-            finite_or_zero(cmd_right_radps),
-        );
-        if self.config.motor_tau_s > 0.0 {
-            let a = 1.0 - (-dt_s / self.config.motor_tau_s).exp();
-            self.left_radps += a * (cl - self.left_radps);
-            self.right_radps += a * (cr - self.right_radps);
-        } else {
-            self.left_radps = cl;
-            self.right_radps = cr;
+        let (l0, r0) = self.wheel_angles_rad();
+        self.left.motor.step(finite_or_zero(left_duty), dt_s);
+        self.right.motor.step(finite_or_zero(right_duty), dt_s);
+        self.move_body(l0, r0, dt_s);
+    }
+
+    /// Advances by `dt_s` with the wheels turning at the given speeds [rad/s] (no motor model):
+    /// for a world whose wheel motion is known only as a command (a real MCU's telemetry).
+    pub fn step_wheel_speeds(&mut self, left_radps: f64, right_radps: f64, dt_s: f64) {
+        if dt_s.is_nan() || dt_s <= 0.0 {
+            return;
         }
-        let (mut wl, mut wr) = (self.left_radps, self.right_radps);
+        let (l0, r0) = self.wheel_angles_rad();
+        self.left.motor.turn(finite_or_zero(left_radps), dt_s);
+        self.right.motor.turn(finite_or_zero(right_radps), dt_s);
+        self.move_body(l0, r0, dt_s);
+    }
+
+    /// Moves the body by what the wheels turned since (`l0`, `r0`) over `dt_s`.
+    fn move_body(&mut self, l0: f64, r0: f64, dt_s: f64) {
+        let (l1, r1) = self.wheel_angles_rad();
+        // The mean wheel speeds over the step: the pose moves by what the wheels turned.
+        let (mut wl, mut wr) = ((l1 - l0) / dt_s, (r1 - r0) / dt_s);
         if let Some(n) = self.noise {
             wl += n.sample(&mut self.rng);
             wr += n.sample(&mut self.rng);
@@ -110,6 +151,13 @@ impl Plant {
         let (v, omega) = self.wheels.body_from_wheels(wl, wr);
         self.pose = integrate(self.pose, v, omega, dt_s);
         self.distance_m += v.abs() * dt_s;
+    }
+
+    /// Both wheels stop at once (a board without power on a robot that brakes hard enough not
+    /// to roll: the wheels are blocked).
+    pub fn halt_wheels(&mut self) {
+        self.left.motor.halt();
+        self.right.motor.halt();
     }
 }
 
@@ -154,15 +202,22 @@ mod tests {
         track_width_m: 0.4,
     };
 
+    /// Ideal motors of 10 rad/s at full duty: the duty times 10 is the wheel speed.
     fn plant(cfg: PlantConfig) -> Plant {
-        Plant::new(Pose::default(), W, cfg, ChaCha8Rng::seed_from_u64(1))
+        Plant::new(
+            Pose::default(),
+            W,
+            cfg,
+            &MotorSection::ideal(10.0),
+            ChaCha8Rng::seed_from_u64(1),
+        )
     }
 
     #[test]
     fn equal_wheels_drive_straight_along_plus_y() {
         let mut p = plant(PlantConfig::default());
         for _ in 0..100 {
-            p.step(2.0, 2.0, 0.01);
+            p.step(0.2, 0.2, 0.01);
         }
         // v = 0.1 * 2 = 0.2 m/s for 1 s.
         let q = p.pose();
@@ -176,7 +231,7 @@ mod tests {
         // w_l = 1, w_r = 3: v = 0.2, omega = 0.1 * 2 / 0.4 = 0.5 rad/s, radius 0.4 m.
         let steps = (PI / 0.5 / 0.001).round() as usize; // half a turn
         for _ in 0..steps {
-            p.step(1.0, 3.0, 0.001);
+            p.step(0.1, 0.3, 0.001);
         }
         let q = p.pose();
         assert!((q.phi_rad - PI).abs() < 1e-3);
@@ -185,29 +240,59 @@ mod tests {
     }
 
     #[test]
-    fn motor_lag_is_first_order() {
-        let mut p = plant(PlantConfig {
-            motor_tau_s: 0.1,
-            wheel_noise_radps: 0.0,
-        });
+    fn the_pose_follows_the_motor_lag_not_the_duty() {
+        let motor = MotorSection {
+            time_constant_s: 0.1,
+            coulomb_friction_duty: 0.0,
+            viscous_friction_duty_per_radps: 0.0,
+            ..MotorSection::ideal(10.0)
+        };
+        let mut p = Plant::new(
+            Pose::default(),
+            W,
+            PlantConfig::default(),
+            &motor,
+            ChaCha8Rng::seed_from_u64(1),
+        );
         for _ in 0..100 {
-            p.step(1.0, 1.0, 0.001);
+            p.step(0.1, 0.1, 0.001);
         }
-        // After one time constant: 1 - e^-1.
+        // After one time constant the wheels turn at 1 - e^-1 of 1 rad/s, and have turned
+        // 0.1 e^-1 rad: the robot drove r times that.
         let (l, r) = p.wheel_speeds_radps();
         assert!((l - (1.0 - (-1.0f64).exp())).abs() < 1e-9 && (l - r).abs() < 1e-12);
+        let turned = 0.1 * (-1.0f64).exp();
+        assert!((p.pose().y_m - 0.1 * turned).abs() < 1e-9, "{:?}", p.pose());
+    }
+
+    #[test]
+    fn the_encoders_read_the_wheel_angles() {
+        let mut p = plant(PlantConfig::default());
+        for _ in 0..100 {
+            p.step(0.1, -0.2, 0.01);
+        }
+        // 1 rad and -2 rad at 4096 counts per turn.
+        let c = p.encoder_counts();
+        let per_rad = 4096.0 / std::f64::consts::TAU;
+        assert_eq!(c.left, (1.0f64 * per_rad).floor() as i32);
+        assert_eq!(c.right, (-2.0f64 * per_rad).floor() as i32);
     }
 
     #[test]
     fn wheel_noise_is_seeded() {
         let cfg = PlantConfig {
-            motor_tau_s: 0.0,
             wheel_noise_radps: 0.2,
         };
         let run = |seed| {
-            let mut p = Plant::new(Pose::default(), W, cfg, ChaCha8Rng::seed_from_u64(seed));
+            let mut p = Plant::new(
+                Pose::default(),
+                W,
+                cfg,
+                &MotorSection::ideal(10.0),
+                ChaCha8Rng::seed_from_u64(seed),
+            );
             for _ in 0..500 {
-                p.step(2.0, 2.0, 0.01);
+                p.step(0.2, 0.2, 0.01);
             }
             p.pose()
         };

@@ -253,6 +253,8 @@ mod tests {
         McuTick {
             left_radps: 0.0,
             right_radps: 0.0,
+            left_duty: 0.0,
+            right_duty: 0.0,
             probe: ControllerProbe {
                 state,
                 target_index: 1,
@@ -265,6 +267,7 @@ mod tests {
                 v_mps: 0.0,
                 omega_radps: 0.0,
                 faults: 0,
+                odometry_m: None,
             },
         }
     }

@@ -1,7 +1,7 @@
 //! One closed-loop run on a simulated microsecond clock: the set-up (key images taught along
 //! the path, the plan) and then the [`ClosedLoop`]: camera frames at their rate, rendered from
 //! the true pose, the host estimator, measurement frames over the [`SimLink`] to the MCU (the
-//! real firmware [`Node`]) ticking at its own rate, wheel commands into the plant.
+//! real firmware [`Node`](vpf_firmware::Node) on a board with motors and encoders) ticking at its own rate, wheel commands into the plant.
 //!
 //! Every random choice comes from the run's seed, one ChaCha8 stream per purpose, so a run is
 //! reproducible and changing one source (say the pixel noise) leaves the others (the key spacing)
@@ -18,6 +18,7 @@ use super::plant::Plant;
 use super::pose::Pose;
 pub use super::recorder::SwitchEvent;
 use super::scenario::Scenario;
+use super::sim_board::SimBoard;
 use super::teach::{teach, Memory, OdometryReading, TeachDrive};
 use super::vision_faults::VisionFaults;
 pub use super::world::World;
@@ -26,7 +27,6 @@ use crate::link::SimLinkConfig;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use vpf_firmware::law::speed_mps;
-use vpf_firmware::Node;
 use vpf_protocol::{ControlParams, Segment};
 
 // The seed streams of a run, one per random purpose (ChaCha8 stream numbers on the run's seed).
@@ -127,6 +127,7 @@ impl RunSetup {
             world.start,
             world.robot.wheels,
             world.robot.actuators,
+            &world.scenario.motor,
             stream(self.seed, STREAM_WHEEL_NOISE),
         )
     }
@@ -259,8 +260,8 @@ pub fn run_prepared<M: Mcu>(
     Ok(closed_loop.finish(end == Flow::Finished))
 }
 
-/// Runs the scenario of `world` once, the firmware [`Node`] as the MCU.
+/// Runs the scenario of `world` once, the firmware [`Node`] on the simulated board as the MCU.
 pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
     let setup = prepare(world, opts)?;
-    run_prepared(world, &setup, Node::new())
+    run_prepared(world, &setup, SimBoard::new(&world.scenario.motor))
 }

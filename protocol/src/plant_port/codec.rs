@@ -65,6 +65,9 @@ impl BoardPacket {
                 w.put(&t.time_us.to_le_bytes());
                 w.put(&t.left_radps.to_le_bytes());
                 w.put(&t.right_radps.to_le_bytes());
+                w.put(&t.left_duty.to_le_bytes());
+                w.put(&t.right_duty.to_le_bytes());
+                w.put(&t.odometry_m.to_le_bytes());
                 let p = &t.probe;
                 w.put(&[p.state]);
                 w.put(&p.target_index.to_le_bytes());
@@ -118,6 +121,9 @@ impl BoardPacket {
                 let time_us = r.u64()?;
                 let left_radps = r.f32()?;
                 let right_radps = r.f32()?;
+                let left_duty = r.f32()?;
+                let right_duty = r.f32()?;
+                let odometry_m = r.f32()?;
                 let state = r.u8()?;
                 let target_index = r.u16()?;
                 let switched = r.u8()? != 0;
@@ -137,6 +143,9 @@ impl BoardPacket {
                     time_us,
                     left_radps,
                     right_radps,
+                    left_duty,
+                    right_duty,
+                    odometry_m,
                     probe,
                     host_tx_total: r.u32()?,
                     tick_systick_counts: r.u32()?,

@@ -7,8 +7,8 @@
 //! framing is needed on a lossless line; a wrong sync byte is an error, not a resync).
 //!
 //! Board to emulator:
-//! * [`BoardPacket::Tick`] (`'T'`, 58 bytes): after tick `k`: its time, the wheel command, what
-//!   the controller did, the bytes written to the host link so far and the tick's cost.
+//! * [`BoardPacket::Tick`] (`'T'`, 70 bytes): after tick `k`: its time, the wheel command, the
+//!   motor drivers' duties, the controller's odometry, what the controller did, the bytes written to the host link so far and the tick's cost.
 //! * [`BoardPacket::RxAck`] (`'A'`, 50 bytes): the board has handed every byte received on the
 //!   host link so far to its node: the count, the decoder's and the measurement counters, and
 //!   the instructions spent on them.
@@ -27,7 +27,7 @@
 pub const SYNC: u8 = 0xA5;
 
 /// Length of a [`BoardPacket::Tick`], sync and kind included.
-pub const TICK_LEN: usize = 58;
+pub const TICK_LEN: usize = 70;
 /// Length of a [`BoardPacket::RxAck`].
 pub const RX_ACK_LEN: usize = 54;
 /// Length of a [`BoardPacket::MotorsOff`].
@@ -119,6 +119,12 @@ pub struct TickReport {
     pub left_radps: f32,
     /// Right wheel speed command [rad/s].
     pub right_radps: f32,
+    /// Duty the left motor driver holds until the next tick [-1, 1].
+    pub left_duty: f32,
+    /// Duty the right motor driver holds until the next tick [-1, 1].
+    pub right_duty: f32,
+    /// Distance driven since `Configure` by the controller's odometry [m].
+    pub odometry_m: f32,
     /// The controller's internals.
     pub probe: TickProbe,
     /// Bytes written to the host link so far, this tick's frames included.

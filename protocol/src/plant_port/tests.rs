@@ -9,6 +9,9 @@ fn board_packets_round_trip_at_their_stated_length() {
         time_us: 70_000,
         left_radps: 1.5,
         right_radps: -2.25,
+        left_duty: 0.125,
+        right_duty: -0.5,
+        odometry_m: 12.75,
         probe: TickProbe {
             state: 2,
             target_index: 3,

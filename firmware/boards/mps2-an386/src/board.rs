@@ -14,6 +14,7 @@ use crate::clock::Clock;
 use crate::fault::{inject, motors_off_and_exit, Irq};
 use crate::plant::PlantPort;
 use crate::uart::{RX_QUEUE_LEN, UART0, UART1};
+use crate::wheels::{Wheels, LEFT, RIGHT};
 
 /// Bytes handed to the node per call.
 const HOST_CHUNK: usize = RX_QUEUE_LEN;
@@ -34,6 +35,7 @@ struct Board {
     node: Node,
     clock: Clock,
     plant: PlantPort,
+    wheels: Wheels,
     /// Ticks done.
     ticks: u32,
     /// The tick rate, and the tick and time it took effect at.
@@ -69,6 +71,7 @@ fn main() -> ! {
         node: Node::new(),
         clock: Clock::new(cp.SYST, DEFAULT_TICK_HZ),
         plant: PlantPort::new(),
+        wheels: Wheels::new(),
         ticks: 0,
         tick_hz: DEFAULT_TICK_HZ,
         rate_base: (0, 0),
@@ -196,13 +199,20 @@ impl Board {
         self.rx_counts = 0;
     }
 
-    /// The control tick: the node's tick, its frames to the host, the wheel command to the plant.
+    /// The control tick: the encoders, the node's tick with the wheel travel, its frames to the
+    /// host, the wheel speed loops, and the duties to the plant.
     fn tick(&mut self) {
         let now_us = tick_time_us(self.rate_base.1, self.rate_base.0, self.ticks, self.tick_hz);
         let target_index = self.node.controller().target_index();
+        let travel = self.wheels.travel();
         let node = &mut self.node;
-        let (cmd, counts) = self.clock.measure(|| node.tick(now_us));
+        let (cmd, counts) = self
+            .clock
+            .measure(|| node.tick_with_odometry(now_us, travel));
         self.now_us = now_us;
+        let period_s = 1.0 / f32::from(self.tick_hz.max(1));
+        self.wheels
+            .update(cmd.left_radps, cmd.right_radps, period_s);
 
         let mut out = [0u8; HOST_TX_BUF];
         let n = self.node.poll_tx(&mut out);
@@ -215,6 +225,9 @@ impl Board {
             time_us: now_us,
             left_radps: cmd.left_radps,
             right_radps: cmd.right_radps,
+            left_duty: LEFT.signed_duty(),
+            right_duty: RIGHT.signed_duty(),
+            odometry_m: status.odometry_m,
             probe: TickProbe {
                 state: state_code(status.state),
                 target_index,
@@ -229,7 +242,6 @@ impl Board {
             host_tx_total: self.host_tx_total,
             tick_systick_counts: counts,
         }));
-        let _ = self.plant.encoder_counts();
         self.ticks = self.ticks.wrapping_add(1);
 
         // A new rate (after Configure) counts from the next tick.

@@ -27,6 +27,7 @@ pub fn exit(status: u32) -> ! {
 /// Turns the motors off, reports why on the plant port, and exits. Never returns.
 pub fn motors_off_and_exit(fault: FaultPath) -> ! {
     cortex_m::interrupt::disable();
+    crate::wheels::motors_off();
     let mut packet = [0u8; MAX_LEN];
     let n = BoardPacket::MotorsOff(fault).encode(&mut packet);
     UART1.send(packet.get(..n).unwrap_or(&[]));

@@ -1,8 +1,9 @@
 //! vpf firmware on QEMU's mps2-an386 (Cortex-M4F): a thin board around `vpf_firmware::Node`.
 //!
 //! * UART0: the host link (the vpf protocol), interrupt-driven into a fixed queue.
-//! * UART1: the plant port (vpf_protocol::plant_port): the wheel command out after every
-//!   tick, the encoder counts in; the plant's `Go` lets the next tick run (lockstep).
+//! * UART1: the plant port (vpf_protocol::plant_port): the motor drivers' duties (and the wheel
+//!   command) out after every tick, the encoder counts in; the plant's `Go` lets the next tick
+//!   run (lockstep). Between them the firmware's wheel speed loop and odometry (`wheels`).
 //! * SysTick: one control period at `tick_hz` after each `Go`; the tick runs at its interrupt.
 //!   The board's clock is its tick count: tick k is at round(k * 1e6 / tick_hz) us.
 //! * Panic, HardFault and unexpected interrupts: motors off, then a semihosting exit with a
@@ -22,6 +23,8 @@ mod fault;
 mod plant;
 #[cfg(target_os = "none")]
 mod uart;
+#[cfg(target_os = "none")]
+mod wheels;
 
 #[cfg(not(target_os = "none"))]
 fn main() {

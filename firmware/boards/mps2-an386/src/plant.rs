@@ -1,6 +1,6 @@
-//! The board's wheel hardware on the plant port (UART1): the motor driver writes the wheel
-//! command of each tick in a `Tick` packet, the encoder driver takes the counts from the
-//! plant's `Go` packets (vpf_protocol::plant_port).
+//! The plant port (UART1): the board's `Tick` packets carry the motor drivers' duties of each
+//! tick, the plant's `Go` packets the encoder counts, which land in the encoder registers
+//! (`crate::wheels`) (vpf_protocol::plant_port).
 
 use vpf_protocol::plant_port::{
     plant_packet_len, BoardPacket, PlantPacket, PlantPortError, MAX_LEN,
@@ -12,8 +12,6 @@ use crate::uart::UART1;
 pub struct PlantPort {
     buf: [u8; MAX_LEN],
     len: usize,
-    /// The latest encoder counts (left, right).
-    counts: (i32, i32),
 }
 
 impl PlantPort {
@@ -22,7 +20,6 @@ impl PlantPort {
         Self {
             buf: [0; MAX_LEN],
             len: 0,
-            counts: (0, 0),
         }
     }
 
@@ -42,7 +39,8 @@ impl PlantPort {
                     ..
                 } = packet
                 {
-                    self.counts = (left_count, right_count);
+                    crate::wheels::LEFT.set_count(left_count);
+                    crate::wheels::RIGHT.set_count(right_count);
                 }
                 return Ok(Some(packet));
             }
@@ -55,11 +53,6 @@ impl PlantPort {
             }
             self.len += n;
         }
-    }
-
-    /// The encoder counts of the latest `Go` (left, right).
-    pub fn encoder_counts(&self) -> (i32, i32) {
-        self.counts
     }
 
     /// Writes one packet.

@@ -10,7 +10,7 @@
 
 mod base;
 pub mod builtins;
-mod checks;
+pub(crate) mod checks;
 pub mod controller;
 pub mod geometry;
 mod parse;
@@ -29,6 +29,7 @@ pub use sections::{
 };
 pub use vision_faults::VisionFaultsSection;
 
+use super::motor::MotorSection;
 use super::error::{read_text, SimError};
 use super::teach::Memory;
 use serde::{Deserialize, Serialize};
@@ -84,6 +85,9 @@ pub struct Scenario {
     /// The robot.
     #[serde(default)]
     pub plant: PlantSection,
+    /// The wheel motors, their encoders and the board's wheel speed loop.
+    #[serde(default)]
+    pub motor: MotorSection,
     /// Start pose relative to the path.
     #[serde(default)]
     pub start: StartSection,
@@ -179,6 +183,7 @@ impl Scenario {
         self.keys.check(origin)?;
         self.noise.check(origin)?;
         self.rates.check(origin)?;
+        self.motor.check(origin)?;
         self.metrics.check(origin)?;
         self.vision_faults.check(origin)?;
         if let Some(sw) = &self.sweep {

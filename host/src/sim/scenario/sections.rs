@@ -260,7 +260,8 @@ impl LinkSection {
     }
 }
 
-/// The robot: drive geometry and limits (also sent to the firmware) and actuator imperfections.
+/// The robot: drive geometry and limits (also sent to the firmware) and wheel slip noise (the
+/// motors and encoders are `[motor]`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantSection {
@@ -274,8 +275,6 @@ pub struct PlantSection {
     pub max_wheel_accel_radps2: f64,
     /// Wheel deceleration of the firmware's stop after a link loss [rad/s^2].
     pub link_loss_decel_radps2: f64,
-    /// First-order motor time constant [s] (0: none).
-    pub motor_tau_s: f64,
     /// Wheel speed noise [rad/s] (0: none).
     pub wheel_noise_radps: f64,
 }
@@ -289,7 +288,6 @@ impl Default for PlantSection {
             max_wheel_radps: f64::from(d.max_wheel_radps),
             max_wheel_accel_radps2: f64::from(d.max_wheel_accel_radps2),
             link_loss_decel_radps2: f64::from(d.link_loss_decel_radps2),
-            motor_tau_s: 0.0,
             wheel_noise_radps: 0.0,
         }
     }
@@ -322,7 +320,6 @@ impl PlantSection {
             "plant.link_loss_decel_radps2",
             self.link_loss_decel_radps2,
         )?;
-        non_negative(origin, "plant.motor_tau_s", self.motor_tau_s)?;
         non_negative(origin, "plant.wheel_noise_radps", self.wheel_noise_radps)?;
         Ok(Robot {
             wheels: Wheels {
@@ -330,7 +327,6 @@ impl PlantSection {
                 track_width_m: self.track_width_m,
             },
             actuators: PlantConfig {
-                motor_tau_s: self.motor_tau_s,
                 wheel_noise_radps: self.wheel_noise_radps,
             },
             drive: DriveParams {

@@ -81,9 +81,9 @@ fn field_errors_name_the_file_and_the_field() {
             "x.toml: plant.track_width_m = 0 must be > 0",
         ),
         (
-            "plant",
-            "motor_tau_s = -1",
-            "x.toml: plant.motor_tau_s = -1 must be >= 0",
+            "motor",
+            "time_constant_s = -1",
+            "x.toml: motor.time_constant_s = -1 must be >= 0",
         ),
         (
             "teach",
