@@ -3,24 +3,25 @@
 //! switching timer and reaches nothing, and the metrics say so.
 
 use vpf_firmware::node::MeasurementStats;
-use vpf_firmware::Node;
+use vpf_firmware::odometry::EncoderCounts;
 use vpf_host::sim::mcu::{Mcu, McuTick};
+use vpf_host::sim::sim_board::SimBoard;
 use vpf_host::sim::run::{prepare, run, run_prepared, RunOptions};
 use vpf_protocol::DecodeStats;
 use vpf_tests::builtin_world;
 
-/// The firmware node with its wheel outputs cut.
-struct StalledWheels(Node);
+/// The simulated board with its motor outputs cut.
+struct StalledWheels(SimBoard);
 
 impl Mcu for StalledWheels {
     fn receive(&mut self, bytes: &[u8], now_us: u64) {
         Mcu::receive(&mut self.0, bytes, now_us);
     }
-    fn tick(&mut self, now_us: u64) -> McuTick {
+    fn tick(&mut self, now_us: u64, encoders: EncoderCounts) -> McuTick {
         McuTick {
-            left_radps: 0.0,
-            right_radps: 0.0,
-            ..Mcu::tick(&mut self.0, now_us)
+            left_duty: 0.0,
+            right_duty: 0.0,
+            ..Mcu::tick(&mut self.0, now_us, encoders)
         }
     }
     fn poll_tx(&mut self, out: &mut [u8]) -> usize {
@@ -43,10 +44,10 @@ fn options() -> RunOptions {
 }
 
 #[test]
-fn the_firmware_node_as_the_mcu_step_is_the_default_run() {
+fn the_simulated_board_as_the_mcu_step_is_the_default_run() {
     let world = builtin_world("paper-6.2-ffrtw");
     let setup = prepare(&world, &options()).unwrap();
-    let a = run_prepared(&world, &setup, Node::new()).unwrap();
+    let a = run_prepared(&world, &setup, SimBoard::new(&world.scenario.motor)).unwrap();
     let b = run(&world, &options()).unwrap();
     assert_eq!(a.metrics, b.metrics);
     assert!(a.metrics.completed, "{:?}", a.metrics);
@@ -56,7 +57,11 @@ fn the_firmware_node_as_the_mcu_step_is_the_default_run() {
 fn a_board_that_never_drives_completes_nothing() {
     let world = builtin_world("paper-6.2-ffrtw");
     let setup = prepare(&world, &options()).unwrap();
-    let m = run_prepared(&world, &setup, StalledWheels(Node::new()))
+    let m = run_prepared(
+        &world,
+        &setup,
+        StalledWheels(SimBoard::new(&world.scenario.motor)),
+    )
         .unwrap()
         .metrics;
     assert!(m.distance_m < 1e-9, "{m:?}");

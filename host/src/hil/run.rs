@@ -7,6 +7,8 @@ use super::error::HilError;
 use super::figures::FirmwareFigures;
 use super::qemu::QemuConfig;
 use crate::sim::closed_loop::{ClosedLoop, Flow};
+use crate::sim::motor::MotorSection;
+use crate::sim::SimError;
 use crate::sim::run::{prepare, RunOptions, RunOutput, World};
 
 /// How to run the board.
@@ -40,6 +42,7 @@ pub fn run_hil(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<HilOutput, HilError> {
     let image = image_size_of(&opts.qemu.firmware)?;
+    board_wheels_match(&world.scenario.motor, &world.scenario.origin)?;
     let setup = prepare(world, &opts.run)?;
     let mut mcu = BoardMcu::start(opts.qemu.clone())?;
     if let Some(t) = opts.cut_host_link_at_us {
@@ -69,4 +72,34 @@ pub fn run_hil(
     }
     let figures = FirmwareFigures::from_log(&log, image);
     Ok(HilOutput { run, log, figures })
+}
+
+/// The emulated board is built with the `[motor]` defaults of its wheel speed loop and encoders
+/// (`firmware/boards/mps2-an386/src/wheels.rs`): a scenario that sets others cannot run on it.
+fn board_wheels_match(motor: &MotorSection, origin: &str) -> Result<(), SimError> {
+    let board = MotorSection::default();
+    let fields = [
+        (
+            "motor.counts_per_rev",
+            f64::from(motor.counts_per_rev),
+            f64::from(board.counts_per_rev),
+        ),
+        (
+            "motor.free_speed_radps",
+            motor.free_speed_radps,
+            board.free_speed_radps,
+        ),
+        ("motor.speed_kp", motor.speed_kp, board.speed_kp),
+        ("motor.speed_ki", motor.speed_ki, board.speed_ki),
+    ];
+    for (field, value, built) in fields {
+        if value != built {
+            return Err(SimError::field(
+                origin,
+                field,
+                format!("= {value}: the emulated board is built with {built}"),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -2,6 +2,7 @@ use super::*;
 use crate::link::{Direction, SimLink, SimLinkConfig};
 use crate::sim::mcu::McuPort;
 use vpf_firmware::Node;
+use vpf_firmware::odometry::EncoderCounts;
 
 fn segments(n: u16) -> Vec<Segment> {
     (1..=n)
@@ -23,7 +24,7 @@ fn exchange(host: &mut HostSession, node: &mut Node, link: &mut SimLink, from_ms
         link.advance(t);
         port.deliver(link, node, t, |_, _| {});
         if k % 10 == 0 {
-            port.tick(link, node, t);
+            port.tick(link, node, t, EncoderCounts::default());
         }
         host.poll(&mut link.host(), t).unwrap();
     }
@@ -105,7 +106,7 @@ fn exchange_fed(
         }
         port.deliver(link, node, t, |_, _| {});
         if k % 10 == 0 {
-            port.tick(link, node, t);
+            port.tick(link, node, t, EncoderCounts::default());
         }
         host.poll(&mut link.host(), t).unwrap();
         if k % 30 == 0 && host.phase() == Phase::Started {

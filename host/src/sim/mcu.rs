@@ -11,6 +11,7 @@
 use crate::link::{Direction, SimLink};
 use vpf_firmware::node::MeasurementStats;
 use vpf_firmware::odometry::EncoderCounts;
+use vpf_firmware::speed_loop::open_loop_duty;
 use vpf_firmware::{Node, SwitchCause, WheelCommand};
 use vpf_protocol::{
     ControllerState, DecodeStats, FaultCode, HostToMcu, HostToMcuDecoder, McuToHost,
@@ -109,6 +110,40 @@ pub fn node_tick(node: &mut Node, tick: impl FnOnce(&mut Node) -> WheelCommand) 
             faults: st.faults,
             odometry_m: Some(f64::from(st.odometry_m)),
         },
+    }
+}
+
+/// The firmware node alone: a board without encoders (the controller's odometry comes from its
+/// command) whose motor drivers run open loop, duty = speed / `max_wheel_radps`. Protocol tests
+/// use it; a run uses [`super::sim_board::SimBoard`].
+impl Mcu for Node {
+    fn receive(&mut self, bytes: &[u8], now_us: u64) {
+        Node::receive(self, bytes, now_us);
+    }
+
+    fn tick(&mut self, now_us: u64, _encoders: EncoderCounts) -> McuTick {
+        let max_radps = self.controller().params().drive.max_wheel_radps;
+        let mut tick = node_tick(self, |node| Node::tick(node, now_us));
+        tick.left_duty = f64::from(open_loop_duty(tick.left_radps as f32, max_radps));
+        tick.right_duty = f64::from(open_loop_duty(tick.right_radps as f32, max_radps));
+        tick
+    }
+
+    fn poll_tx(&mut self, out: &mut [u8]) -> usize {
+        Node::poll_tx(self, out)
+    }
+
+    fn decode_stats(&self) -> DecodeStats {
+        Node::decode_stats(self)
+    }
+
+    fn measurement_stats(&self) -> MeasurementStats {
+        Node::measurement_stats(self)
+    }
+
+    fn reset(&mut self, boot_id: u32) -> bool {
+        *self = Node::with_boot_id(boot_id);
+        true
     }
 }
 

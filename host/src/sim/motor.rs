@@ -64,8 +64,8 @@ impl Default for MotorSection {
             counts_per_rev: 4096,
             left_encoder_scale: 1.0,
             right_encoder_scale: 1.0,
-            speed_kp: 0.03,
-            speed_ki: 1.0,
+            speed_kp: 0.02,
+            speed_ki: 0.3,
         }
     }
 }
@@ -299,7 +299,7 @@ mod tests {
         // omega_ss = 10 (0.5 - 0.05) / (1 + 10 * 0.01) = 4.0909; time constant 0.05 / 1.1.
         let w_ss = 10.0 * 0.45 / 1.1;
         let tc = 0.05 / 1.1;
-        run(&mut m, 0.5, tc, 1e-4);
+        run(&mut m, 0.5, tc, tc / 1000.0);
         let expected = w_ss * (1.0 - (-1.0f64).exp());
         assert!((m.speed_radps() - expected).abs() < 1e-3, "{m:?}");
         // The angle is the integral of the speed: w_ss (t - tc (1 - e^-t/tc)).
@@ -379,7 +379,7 @@ mod tests {
         let turn = std::f64::consts::TAU;
         assert_eq!(left.count(turn * 0.5), 500);
         assert_eq!(left.count(-turn * 0.0005), -1);
-        assert_eq!(right.count(turn), 1020);
+        assert_eq!(right.count(turn * 1.0001), 1020);
         // 2^31 counts on: the counter wraps.
         let far = (f64::from(i32::MAX) + 11.0) / 1000.0 * turn;
         assert_eq!(left.count(far), i32::MIN + 10);

@@ -210,3 +210,7 @@ impl Mcu for SimBoard {
         true
     }
 }
+
+#[cfg(test)]
+#[path = "sim_board_tests.rs"]
+mod tests;

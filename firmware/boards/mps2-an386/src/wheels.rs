@@ -21,7 +21,7 @@ pub const ENCODER_COUNTS_PER_REV: u32 = 4096;
 /// Wheel speed at full duty (no load) [rad/s]: the feedforward of the speed loop.
 pub const WHEEL_FREE_SPEED_RADPS: f32 = 15.0;
 /// Gains of the wheel speed loop.
-pub const SPEED_GAINS: PiGains = PiGains { kp: 0.03, ki: 1.0 };
+pub const SPEED_GAINS: PiGains = PiGains { kp: 0.02, ki: 0.3 };
 /// Resolution of the duty registers.
 pub const PWM_MAX_DUTY: u16 = 4200;
 
