@@ -125,6 +125,8 @@ impl<PWM: SetDutyCycle, DIR: OutputPin, ENC: WheelEncoder> WheelServo<PWM, DIR, 
     }
 
     /// Drives the wheel toward `target_radps` for the next `dt_s`; returns the duty applied.
+    /// A target of exactly 0 (the controller stands still) gives duty 0 and clears the
+    /// integral: the wheel rests instead of hunting around 0 in the friction's dead band.
     pub fn update(
         &mut self,
         target_radps: f32,
@@ -133,7 +135,12 @@ impl<PWM: SetDutyCycle, DIR: OutputPin, ENC: WheelEncoder> WheelServo<PWM, DIR, 
         let duty = match self.feedback.as_mut() {
             Some(fb) => {
                 let measured_radps = fb.speed.update(fb.encoder.count(), dt_s);
-                fb.pi.update(target_radps, measured_radps, dt_s)
+                if target_radps == 0.0 {
+                    fb.pi.reset();
+                    0.0
+                } else {
+                    fb.pi.update(target_radps, measured_radps, dt_s)
+                }
             }
             None => open_loop_duty(target_radps, self.max_speed_radps),
         };

@@ -157,3 +157,21 @@ fn odometry_from_the_counts_follows_the_true_route() {
     assert!(position_error_m < 0.02, "{position_error_m}");
     assert!((phi - truth.phi_rad).abs() < 0.01);
 }
+
+#[test]
+fn a_zero_target_rests_the_wheel_without_hunting() {
+    let mut rig = Rig::new(&MotorSection::default());
+    for _ in 0..100 {
+        rig.tick(3.0);
+    }
+    for _ in 0..20 {
+        rig.tick(0.0);
+    }
+    assert_eq!(rig.wheel.pins.signed_duty(), 0.0);
+    assert_eq!(rig.motor.speed_radps(), 0.0);
+    let angle = rig.motor.angle_rad();
+    for _ in 0..500 {
+        rig.tick(0.0);
+    }
+    assert_eq!(rig.motor.angle_rad(), angle);
+}

@@ -146,7 +146,7 @@ fn main() -> ! {
             done_ticks = done_ticks.wrapping_add(1);
             let t_us = clock.now_us(done_ticks);
             if schedule.base_tick(node.controller().params().tick_hz) {
-                command = node.tick(t_us);
+                command = node.tick_with_odometry(t_us, wheels.travel());
                 let room = uart::tx_room().min(stage.len());
                 let n = stage.get_mut(..room).map_or(0, |s| node.poll_tx(s));
                 uart::send(stage.get(..n).unwrap_or_default());

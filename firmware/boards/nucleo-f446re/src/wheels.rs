@@ -1,6 +1,6 @@
 //! The two wheels: a motor driver each (TIM1 PWM channel plus a direction pin, through
-//! `vpf_firmware::motor`), a quadrature encoder each (TIM2 32-bit, TIM3 16-bit) and the wheel
-//! speed loop of `vpf_firmware::speed_loop`.
+//! `vpf_firmware::motor`), a quadrature encoder each (TIM2 32-bit, TIM3 16-bit), the wheel
+//! speed loop of `vpf_firmware::speed_loop` and the odometry of `vpf_firmware::odometry`.
 
 use stm32f4xx_hal::gpio::{Output, PushPull, PB6, PC7};
 use stm32f4xx_hal::hal_02::Qei as _;
@@ -9,6 +9,7 @@ use stm32f4xx_hal::qei::Qei;
 use stm32f4xx_hal::timer::PwmChannel;
 use vpf_firmware::encoder::WheelEncoder;
 use vpf_firmware::motor::Motor;
+use vpf_firmware::odometry::{EncoderCounts, WheelOdometry, WheelTravel};
 use vpf_firmware::speed_loop::WheelServo;
 
 use crate::schedule::Count16;
@@ -49,10 +50,11 @@ impl WheelEncoder for RightEncoder {
 type LeftServo = WheelServo<PwmChannel<TIM1, 0>, PC7<Output<PushPull>>, LeftEncoder>;
 type RightServo = WheelServo<PwmChannel<TIM1, 1>, PB6<Output<PushPull>>, RightEncoder>;
 
-/// Both wheels under speed control.
+/// Both wheels under speed control, and their odometry.
 pub struct Wheels {
     left: LeftServo,
     right: RightServo,
+    odometry: WheelOdometry,
 }
 
 impl Wheels {
@@ -83,7 +85,18 @@ impl Wheels {
                 SPEED_GAINS,
                 WHEEL_MAX_SPEED_RADPS,
             ),
+            odometry: WheelOdometry::new(ENCODER_COUNTS_PER_REV),
         }
+    }
+
+    /// Reads both encoders: how far each wheel turned since the previous call (the controller's
+    /// odometry, `vpf_firmware::Node::tick_with_odometry`).
+    pub fn travel(&mut self) -> WheelTravel {
+        let counts = EncoderCounts {
+            left: self.left.count().unwrap_or(0),
+            right: self.right.count().unwrap_or(0),
+        };
+        self.odometry.update(counts)
     }
 
     /// One step of both speed loops toward the commanded wheel speeds [rad/s], `dt_s` after
