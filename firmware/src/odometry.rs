@@ -147,7 +147,10 @@ mod tests {
     #[test]
     fn counts_become_wheel_angles() {
         let mut odo = WheelOdometry::new(1000);
-        assert_eq!(odo.update(EncoderCounts { left: 5, right: -7 }), WheelTravel::ZERO);
+        assert_eq!(
+            odo.update(EncoderCounts { left: 5, right: -7 }),
+            WheelTravel::ZERO
+        );
         let t = odo.update(EncoderCounts {
             left: 505,
             right: 993,

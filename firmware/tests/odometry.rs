@@ -38,7 +38,10 @@ fn taught_distance_switching_counts_the_distance_the_wheels_drove() {
     let mut exact = Bench::new(taught(), &long_segments());
     exact.wheel_scale = Some(1.0);
     let (t_exact, _) = exact.time_of_first_switch(&mut falling);
-    assert!((t_exact - t_command).abs() <= 0.011, "{t_exact} vs {t_command}");
+    assert!(
+        (t_exact - t_command).abs() <= 0.011,
+        "{t_exact} vs {t_command}"
+    );
     // Wheels that turn at 60 % of their command (a weak motor at its limit, slip): the switch
     // waits until the wheels drove 1.1 * 1.8 m. A controller counting its command would switch
     // at t_command.
@@ -94,11 +97,18 @@ fn travel_on_a_tick_that_took_no_time_is_carried_to_the_next() {
     let _ = c.tick_with_odometry(20_000, travel);
     let r = ControlParams::default().drive.wheel_radius_m;
     // 0.3 rad on both wheels in all.
-    assert!((c.status().odometry_m - 0.3 * r).abs() < 1e-5, "{}", c.status().odometry_m);
+    assert!(
+        (c.status().odometry_m - 0.3 * r).abs() < 1e-5,
+        "{}",
+        c.status().odometry_m
+    );
     // Travel that is not finite is ignored.
-    let _ = c.tick_with_odometry(30_000, WheelTravel {
-        left_rad: f32::NAN,
-        right_rad: 0.1,
-    });
+    let _ = c.tick_with_odometry(
+        30_000,
+        WheelTravel {
+            left_rad: f32::NAN,
+            right_rad: 0.1,
+        },
+    );
     assert!(c.status().odometry_m.is_finite());
 }

@@ -10,6 +10,7 @@ use vpf_host::sim::render::render_noise_free;
 use vpf_host::sim::run::{prepare, RunOptions, World};
 use vpf_host::sim::scenario::vision_faults::{PointDrop, Span};
 use vpf_host::sim::scenario::{Scenario, DEFAULT_MIN_INLIERS};
+use vpf_host::sim::stop_metrics::WHEEL_SETTLE_S;
 use vpf_protocol::MeasurementFlags;
 use vpf_tests::{
     assert_at_least, assert_at_most, builtin_world, run_world, worst, ALL_KEYS, SEEDS,
@@ -57,13 +58,17 @@ fn starvation_stops_after_the_stop_time_and_holds_still_until_features_return() 
             standstill_s,
             stop_s + decel_s + 0.1,
         );
-        // Holding: from the first standing tick to the resume the wheels are commanded 0 and
-        // the robot does not move at all.
+        // Holding: from the first standing tick to the resume the wheels are commanded 0 and,
+        // once they settled (the motor's response, WHEEL_SETTLE_S), the robot does not move at
+        // all.
+        let settle =
+            (WHEEL_SETTLE_S * f64::from(world.scenario.rates.controller_hz)).round() as usize;
         let held: Vec<_> = out
             .records
             .iter()
             .filter(|r| r.measurement_lost)
             .skip_while(|r| r.v_mps != 0.0 || r.omega_radps != 0.0)
+            .skip(settle)
             .collect();
         assert!(held.len() > 200, "seed {seed}: {} ticks held", held.len());
         assert!(

@@ -5,8 +5,8 @@
 use vpf_firmware::node::MeasurementStats;
 use vpf_firmware::odometry::EncoderCounts;
 use vpf_host::sim::mcu::{Mcu, McuTick};
-use vpf_host::sim::sim_board::SimBoard;
 use vpf_host::sim::run::{prepare, run, run_prepared, RunOptions};
+use vpf_host::sim::sim_board::SimBoard;
 use vpf_protocol::DecodeStats;
 use vpf_tests::builtin_world;
 
@@ -62,8 +62,8 @@ fn a_board_that_never_drives_completes_nothing() {
         &setup,
         StalledWheels(SimBoard::new(&world.scenario.motor)),
     )
-        .unwrap()
-        .metrics;
+    .unwrap()
+    .metrics;
     assert!(m.distance_m < 1e-9, "{m:?}");
     assert!(!m.completed, "{m:?}");
     // Only key 0, where the robot stands, is reached.

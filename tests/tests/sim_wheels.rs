@@ -43,7 +43,10 @@ impl Mcu for Watched {
         }
         w.last_us = Some(now_us);
         w.last_v_mps = tick.probe.v_mps;
-        w.odometry_m = tick.probe.odometry_m.expect("the simulated board reports it");
+        w.odometry_m = tick
+            .probe
+            .odometry_m
+            .expect("the simulated board reports it");
         tick
     }
     fn poll_tx(&mut self, out: &mut [u8]) -> usize {

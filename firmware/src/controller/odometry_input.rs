@@ -25,11 +25,7 @@ impl Controller {
     /// turned since the previous tick (from [`crate::odometry::WheelOdometry`]). From then on
     /// the controller's distance, distance clock and prediction use this measured motion
     /// instead of its own wheel command. Travel that is not finite is ignored.
-    pub fn tick_with_odometry(
-        &mut self,
-        now_us: u64,
-        travel: WheelTravel,
-    ) -> crate::WheelCommand {
+    pub fn tick_with_odometry(&mut self, now_us: u64, travel: WheelTravel) -> crate::WheelCommand {
         let since_us = self
             .last_tick_us
             .map_or(0, |last_us| now_us.saturating_sub(last_us));
@@ -58,9 +54,7 @@ impl Controller {
     /// The body speeds the robot drove over the last tick: measured by the encoders when the
     /// board reports them, else those of the wheel command.
     pub(super) fn driven(&self) -> BodySpeeds {
-        self.odometry
-            .measured
-            .unwrap_or_else(|| self.drive.body())
+        self.odometry.measured.unwrap_or_else(|| self.drive.body())
     }
 
     /// True when the odometry comes from the wheel encoders.

@@ -8,8 +8,8 @@ use super::figures::FirmwareFigures;
 use super::qemu::QemuConfig;
 use crate::sim::closed_loop::{ClosedLoop, Flow};
 use crate::sim::motor::MotorSection;
-use crate::sim::SimError;
 use crate::sim::run::{prepare, RunOptions, RunOutput, World};
+use crate::sim::SimError;
 
 /// How to run the board.
 #[derive(Clone, Debug, PartialEq)]

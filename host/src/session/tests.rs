@@ -1,8 +1,8 @@
 use super::*;
 use crate::link::{Direction, SimLink, SimLinkConfig};
 use crate::sim::mcu::McuPort;
-use vpf_firmware::Node;
 use vpf_firmware::odometry::EncoderCounts;
+use vpf_firmware::Node;
 
 fn segments(n: u16) -> Vec<Segment> {
     (1..=n)

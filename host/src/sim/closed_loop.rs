@@ -273,8 +273,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         let step_us = self.clock.plant_step_us;
         while p.t_us < t_us {
             let dt_us = (t_us - p.t_us).min(step_us);
-            p.plant
-                .step(p.left_duty, p.right_duty, dt_us as f64 * 1e-6);
+            p.plant.step(p.left_duty, p.right_duty, dt_us as f64 * 1e-6);
             p.t_us += dt_us;
         }
         let (left, right) = p.plant.wheel_speeds_radps();

@@ -6,10 +6,10 @@
 use super::error::SimError;
 use super::metrics::Metrics;
 use super::run::{prepare, run_prepared, RunOptions, World};
+use super::sim_board::SimBoard;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use super::sim_board::SimBoard;
 
 /// One run to do.
 #[derive(Clone, Copy, Debug, PartialEq)]

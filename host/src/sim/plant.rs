@@ -4,10 +4,10 @@
 
 use super::motor::{Encoder, Motor, MotorSection};
 use super::pose::Pose;
-use vpf_firmware::odometry::EncoderCounts;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
+use vpf_firmware::odometry::EncoderCounts;
 
 /// Drive geometry of the simulated robot.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -99,7 +99,10 @@ impl Plant {
 
     /// Wheel speeds (left, right) of the motors [rad/s].
     pub fn wheel_speeds_radps(&self) -> (f64, f64) {
-        (self.left.motor.speed_radps(), self.right.motor.speed_radps())
+        (
+            self.left.motor.speed_radps(),
+            self.right.motor.speed_radps(),
+        )
     }
 
     /// Wheel angles (left, right) turned since the start [rad].

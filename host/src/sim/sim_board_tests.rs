@@ -87,14 +87,22 @@ fn a_weaker_motor_is_held_at_speed_until_the_duty_runs_out() {
     for _ in 0..200 {
         rig.tick(4.0);
     }
-    assert!((rig.motor.speed_radps() - 4.0).abs() < 0.04, "{:?}", rig.motor);
+    assert!(
+        (rig.motor.speed_radps() - 4.0).abs() < 0.04,
+        "{:?}",
+        rig.motor
+    );
     // 12 rad/s is beyond what 60 % of the torque reaches at full duty: the wheel saturates at
     // omega_free (0.6 - c) / (1 + omega_free b).
     for _ in 0..200 {
         rig.tick(12.0);
     }
     let limit = 15.0 * (0.6 - 0.02) / (1.0 + 15.0 * 0.002);
-    assert!((rig.motor.speed_radps() - limit).abs() < 0.01, "{:?}", rig.motor);
+    assert!(
+        (rig.motor.speed_radps() - limit).abs() < 0.01,
+        "{:?}",
+        rig.motor
+    );
 }
 
 #[test]
@@ -152,7 +160,10 @@ fn odometry_from_the_counts_follows_the_true_route() {
         "odometry {odometry_m:.4} m, truth {distance_m:.4} m; pose ({x:.3}, {y:.3}, {phi:.4}) vs {truth:?}"
     );
     assert!(distance_m > 15.0);
-    assert!((odometry_m - distance_m).abs() < 0.005, "{odometry_m} vs {distance_m}");
+    assert!(
+        (odometry_m - distance_m).abs() < 0.005,
+        "{odometry_m} vs {distance_m}"
+    );
     let position_error_m = ((x - truth.x_m).powi(2) + (y - truth.y_m).powi(2)).sqrt();
     assert!(position_error_m < 0.02, "{position_error_m}");
     assert!((phi - truth.phi_rad).abs() < 0.01);

@@ -22,7 +22,9 @@ pub struct MeasurementLossMetrics {
     pub max_time_to_standstill_s: f64,
     /// Time from the stops to the resumes (or to the end of the run) [s].
     pub time_stopped_s: f64,
-    /// Distance the robot moved between standing still and resuming, all stops together [m].
+    /// Distance the robot moved between standing still and resuming, all stops together [m]:
+    /// counted from [`WHEEL_SETTLE_S`] after the first tick commanded to stand (the wheels' own
+    /// response to the last command, docs/method.md §10, is not a creep).
     pub distance_while_standing_m: f64,
     /// Time with `MeasurementTimeout` raised: the law on feedforward only [s].
     pub feedforward_only_s: f64,
@@ -33,6 +35,10 @@ pub struct MeasurementLossMetrics {
     /// with `MeasurementTimeout` or `MeasurementLost` [rad/s]: the run's normal steps.
     pub max_law_omega_step_away_radps: f64,
 }
+
+/// Time the wheels take to come to rest after the command does (the motor's response, several
+/// time constants of the `[motor]` model) [s].
+pub const WHEEL_SETTLE_S: f64 = 0.1;
 
 /// One stop: the first held tick, the first at standstill, the resume tick (if any).
 struct Episode {
@@ -100,7 +106,9 @@ pub fn measurement_loss(
         m.max_time_to_standstill_s = m.max_time_to_standstill_s.max(t_still - t_stop);
         if let Some(still) = e.standstill {
             let end = e.resume.unwrap_or(records.len());
-            m.distance_while_standing_m += records[still..end]
+            let settle = (WHEEL_SETTLE_S / tick_period_s).round() as usize;
+            let from = (still + settle).min(end);
+            m.distance_while_standing_m += records[from..end]
                 .windows(2)
                 .map(|w| (w[1].pose.x_m - w[0].pose.x_m).hypot(w[1].pose.y_m - w[0].pose.y_m))
                 .sum::<f64>();
@@ -215,7 +223,8 @@ mod tests {
         assert_eq!((m.stops, m.resumes), (1, 0));
         assert!(m.resume_times_s.is_empty());
         assert!((m.time_stopped_s - 0.30).abs() < 1e-9, "{m:?}");
-        assert!((m.distance_while_standing_m - 0.024).abs() < 1e-9, "{m:?}");
+        // From 0.1 s (10 ticks) after the first standing command, tick 25, to the end.
+        assert!((m.distance_while_standing_m - 0.014).abs() < 1e-9, "{m:?}");
         assert_eq!(m.max_law_omega_step_at_resume_radps, 0.0);
         assert_eq!(
             measurement_loss(&[], 0.01, 0.05),

@@ -29,8 +29,8 @@ pub use sections::{
 };
 pub use vision_faults::VisionFaultsSection;
 
-use super::motor::MotorSection;
 use super::error::{read_text, SimError};
+use super::motor::MotorSection;
 use super::teach::Memory;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
