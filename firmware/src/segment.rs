@@ -46,8 +46,19 @@ struct ReferenceStart {
     m0: f32,
     /// Segment time of that first measurement [s].
     t0_s: f32,
-    /// Path deviation |m(0) - m_ki| at the start ([`law::scheduled_k_t`]).
+    /// Path deviation |m(0) - m(0) on the path| at the start ([`on_path_m0`],
+    /// [`law::scheduled_k_t`]).
     path_deviation: f32,
+}
+
+/// m(0) of a robot on the taught path at the start of a segment with curvature `m_ki` (method.md
+/// §7.3): EG measures e_cx, which at the previous key image is m_ki itself; TT measures
+/// T221 / T232 = m_ki f2, and f2 = -1 at the previous key image, so m(0) = -m_ki.
+fn on_path_m0(kind: MeasurementKind, m_ki: f32) -> f32 {
+    match kind {
+        MeasurementKind::Eg => m_ki,
+        MeasurementKind::Tt => -m_ki,
+    }
 }
 
 /// The measurement the law uses, held between camera frames.
@@ -235,7 +246,7 @@ impl SegmentRuntime {
             self.reference = Some(ReferenceStart {
                 m0: m_now,
                 t0_s: t_s,
-                path_deviation: (m_now - self.plan.m_ki).abs(),
+                path_deviation: (m_now - on_path_m0(params.kind, self.plan.m_ki)).abs(),
             });
         }
         let m_used = match self.held {
@@ -349,5 +360,57 @@ impl SegmentRuntime {
             m_d: reference.m_d,
             k_t: law::scheduled_k_t(params, start.path_deviation.max(zeta.abs())),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vpf_protocol::{ControlMode, MeasurementFlags};
+
+    /// k_t at the start of a segment of curvature `m_ki` whose first measurement is `m0`.
+    fn k_t_after_first(kind: MeasurementKind, m_ki: f32, m0: f32) -> f32 {
+        let params = ControlParams {
+            mode: ControlMode::FfRt,
+            kind,
+            k_t: 0.1,
+            k_t_recovery_deviation: 0.05,
+            ..ControlParams::default()
+        };
+        let segment = Segment {
+            index: 1,
+            m_ki,
+            taught_distance_m: 1.5,
+            rotation_rad: 0.0,
+            last: false,
+        };
+        let mut runtime = SegmentRuntime::new(&params, &segment);
+        let measurement = Measurement {
+            seq: 1,
+            target_index: 1,
+            m: m0,
+            f2: -1.0,
+            f1_times_d: 0.0,
+            image_error_px: 5.0,
+            inliers: 12,
+            age_us: 0,
+            flags: MeasurementFlags::valid(),
+        };
+        let driven = BodySpeeds {
+            v_mps: 0.3,
+            omega_radps: 0.0,
+        };
+        runtime.take_measurement(&params, &measurement, 0, driven);
+        runtime.rt_term(&params, 0.3, true).k_t
+    }
+
+    #[test]
+    fn on_a_bend_the_recovery_keeps_k_t_when_m0_is_what_the_path_gives() {
+        // TT on the path: m(0) = -m_ki at the previous key image; EG: m(0) = m_ki.
+        assert_eq!(k_t_after_first(MeasurementKind::Tt, 0.12, -0.12), 0.1);
+        assert_eq!(k_t_after_first(MeasurementKind::Eg, 0.12, 0.12), 0.1);
+        // The same m(0) with the other sign is 0.24 off the path: full RT.
+        assert_eq!(k_t_after_first(MeasurementKind::Tt, 0.12, 0.12), 1.0);
+        assert_eq!(k_t_after_first(MeasurementKind::Eg, 0.12, -0.12), 1.0);
     }
 }

@@ -105,8 +105,10 @@ fn vpf_6_3_ffrts_settles_after_the_approach() {
         assert_completed(m);
         assert_at_least("start error", m.max_position_error_m, 0.75);
     }
-    // From key index 6 on, with the k_t recovery: settled max 0.0673-0.150 m (bound 0.18 m,
-    // 20%), settled mean 0.0208-0.0312 m (bound 0.0375 m, 20%); the paper form's settled mean
-    // on the same seeds is 0.0439-0.0604 m.
-    assert_settled_within("vpf 6.3", &runs, 0.18, 0.0375);
+    // From key index 6 on, with the k_t recovery (its deviation measured against m(0) on the
+    // path, -m_ki in TT, method.md §7.3): settled max 0.0843-0.163 m (bound 0.20 m, 23%),
+    // settled mean 0.0217-0.0347 m (bound 0.042 m, 21%); the paper form's settled mean on the
+    // same seeds is 0.0439-0.0604 m. (With m_ki in place of -m_ki the recovery raised k_t on
+    // every bend, and the figures were 0.0673-0.150 m and 0.0208-0.0312 m.)
+    assert_settled_within("vpf 6.3", &runs, 0.20, 0.042);
 }
