@@ -230,10 +230,7 @@ mod tests {
     fn too_few_points_and_bad_targets_are_flagged_invalid() {
         let (cam, scene, keys) = setup();
         let mut f = render_noise_free(&cam, &scene, &keys[0].pose, 0.0);
-        for j in 0..7 {
-            f.rays[j] = None;
-            f.pixels[j] = None;
-        }
+        f.retain(|id| id >= 7);
         let m = measure(&cfg(MeasurementKind::Tt), &keys, 1, &f);
         assert!(!m.flags.is_valid());
         assert_ne!(m.flags.0 & MeasurementFlags::TOO_FEW_FEATURES, 0);

@@ -292,10 +292,7 @@ mod tests {
             .map(|&s_m| KeyImage {
                 s_m,
                 pose: path.pose_at(s_m),
-                frame: crate::sim::render::Frame {
-                    pixels: Vec::new(),
-                    rays: Vec::new(),
-                },
+                frame: crate::sim::render::Frame::default(),
             })
             .collect();
         let segments = [

@@ -8,20 +8,59 @@ use crate::geometry::Ray;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
-/// One synthetic image: per scene point (by index) its noisy pixel and lifted unit ray, or `None`
-/// when the point is not seen (outside the image or the model).
-#[derive(Clone, Debug, PartialEq)]
+/// One synthetic image: the points seen (inside the image and the model), each with its
+/// identity (the simulator's feature matching), noisy pixel and lifted unit ray, identities
+/// increasing. Only the points seen are kept, so an image of a large scene stays small.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Frame {
-    /// Noisy pixels [px].
-    pub pixels: Vec<Option<[f64; 2]>>,
-    /// Unit rays of the noisy pixels, canonical frame.
-    pub rays: Vec<Option<Ray>>,
+    /// Identities of the points seen, increasing.
+    pub ids: Vec<u64>,
+    /// Noisy pixels [px], one per identity.
+    pub pixels: Vec<[f64; 2]>,
+    /// Unit rays of the noisy pixels, canonical frame, one per identity.
+    pub rays: Vec<Ray>,
 }
 
 impl Frame {
+    /// A frame from per-index optional pixels and rays (index = identity; `None`: not seen).
+    pub fn from_dense(pixels: &[Option<[f64; 2]>], rays: &[Option<Ray>]) -> Self {
+        let mut frame = Self::default();
+        for (j, (px, ray)) in pixels.iter().zip(rays).enumerate() {
+            if let (Some(px), Some(ray)) = (px, ray) {
+                frame.ids.push(j as u64);
+                frame.pixels.push(*px);
+                frame.rays.push(*ray);
+            }
+        }
+        frame
+    }
+
     /// Number of points seen.
     pub fn seen(&self) -> usize {
-        self.rays.iter().filter(|r| r.is_some()).count()
+        self.ids.len()
+    }
+
+    /// True when point `id` is seen.
+    pub fn sees(&self, id: u64) -> bool {
+        self.ids.binary_search(&id).is_ok()
+    }
+
+    /// Keeps the points for which `keep(id)` holds; returns how many it removed.
+    pub fn retain(&mut self, mut keep: impl FnMut(u64) -> bool) -> usize {
+        let before = self.ids.len();
+        let mut k = 0;
+        for j in 0..before {
+            if keep(self.ids[j]) {
+                self.ids[k] = self.ids[j];
+                self.pixels[k] = self.pixels[j];
+                self.rays[k] = self.rays[j];
+                k += 1;
+            }
+        }
+        self.ids.truncate(k);
+        self.pixels.truncate(k);
+        self.rays.truncate(k);
+        before - k
     }
 }
 
@@ -49,9 +88,8 @@ pub fn render<R: Rng>(
     rng: &mut R,
 ) -> Frame {
     let noise = Normal::new(0.0, sigma_px.max(0.0)).ok();
-    let mut pixels = Vec::with_capacity(scene.len());
-    let mut rays = Vec::with_capacity(scene.len());
-    for p in scene.points() {
+    let mut frame = Frame::default();
+    scene.for_each_near(pose.x_m, pose.y_m, |id, p| {
         let seen = camera
             .project(&world_to_canonical(pose, camera_height_m, p))
             .and_then(|px| {
@@ -64,10 +102,13 @@ pub fn render<R: Rng>(
                 let noisy = [px[0] + n[0], px[1] + n[1]];
                 camera.lift(noisy).map(|ray| (noisy, ray))
             });
-        pixels.push(seen.map(|s| s.0));
-        rays.push(seen.map(|s| s.1));
-    }
-    Frame { pixels, rays }
+        if let Some((px, ray)) = seen {
+            frame.ids.push(id);
+            frame.pixels.push(px);
+            frame.rays.push(ray);
+        }
+    });
+    frame
 }
 
 /// The scene from `pose` without pixel noise (the true projections, lifted).
@@ -84,15 +125,16 @@ pub fn render_noise_free(
 
 /// Number of scene points whose true projection from `pose` falls inside the image.
 pub fn visible_count(camera: &Camera, scene: &Scene, pose: &Pose, camera_height_m: f64) -> usize {
-    scene
-        .points()
-        .iter()
-        .filter(|p| {
-            camera
-                .project(&world_to_canonical(pose, camera_height_m, p))
-                .is_some()
-        })
-        .count()
+    let mut count = 0;
+    scene.for_each_near(pose.x_m, pose.y_m, |_, p| {
+        if camera
+            .project(&world_to_canonical(pose, camera_height_m, p))
+            .is_some()
+        {
+            count += 1;
+        }
+    });
+    count
 }
 
 #[cfg(test)]
@@ -126,8 +168,7 @@ mod tests {
         assert_eq!(f.seen(), 12);
         for (p, ray) in scene.points().iter().zip(&f.rays) {
             let truth = world_to_canonical(&pose, 0.0, p).normalize();
-            let r = ray.unwrap();
-            assert!((r - truth).norm() < 1e-9);
+            assert!((ray - truth).norm() < 1e-9);
         }
         // With noise, the rays move by about sigma / focal.
         let g = render(&cam, &scene, &pose, 0.0, 1.0, &mut rng);
@@ -135,7 +176,7 @@ mod tests {
             .rays
             .iter()
             .zip(&g.rays)
-            .map(|(a, b)| (a.unwrap() - b.unwrap()).norm())
+            .map(|(a, b)| (a - b).norm())
             .sum::<f64>()
             / 12.0;
         assert!(err > 1e-4 && err < 1e-2, "{err}");
@@ -147,7 +188,8 @@ mod tests {
         // A point 10 m ahead at 1 m height is 84 deg from the zenith: outside the 1024x768 image.
         let scene = Scene::from_points(vec![[0.0, 10.0, 1.0], [0.0, 1.0, 10.0]]).unwrap();
         let f = render_noise_free(&cam, &scene, &Pose::default(), 0.0);
-        assert!(f.rays[0].is_none() && f.rays[1].is_some());
+        assert_eq!(f.ids, [1]);
+        assert!(!f.sees(0) && f.sees(1));
         assert_eq!(visible_count(&cam, &scene, &Pose::default(), 0.0), 1);
     }
 }

@@ -222,7 +222,7 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
     let vision_faults = VisionFaults::build(
         &sc.vision_faults,
         &sc.origin,
-        world.scene.len(),
+        world.scene.mask_size(),
         &mut stream(seed, STREAM_VISION_FAULTS),
     )?;
     Ok(RunSetup {

@@ -198,27 +198,51 @@ pub struct TeachDrive<'a> {
 }
 
 /// Rays of the points seen in every one of `frames`, in the same order for each frame, and the
-/// indices of those points.
-pub fn common_rays(frames: &[&Frame]) -> (Vec<usize>, Vec<Vec<Ray>>) {
-    let n = frames.iter().map(|f| f.rays.len()).min().unwrap_or(0);
-    let ids: Vec<usize> = (0..n)
-        .filter(|&j| frames.iter().all(|f| f.rays[j].is_some()))
-        .collect();
+/// identities of those points (a merge of the frames' increasing identities).
+pub fn common_rays(frames: &[&Frame]) -> (Vec<u64>, Vec<Vec<Ray>>) {
+    let Some((first, rest)) = frames.split_first() else {
+        return (Vec::new(), Vec::new());
+    };
+    let mut cursors = vec![0usize; rest.len()];
+    let mut ids = Vec::new();
+    let mut at: Vec<Vec<usize>> = vec![Vec::new(); frames.len()];
+    'points: for (j0, &id) in first.ids.iter().enumerate() {
+        for (f, cursor) in rest.iter().zip(cursors.iter_mut()) {
+            while *cursor < f.ids.len() && f.ids[*cursor] < id {
+                *cursor += 1;
+            }
+            if f.ids.get(*cursor) != Some(&id) {
+                continue 'points;
+            }
+        }
+        ids.push(id);
+        at[0].push(j0);
+        for (k, cursor) in cursors.iter().enumerate() {
+            at[k + 1].push(*cursor);
+        }
+    }
     let rays = frames
         .iter()
-        .map(|f| ids.iter().filter_map(|&j| f.rays[j]).collect())
+        .zip(&at)
+        .map(|(f, js)| js.iter().map(|&j| f.rays[j]).collect())
         .collect();
     (ids, rays)
 }
 
 /// Pixels of the points seen in both frames: (current, target).
 pub fn common_pixels(current: &Frame, target: &Frame) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
-    current
-        .pixels
-        .iter()
-        .zip(&target.pixels)
-        .filter_map(|(c, t)| Some(((*c)?, (*t)?)))
-        .unzip()
+    let (mut c, mut t) = (Vec::new(), Vec::new());
+    let mut k = 0;
+    for (j, id) in current.ids.iter().enumerate() {
+        while k < target.ids.len() && target.ids[k] < *id {
+            k += 1;
+        }
+        if target.ids.get(k) == Some(id) {
+            c.push(current.pixels[j]);
+            t.push(target.pixels[k]);
+        }
+    }
+    (c, t)
 }
 
 /// Renders the key images of `drive`, reads the teach odometry at each and computes m_ki of every
@@ -358,12 +382,13 @@ mod tests {
 
     #[test]
     fn common_rays_keeps_points_seen_everywhere() {
-        let mk = |seen: &[bool]| Frame {
-            pixels: seen.iter().map(|&s| s.then_some([1.0, 2.0])).collect(),
-            rays: seen
+        let mk = |seen: &[bool]| {
+            let pixels: Vec<_> = seen.iter().map(|&s| s.then_some([1.0, 2.0])).collect();
+            let rays: Vec<_> = seen
                 .iter()
                 .map(|&s| s.then(|| Ray::new(0.0, -1.0, 0.0)))
-                .collect(),
+                .collect();
+            Frame::from_dense(&pixels, &rays)
         };
         let a = mk(&[true, false, true, true]);
         let b = mk(&[true, true, false, true]);

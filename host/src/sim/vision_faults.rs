@@ -89,16 +89,15 @@ impl VisionFaults {
         if !all && active.is_empty() {
             return 0;
         }
-        let mut removed = 0;
-        for (j, (px, ray)) in frame.pixels.iter_mut().zip(&mut frame.rays).enumerate() {
-            let hide = all || active.iter().any(|m| m.hidden.get(j) == Some(&true));
-            if hide && ray.is_some() {
-                removed += 1;
-                *px = None;
-                *ray = None;
-            }
-        }
-        removed
+        // A mask covers identities modulo its size (a field scene has more identities than
+        // any mask; an explicit scene's identities are below it).
+        frame.retain(|id| {
+            let hidden = |m: &&Masked| {
+                let n = m.hidden.len().max(1) as u64;
+                m.hidden.get((id % n) as usize) == Some(&true)
+            };
+            !(all || active.iter().any(hidden))
+        })
     }
 }
 
@@ -110,10 +109,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     fn frame(n: usize) -> Frame {
-        Frame {
-            pixels: vec![Some([1.0, 2.0]); n],
-            rays: vec![Some(Ray::z()); n],
-        }
+        Frame::from_dense(&vec![Some([1.0, 2.0]); n], &vec![Some(Ray::z()); n])
     }
 
     fn faults(text: &str, seed: u64) -> VisionFaults {
@@ -154,8 +150,7 @@ mod tests {
         assert_eq!(d.seen(), 4);
         // A point already unseen is not counted as removed.
         let mut e = frame(12);
-        e.rays[0] = None;
-        e.pixels[0] = None;
+        e.retain(|id| id != 0);
         assert_eq!(f.apply(&mut e, 0.0, 40.0) + e.seen(), 11);
     }
 
@@ -165,7 +160,7 @@ mod tests {
         let hidden = |seed| {
             let mut fr = frame(12);
             faults(text, seed).apply(&mut fr, 0.0, 0.5);
-            fr.rays.iter().map(Option::is_none).collect::<Vec<_>>()
+            (0..12).map(|id| !fr.sees(id)).collect::<Vec<_>>()
         };
         assert_eq!(hidden(3), hidden(3));
         assert!((1..10).any(|s| hidden(s) != hidden(3)));

@@ -9,7 +9,7 @@ mod primitive;
 #[cfg(test)]
 mod tests;
 
-pub use primitive::{paper_loop_primitives, Primitive, PAPER_LOOP_START};
+pub use primitive::{paper_loop_primitives, Primitive, Side, PAPER_LOOP_START};
 
 /// The result of a closest-point query.
 #[derive(Clone, Copy, Debug, PartialEq)]

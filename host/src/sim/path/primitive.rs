@@ -20,24 +20,56 @@ pub enum Primitive {
         /// Signed turned angle [rad] (non-zero).
         angle_rad: f64,
     },
+    /// A U-turn: a half circle that reverses the heading (an arc of pi to `side`).
+    UTurn {
+        /// Radius [m] (> 0): the two legs are 2 radius_m apart.
+        radius_m: f64,
+        /// The side it turns to.
+        side: Side,
+    },
+}
+
+/// The side a turn goes to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    /// To the left (omega > 0).
+    Left,
+    /// To the right (omega < 0).
+    Right,
 }
 
 impl Primitive {
+    /// The piece as a straight or an arc (a U-turn is an arc of +-pi).
+    fn basic(&self) -> Self {
+        match *self {
+            Primitive::UTurn { radius_m, side } => Primitive::Arc {
+                radius_m,
+                angle_rad: match side {
+                    Side::Left => std::f64::consts::PI,
+                    Side::Right => -std::f64::consts::PI,
+                },
+            },
+            other => other,
+        }
+    }
+
     /// Arc length of the piece [m].
     pub fn length_m(&self) -> f64 {
-        match *self {
+        match self.basic() {
             Primitive::Straight { length_m } => length_m,
             Primitive::Arc {
                 radius_m,
                 angle_rad,
             } => radius_m * angle_rad.abs(),
+            Primitive::UTurn { .. } => f64::NAN,
         }
     }
 
     /// The pose after travelling `s_m` (0 <= s_m <= length) along this piece from `start`.
     /// Closed forms of (1) with constant curvature.
     pub fn pose_after(&self, start: Pose, s_m: f64) -> Pose {
-        match *self {
+        match self.basic() {
             Primitive::Straight { .. } => start.offset(0.0, s_m, 0.0),
             Primitive::Arc {
                 radius_m,
@@ -51,11 +83,12 @@ impl Primitive {
                     phi,
                 )
             }
+            Primitive::UTurn { .. } => start,
         }
     }
 
     pub(super) fn validate(&self) -> Result<(), SimError> {
-        let ok = match *self {
+        let ok = match self.basic() {
             Primitive::Straight { length_m } => length_m.is_finite() && length_m > 0.0,
             Primitive::Arc {
                 radius_m,
@@ -63,6 +96,7 @@ impl Primitive {
             } => {
                 radius_m.is_finite() && radius_m > 0.0 && angle_rad.is_finite() && angle_rad != 0.0
             }
+            Primitive::UTurn { .. } => false,
         };
         if ok {
             Ok(())

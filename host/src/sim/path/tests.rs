@@ -110,3 +110,75 @@ fn bad_primitives_are_rejected() {
     .is_err());
     assert!(Path::from_primitives(Pose::default(), &[], 0.01).is_err());
 }
+
+#[test]
+fn an_out_and_back_route_returns_beside_its_start() {
+    // 500 m, a U-turn of radius 5 m to the left, 500 m back: the return leg runs 10 m to the
+    // left of the outward one, heading the other way, and ends beside the start.
+    let pieces = [
+        Primitive::Straight { length_m: 500.0 },
+        Primitive::UTurn {
+            radius_m: 5.0,
+            side: Side::Left,
+        },
+        Primitive::Straight { length_m: 500.0 },
+    ];
+    let p = Path::from_primitives(Pose::default(), &pieces, 0.01).unwrap();
+    assert!((p.length_m() - (1000.0 + 5.0 * PI)).abs() < 1e-9);
+    let end = p.pose_at(p.length_m());
+    assert!((end.x_m + 10.0).abs() < 1e-6 && end.y_m.abs() < 1e-6, "{end:?}");
+    assert!((end.phi_rad - PI).abs() < 1e-9);
+    // Halfway through the U-turn: 5 m left of the outward leg, 5 m beyond its end.
+    // (Between samples the pose is interpolated on the chord: within step^2 / 8R of the arc.)
+    let mid = p.pose_at(500.0 + 2.5 * PI);
+    assert!((mid.x_m + 5.0).abs() < 1e-5 && (mid.y_m - 505.0).abs() < 1e-5, "{mid:?}");
+    // To the right, the mirror image.
+    let right = Path::from_primitives(
+        Pose::default(),
+        &[Primitive::UTurn {
+            radius_m: 2.0,
+            side: Side::Right,
+        }],
+        0.01,
+    )
+    .unwrap();
+    let e = right.pose_at(right.length_m());
+    assert!((e.x_m - 4.0).abs() < 1e-6 && (e.phi_rad + PI).abs() < 1e-9);
+    assert!(Path::from_primitives(
+        Pose::default(),
+        &[Primitive::UTurn {
+            radius_m: 0.0,
+            side: Side::Left
+        }],
+        0.01
+    )
+    .is_err());
+}
+
+#[test]
+fn a_repeated_chain_of_closed_pieces_drives_the_same_loop_again() {
+    // A 2 km loop of two straights and two U-turns, driven three times: each lap ends where it
+    // started, and the heading has turned by 2 pi per lap.
+    let lap = [
+        Primitive::Straight { length_m: 950.0 },
+        Primitive::UTurn {
+            radius_m: 10.0,
+            side: Side::Left,
+        },
+        Primitive::Straight { length_m: 950.0 },
+        Primitive::UTurn {
+            radius_m: 10.0,
+            side: Side::Left,
+        },
+    ];
+    let p = Path::from_primitives(Pose::default(), &lap.repeat(3), 0.01).unwrap();
+    let lap_m = 1900.0 + 20.0 * PI;
+    assert!((p.length_m() - 3.0 * lap_m).abs() < 1e-6);
+    for k in 1..=3 {
+        let e = p.pose_at(k as f64 * lap_m);
+        // Within a sample step of the seam the heading is interpolated across the curvature
+        // step: within step / R.
+        assert!(e.x_m.hypot(e.y_m) < 1e-4, "lap {k}: {e:?}");
+        assert!((e.phi_rad - 2.0 * PI * k as f64).abs() < 1e-3, "lap {k}: {e:?}");
+    }
+}

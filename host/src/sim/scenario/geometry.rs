@@ -7,7 +7,7 @@ use crate::camera::{Camera, CameraConfig, CameraIntrinsics, Mounting};
 use crate::sim::error::{parse_csv_rows, read_text, SimError};
 use crate::sim::path::{paper_loop_primitives, Path, Primitive, PAPER_LOOP_START};
 use crate::sim::pose::Pose;
-use crate::sim::scene::{Rectangle, Scene};
+use crate::sim::scene::{PointField, Rectangle, Scene};
 use serde::{Deserialize, Serialize};
 
 /// Built-in cameras.
@@ -78,7 +78,7 @@ impl CameraSection {
     }
 }
 
-/// The scene: exactly one of `preset`, `points`, `rectangles`, `csv`.
+/// The scene: exactly one of `preset`, `points`, `rectangles`, `csv`, `field`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct SceneSection {
@@ -90,6 +90,8 @@ pub struct SceneSection {
     pub rectangles: Option<Vec<Rectangle>>,
     /// A CSV file of `x,y,z` lines, relative to the scenario file.
     pub csv: Option<String>,
+    /// A field of points over the whole plane, generated where the camera looks (long routes).
+    pub field: Option<PointField>,
 }
 
 impl SceneSection {
@@ -103,8 +105,12 @@ impl SceneSection {
                 ("points", self.points.is_some()),
                 ("rectangles", self.rectangles.is_some()),
                 ("csv", self.csv.is_some()),
+                ("field", self.field.is_some()),
             ],
         )?;
+        if let Some(f) = self.field {
+            return Scene::from_field(f).map_err(|e| e.in_field(origin, "scene.field"));
+        }
         if let Some(p) = &self.points {
             return Scene::from_points(p.clone()).map_err(|e| e.in_field(origin, "scene.points"));
         }
@@ -127,7 +133,7 @@ impl SceneSection {
     }
 }
 
-/// The path: exactly one of `preset`, `primitives` (with `start`), `csv`.
+/// The path: exactly one of `preset`, `primitives` (with `start` and `repeat`), `csv`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct PathSection {
@@ -137,6 +143,8 @@ pub struct PathSection {
     pub start: Option<Pose>,
     /// A chain of primitives.
     pub primitives: Option<Vec<Primitive>>,
+    /// How many times the chain of `primitives` is driven, one copy after the other (default 1).
+    pub repeat: Option<usize>,
     /// A CSV file of `x,y` lines, relative to the scenario file.
     pub csv: Option<String>,
     /// Sampling step [m] (default 0.01).
@@ -160,8 +168,24 @@ impl PathSection {
         let step = self.step_m.unwrap_or(Path::DEFAULT_STEP_M);
         positive(origin, "path.step_m", step)?;
         if let Some(p) = &self.primitives {
-            return Path::from_primitives(self.start.unwrap_or_default(), p, step)
+            let repeat = self.repeat.unwrap_or(1);
+            if !(1..=MAX_REPEAT).contains(&repeat) {
+                return Err(SimError::field(
+                    origin,
+                    "path.repeat",
+                    format!("= {repeat} must be in 1..={MAX_REPEAT}"),
+                ));
+            }
+            let chain = p.repeat(repeat);
+            return Path::from_primitives(self.start.unwrap_or_default(), &chain, step)
                 .map_err(|e| e.in_field(origin, "path.primitives"));
+        }
+        if self.repeat.is_some() {
+            return Err(SimError::field(
+                origin,
+                "path.repeat",
+                ": only applies to `primitives`",
+            ));
         }
         if self.start.is_some() {
             return Err(SimError::field(
@@ -196,6 +220,9 @@ impl PathSection {
         }
     }
 }
+
+/// Largest `path.repeat`.
+pub const MAX_REPEAT: usize = 10_000;
 
 /// Key images.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
