@@ -11,6 +11,10 @@
 //! curvature blends by a smoothstep centred on B over `blend_m`; the smoothstep is antisymmetric
 //! about its midpoint, so the blend does not change the total turn of the route.
 //!
+//! Distances are counted from the start of the current span, not from the start of the route:
+//! an f32 route distance would lose a tick's few millimetres against its own size on long routes
+//! (its spacing is 1 mm at 8-16 km), while a span's distances stay below a few metres.
+//!
 //! This distance-indexed blending is part of the taught forms, which are extensions of the paper
 //! themselves, so it applies whatever `feedforward_blend` says. The paper's (17)
 //! (`Feedforward::PaperKm`) is not handled here: it stays tied to the segments (`omega_bar`).
@@ -25,7 +29,8 @@ use crate::smooth::smoothstep;
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Span {
     index: u16,
-    /// B_(i-1): route distance where the segment starts [m].
+    /// B_(i-1) - B_(j-1), with j the current span: where the segment starts, from the start
+    /// of the current span (0 for the current span, -s_(j-1) for the one before it) [m].
     start_m: f32,
     /// s_i [m].
     length_m: f32,
@@ -50,8 +55,10 @@ impl Span {
 /// Distance-indexed feedforward curvature of the taught forms.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TaughtFeedforward {
-    /// Route distance driven since the start [m].
+    /// Distance driven since the start of the current span [m].
     route_m: f32,
+    /// What the last additions to `route_m` lost to rounding (a compensated sum) [m].
+    carry_m: f32,
     span: Option<Span>,
     /// The span before the current one.
     previous: Option<Span>,
@@ -64,6 +71,7 @@ impl TaughtFeedforward {
         let span = span(params, first, 0.0)?;
         Some(Self {
             route_m: 0.0,
+            carry_m: 0.0,
             span: Some(span),
             previous: None,
         })
@@ -72,7 +80,11 @@ impl TaughtFeedforward {
     /// Adds `ds_m` driven and moves to the next span(s) of `plan` when their start is passed.
     /// When the next span is not in the window the current one goes on.
     pub fn advance(&mut self, ds_m: f32, params: &ControlParams, plan: &PlanWindow) {
-        self.route_m += ds_m;
+        // Compensated (Kahan) sum: the ticks' millimetres do not drift against the metres.
+        let step_m = ds_m - self.carry_m;
+        let sum_m = self.route_m + step_m;
+        self.carry_m = (sum_m - self.route_m) - step_m;
+        self.route_m = sum_m;
         // Bounded: one span per call at most (spans are much longer than a tick's distance).
         if let Some(current) = self.span {
             if self.route_m >= current.end_m() {
@@ -80,9 +92,15 @@ impl TaughtFeedforward {
                     .index
                     .checked_add(1)
                     .and_then(|i| plan.find(i))
-                    .and_then(|segment| span(params, segment, current.end_m()));
+                    .and_then(|segment| span(params, segment, 0.0));
                 if let Some(next) = next {
-                    self.previous = Some(current);
+                    // Distances from the new span's start.
+                    let shift_m = current.end_m();
+                    self.route_m -= shift_m;
+                    self.previous = Some(Span {
+                        start_m: current.start_m - shift_m,
+                        ..current
+                    });
                     self.span = Some(next);
                 }
             }
@@ -118,8 +136,8 @@ impl TaughtFeedforward {
         current.at(route_m)
     }
 
-    /// Route distance driven since the start [m].
-    pub fn route_m(&self) -> f32 {
+    /// Distance driven since the start of the current span [m].
+    pub fn into_span_m(&self) -> f32 {
         self.route_m
     }
 }
@@ -169,12 +187,14 @@ mod tests {
         let mut turned_rad = 0.0;
         let mut previous = ff.curvature_per_m(&params, &plan, blend_m);
         let mut largest_change = 0.0_f32;
-        while ff.route_m() < 4.5 - 0.5 * blend_m {
+        let mut route_m = 0.0_f64;
+        while route_m < 4.5 - 0.5 * f64::from(blend_m) {
             let c = ff.curvature_per_m(&params, &plan, blend_m);
             largest_change = largest_change.max((c - previous).abs());
             previous = c;
             turned_rad += c * ds_m;
             ff.advance(ds_m, &params, &plan);
+            route_m += f64::from(ds_m);
         }
         // Up to 4.3 m: spans 1 and 2 whole, 1.2 m of span 3 (its end blend starts at 4.3 m).
         let expected_rad = 0.3 + 0.0 - 0.2 * 1.2 / 1.4;
@@ -199,5 +219,54 @@ mod tests {
             ..params
         };
         assert!(TaughtFeedforward::start(&taught, &seg(1, 0.0, 0.3)).is_none());
+    }
+
+    #[test]
+    fn fifteen_km_of_ticks_keep_the_spans_where_f64_puts_them() {
+        // 10,000 spans of 1.42-1.6 m (15.1 km) driven in ticks of 4 mm (0.4 m/s at 100 Hz),
+        // the plan window refilled as a node would: the span in use and the distance into it
+        // stay those of the same sums in f64. (A route distance in f32 was 0.5 mm off per tick
+        // at 8-16 km: tens of metres by the end.)
+        let params = ControlParams {
+            feedforward: Feedforward::KeyRotation,
+            ..ControlParams::default()
+        };
+        let length = |i: u16| 1.42 + 0.18 * f32::from(i % 7) / 6.0;
+        let segment = |i: u16| seg(i, length(i), 0.01);
+        let mut plan = PlanWindow::new();
+        let mut next = 1u16;
+        while plan.room() > 0 {
+            plan.push(segment(next)).unwrap();
+            next += 1;
+        }
+        let mut ff = TaughtFeedforward::start(&params, &segment(1)).unwrap();
+        let (ds_m, blend_m) = (0.004_f32, 0.4);
+        // Where each span starts, summed in f64 (index 0 unused).
+        let mut starts_m = [0.0_f64; 10_002];
+        for i in 2..10_002u16 {
+            starts_m[usize::from(i)] = starts_m[usize::from(i - 1)] + f64::from(length(i - 1));
+        }
+        let (mut driven_m, mut worst_m) = (0.0_f64, 0.0_f64);
+        let mut index = 1u16;
+        while index < 10_000 {
+            ff.advance(ds_m, &params, &plan);
+            driven_m += f64::from(ds_m);
+            index = ff.span.map_or(0, |s| s.index);
+            // The window drops the segments behind the current one and takes the next.
+            while plan.front().is_some_and(|s| s.index + 1 < index) {
+                plan.pop();
+                plan.push(segment(next)).unwrap();
+                next += 1;
+            }
+            // Where the feedforward is on the route, against the f64 sum of the ticks.
+            let at_m = starts_m[usize::from(index)] + f64::from(ff.into_span_m());
+            worst_m = worst_m.max((at_m - driven_m).abs());
+            let c = ff.curvature_per_m(&params, &plan, blend_m);
+            assert!(c.is_finite());
+        }
+        assert!(driven_m > 15_000.0);
+        // With a plain f32 sum of the ticks into each span it was 0.053 m after 15 km; the
+        // compensated sum keeps it within a tenth of a millimetre.
+        assert!(worst_m < 1e-4, "{worst_m}");
     }
 }

@@ -6,6 +6,7 @@ use super::error::SimError;
 use super::link_faults::{stop_time_after_link_loss_s, FaultEvent, OutageReport};
 use super::reach;
 use super::recorder::SwitchEvent;
+use super::resource_metrics::ResourceMetrics;
 use super::restarts::SessionAccounting;
 pub use super::stop_metrics::MeasurementLossMetrics;
 use super::switch_metrics::{switch_metrics, SwitchMetrics};
@@ -172,6 +173,9 @@ pub struct Metrics {
     pub firmware_faults: Vec<FaultEvent>,
     /// The `Fault` messages the host session received, by code and time read.
     pub faults_received_by_host: Vec<FaultEvent>,
+    /// Wall time, host peak memory and the firmware's RAM state (filled in after the run).
+    #[serde(default)]
+    pub resources: ResourceMetrics,
 }
 
 /// Mean and max of an iterator of finite values (0, 0 when empty).
@@ -337,6 +341,7 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         link_outages: info.link_outages.clone(),
         firmware_faults: info.firmware_faults.clone(),
         faults_received_by_host: info.faults_received_by_host.clone(),
+        resources: ResourceMetrics::firmware(),
     }
 }
 

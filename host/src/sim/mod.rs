@@ -44,6 +44,7 @@ pub mod pose;
 pub mod reach;
 pub mod recorder;
 pub mod render;
+pub mod resource_metrics;
 pub mod restarts;
 pub mod run;
 pub mod scenario;

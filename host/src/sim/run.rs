@@ -254,9 +254,15 @@ pub fn run_prepared<M: Mcu>(
     setup: &RunSetup,
     mcu: M,
 ) -> Result<RunOutput, SimError> {
+    let started = std::time::Instant::now();
     let mut closed_loop = ClosedLoop::new(world, setup, mcu)?;
     let end = closed_loop.run_to_end()?;
-    Ok(closed_loop.finish(end == Flow::Finished))
+    let mut out = closed_loop.finish(end == Flow::Finished);
+    out.metrics.resources = super::resource_metrics::ResourceMetrics::measure(
+        started.elapsed(),
+        out.metrics.distance_m,
+    );
+    Ok(out)
 }
 
 /// Runs the scenario of `world` once, the firmware [`Node`] as the MCU.

@@ -320,8 +320,16 @@ mod tests {
         // One point per cell: every 4 m x 4 m cell holds its own point.
         let (_, p) = field.point_of_cell(-3, 7);
         assert!((-12.0..-8.0).contains(&p[0]) && (28.0..32.0).contains(&p[1]));
-        assert!(Scene::from_field(PointField { spacing_m: 0.0, ..field }).is_err());
-        assert!(Scene::from_field(PointField { z_max_m: 11.0, ..field }).is_err());
+        assert!(Scene::from_field(PointField {
+            spacing_m: 0.0,
+            ..field
+        })
+        .is_err());
+        assert!(Scene::from_field(PointField {
+            z_max_m: 11.0,
+            ..field
+        })
+        .is_err());
         let scene = Scene::from_field(field).unwrap();
         assert_eq!(scene.mask_size(), FIELD_MASK_SIZE);
     }

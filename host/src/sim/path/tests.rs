@@ -126,12 +126,18 @@ fn an_out_and_back_route_returns_beside_its_start() {
     let p = Path::from_primitives(Pose::default(), &pieces, 0.01).unwrap();
     assert!((p.length_m() - (1000.0 + 5.0 * PI)).abs() < 1e-9);
     let end = p.pose_at(p.length_m());
-    assert!((end.x_m + 10.0).abs() < 1e-6 && end.y_m.abs() < 1e-6, "{end:?}");
+    assert!(
+        (end.x_m + 10.0).abs() < 1e-6 && end.y_m.abs() < 1e-6,
+        "{end:?}"
+    );
     assert!((end.phi_rad - PI).abs() < 1e-9);
     // Halfway through the U-turn: 5 m left of the outward leg, 5 m beyond its end.
     // (Between samples the pose is interpolated on the chord: within step^2 / 8R of the arc.)
     let mid = p.pose_at(500.0 + 2.5 * PI);
-    assert!((mid.x_m + 5.0).abs() < 1e-5 && (mid.y_m - 505.0).abs() < 1e-5, "{mid:?}");
+    assert!(
+        (mid.x_m + 5.0).abs() < 1e-5 && (mid.y_m - 505.0).abs() < 1e-5,
+        "{mid:?}"
+    );
     // To the right, the mirror image.
     let right = Path::from_primitives(
         Pose::default(),
@@ -179,6 +185,9 @@ fn a_repeated_chain_of_closed_pieces_drives_the_same_loop_again() {
         // Within a sample step of the seam the heading is interpolated across the curvature
         // step: within step / R.
         assert!(e.x_m.hypot(e.y_m) < 1e-4, "lap {k}: {e:?}");
-        assert!((e.phi_rad - 2.0 * PI * k as f64).abs() < 1e-3, "lap {k}: {e:?}");
+        assert!(
+            (e.phi_rad - 2.0 * PI * k as f64).abs() < 1e-3,
+            "lap {k}: {e:?}"
+        );
     }
 }

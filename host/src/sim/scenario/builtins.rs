@@ -4,6 +4,9 @@
 //!   timer; no extension of the project.
 //! * `vpf-*`: the same set-ups with the project's best settings; each extension is named in a
 //!   comment of the file.
+//! * `long-*`: routes of 1 km and more under a generated field of points (`[scene] field`), as
+//!   twins `long-paper-*` (the paper's form) and `long-vpf-*` (the extensions each file names), the
+//!   15 km route of 10,000 key images and a Monte Carlo over seeds.
 //! * `faults-*`: a `paper-*` or `vpf-*` scenario (its `base`) with faults: restarts of either end,
 //!   a lossy link (`faults-lossy-link-*`), link outages (`faults-link-outage-*`), lost features.
 
@@ -56,6 +59,22 @@ pub const BUILTINS: &[(&str, &str)] = &[
     (
         "vpf-6.3-noise",
         include_str!("../../../../scenarios/vpf-6.3-noise.toml"),
+    ),
+    (
+        "long-paper-1km-rt",
+        include_str!("../../../../scenarios/long-paper-1km-rt.toml"),
+    ),
+    (
+        "long-vpf-1km-rt",
+        include_str!("../../../../scenarios/long-vpf-1km-rt.toml"),
+    ),
+    (
+        "long-vpf-15km-rt",
+        include_str!("../../../../scenarios/long-vpf-15km-rt.toml"),
+    ),
+    (
+        "long-vpf-1km-montecarlo",
+        include_str!("../../../../scenarios/long-vpf-1km-montecarlo.toml"),
     ),
     (
         "faults-lossy-link-paper-6.2-rt",
@@ -114,8 +133,45 @@ mod tests {
     use vpf_protocol::{ControlMode, ControlParams, MeasurementKind};
 
     #[test]
+    fn the_long_routes_are_what_they_say() {
+        let world = |name: &str| {
+            let s = Scenario::builtin(name).unwrap().unwrap();
+            World::build(&s, std::path::Path::new(".")).unwrap()
+        };
+        let paper = world("long-paper-1km-rt");
+        let ours = world("long-vpf-1km-rt");
+        // Twins on the same route and scene; the paper form turns no extension on.
+        assert!((paper.path.length_m() - 1000.0).abs() < 20.0);
+        assert_eq!(paper.path.length_m(), ours.path.length_m());
+        assert_eq!(paper.scene, ours.scene);
+        assert!(paper.scene.field().is_some());
+        assert_eq!(paper.base_params.reference_fraction, 1.0);
+        assert_eq!(paper.base_params.switch_rise_px, 0.0);
+        assert_eq!(paper.base_params.measurement_filter_s, 0.0);
+        assert!(ours.base_params.reference_fraction < 1.0);
+        let (_, text) = BUILTINS
+            .iter()
+            .find(|(n, _)| *n == "long-vpf-1km-rt")
+            .unwrap();
+        assert_eq!(text.matches("# Extension:").count(), 4);
+        // 15 km, room for all 10,000 key images at their largest spacing... at their mean one.
+        let long = world("long-vpf-15km-rt");
+        assert!(
+            long.path.length_m() > 10_000.0 * 1.51,
+            "{}",
+            long.path.length_m()
+        );
+        assert_eq!(long.scenario.keys.count, 10_000);
+        let mc = Scenario::builtin("long-vpf-1km-montecarlo")
+            .unwrap()
+            .unwrap();
+        assert_eq!(mc.sweep.as_ref().map(|s| s.runs_per_level), Some(20));
+        assert_eq!(mc.path, ours.scenario.path);
+    }
+
+    #[test]
     fn every_builtin_parses_and_builds() {
-        assert_eq!(BUILTINS.len(), 22);
+        assert_eq!(BUILTINS.len(), 26);
         assert_eq!(family_builtins().count(), 12);
         for (name, text) in BUILTINS {
             let s = Scenario::builtin(name).unwrap().unwrap();
