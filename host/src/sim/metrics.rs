@@ -7,6 +7,7 @@ pub use super::estimator_figures::EstimatorFigures;
 use super::link_faults::{stop_time_after_link_loss_s, FaultEvent, OutageReport};
 use super::reach;
 use super::recorder::SwitchEvent;
+use super::resource_metrics::ResourceMetrics;
 use super::restarts::SessionAccounting;
 pub use super::stop_metrics::MeasurementLossMetrics;
 use super::switch_metrics::{switch_metrics, SwitchMetrics};
@@ -177,6 +178,9 @@ pub struct Metrics {
     pub faults_received_by_host: Vec<FaultEvent>,
     /// The estimator: inliers, wall time per measurement and m against the true poses.
     pub estimator: EstimatorFigures,
+    /// Wall time, host peak memory and the firmware's RAM state (filled in after the run).
+    #[serde(default)]
+    pub resources: ResourceMetrics,
 }
 
 /// Mean and max of an iterator of finite values (0, 0 when empty).
@@ -343,6 +347,7 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         firmware_faults: info.firmware_faults.clone(),
         faults_received_by_host: info.faults_received_by_host.clone(),
         estimator: info.estimator,
+        resources: ResourceMetrics::firmware(),
     }
 }
 

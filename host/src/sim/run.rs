@@ -223,7 +223,7 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
     let vision_faults = VisionFaults::build(
         &sc.vision_faults,
         &sc.origin,
-        world.scene.len(),
+        world.scene.mask_size(),
         &mut stream(seed, STREAM_VISION_FAULTS),
     )?;
     Ok(RunSetup {
@@ -256,9 +256,15 @@ pub fn run_prepared<M: Mcu>(
     setup: &RunSetup,
     mcu: M,
 ) -> Result<RunOutput, SimError> {
+    let started = std::time::Instant::now();
     let mut closed_loop = ClosedLoop::new(world, setup, mcu)?;
     let end = closed_loop.run_to_end()?;
-    Ok(closed_loop.finish(end == Flow::Finished))
+    let mut out = closed_loop.finish(end == Flow::Finished);
+    out.metrics.resources = super::resource_metrics::ResourceMetrics::measure(
+        started.elapsed(),
+        out.metrics.distance_m,
+    );
+    Ok(out)
 }
 
 /// Runs the scenario of `world` once, the firmware [`Node`] on the simulated board as the MCU.
