@@ -1,7 +1,8 @@
 //! Streaming frame decoder: bytes in any chunking, whole valid messages out.
 //!
-//! The decoder collects the bytes between two `0x00` delimiters in a fixed `[u8; N]` buffer and
-//! decodes them with [`frame::decode`] when the delimiter arrives. Whatever is wrong with a frame
+//! The decoder COBS-decodes the bytes between two `0x00` delimiters as they arrive into a fixed
+//! `[u8; N]` buffer (the same decoding as [`frame::decode`], in one pass over the bytes) and
+//! decodes the message with [`frame::decode_message`] when the delimiter arrives. Whatever is wrong with a frame
 //! (COBS, CRC, unknown message, longer than `N`), it is dropped and counted, and decoding resumes
 //! with the byte after the next `0x00`: a receiver that starts mid-frame loses (and counts) that
 //! first partial frame only. Empty frames (consecutive delimiters) are skipped silently, so a
@@ -44,8 +45,17 @@ impl DecodeStats {
 /// Streaming decoder of frames carrying `T`, accepting frames of at most `N` bytes (delimiter
 /// included, as counted by [`frame::max_frame_len`]). Holds `N` bytes of buffer; no allocation.
 pub struct Decoder<T, const N: usize> {
+    /// The frame's COBS-decoded bytes so far.
     buf: [u8; N],
+    /// Decoded bytes in `buf`.
     len: usize,
+    /// Encoded bytes of the current frame so far (the frame's size against `N`).
+    raw_len: usize,
+    /// Data bytes left in the current COBS block (0: the next byte is a code byte).
+    block_left: u8,
+    /// The current block stands for its data and a `0x00`, written once another block follows
+    /// (the frame's last block has no `0x00` after it).
+    zero_pending: bool,
     /// The current frame outgrew `buf`: skip to the next delimiter.
     discarding: bool,
     stats: DecodeStats,
@@ -67,6 +77,9 @@ impl<T: DeserializeOwned + Serialize, const N: usize> Decoder<T, N> {
         Self {
             buf: [0u8; N],
             len: 0,
+            raw_len: 0,
+            block_left: 0,
+            zero_pending: false,
             discarding: false,
             stats: DecodeStats {
                 frames_ok: 0,
@@ -82,29 +95,22 @@ impl<T: DeserializeOwned + Serialize, const N: usize> Decoder<T, N> {
     /// Takes one byte; returns the message when this byte is the delimiter closing a valid frame.
     pub fn push(&mut self, byte: u8) -> Option<T> {
         if byte != DELIMITER {
-            if self.discarding {
-                return None;
-            }
-            match self.buf.get_mut(self.len) {
-                Some(slot) if self.len < Self::BODY_CAPACITY => {
-                    *slot = byte;
-                    self.len += 1;
-                }
-                _ => {
-                    // Counted once, when the frame first overflows.
-                    self.stats.oversize = self.stats.oversize.saturating_add(1);
-                    self.discarding = true;
-                    self.len = 0;
-                }
+            if !self.discarding {
+                self.push_encoded(byte);
             }
             return None;
         }
         let len = core::mem::take(&mut self.len);
-        if core::mem::take(&mut self.discarding) || len == 0 {
+        let raw_len = core::mem::take(&mut self.raw_len);
+        let block_left = core::mem::take(&mut self.block_left);
+        self.zero_pending = false;
+        if core::mem::take(&mut self.discarding) || raw_len == 0 {
             return None;
         }
-        let result = match self.buf.get_mut(..len) {
-            Some(body) => frame::decode::<T>(body),
+        let result = match self.buf.get(..len) {
+            // A block that points past the end of the frame.
+            _ if block_left != 0 => Err(FrameError::Cobs),
+            Some(decoded) => frame::decode_message::<T>(decoded),
             None => Err(FrameError::Cobs),
         };
         let counter = match result {
@@ -117,6 +123,38 @@ impl<T: DeserializeOwned + Serialize, const N: usize> Decoder<T, N> {
         };
         *counter = counter.saturating_add(1);
         result.ok()
+    }
+
+    /// One byte of a frame's COBS body (not the delimiter): a code byte opens a block, a data
+    /// byte is stored. The decoded bytes never outnumber the encoded ones (each block has a code
+    /// byte), so a frame that fits in `N` encoded fits decoded.
+    fn push_encoded(&mut self, byte: u8) {
+        if self.raw_len >= Self::BODY_CAPACITY {
+            // Counted once, when the frame first overflows.
+            self.stats.oversize = self.stats.oversize.saturating_add(1);
+            self.discarding = true;
+            self.len = 0;
+            self.raw_len = 0;
+            self.block_left = 0;
+            self.zero_pending = false;
+            return;
+        }
+        self.raw_len += 1;
+        let stored = if self.block_left == 0 {
+            self.block_left = byte - 1;
+            let zero = core::mem::replace(&mut self.zero_pending, byte != 0xFF);
+            if !zero {
+                return;
+            }
+            0
+        } else {
+            self.block_left -= 1;
+            byte
+        };
+        if let Some(slot) = self.buf.get_mut(self.len) {
+            *slot = stored;
+            self.len += 1;
+        }
     }
 
     /// Takes a chunk of bytes and yields the messages it completes, in order.
@@ -143,6 +181,9 @@ impl<T: DeserializeOwned + Serialize, const N: usize> Decoder<T, N> {
     /// Forgets a partly received frame (e.g. after a link reset); the counters are kept.
     pub fn reset(&mut self) {
         self.len = 0;
+        self.raw_len = 0;
+        self.block_left = 0;
+        self.zero_pending = false;
         self.discarding = false;
     }
 }

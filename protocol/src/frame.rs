@@ -109,15 +109,7 @@ fn ser_error(e: postcard::Error) -> FrameError {
 }
 
 /// Decodes one frame in place: COBS-decodes `frame` (one trailing `0x00` delimiter is allowed and
-/// ignored), checks the CRC, then deserializes exactly one `T` from the rest, which must be the
-/// canonical postcard encoding of that `T`.
-///
-/// The CRC is checked before deserializing so that a corrupted frame is always reported as
-/// [`FrameError::Crc`] and [`FrameError::Message`] means a genuinely foreign message. The
-/// wire form is postcard's own, canonical only: postcard also reads overlong varints (`84 00` is
-/// variant 4, like `04`), which no encoder writes; such a body is refused as
-/// [`FrameError::Message`], so a frame decodes only when it is byte for byte what [`encode`]
-/// makes of its message. `frame` is overwritten with the decoded bytes.
+/// ignored), then [`decode_message`] on the decoded bytes. `frame` is overwritten with them.
 pub fn decode<T: DeserializeOwned + Serialize>(frame: &mut [u8]) -> Result<T, FrameError> {
     let body = match frame.split_last_mut() {
         Some((&mut DELIMITER, body)) => body,
@@ -125,7 +117,27 @@ pub fn decode<T: DeserializeOwned + Serialize>(frame: &mut [u8]) -> Result<T, Fr
     };
     let len = cobs_decode_in_place(body)?;
     let decoded = body.get(..len).ok_or(FrameError::Cobs)?;
-    let split = len.checked_sub(CRC_LEN).ok_or(FrameError::Crc)?;
+    decode_message(decoded)
+}
+
+/// Decodes the COBS-decoded bytes of one frame (message and CRC): checks the CRC, then
+/// deserializes exactly one `T` from the rest, which must be the canonical postcard encoding of
+/// that `T`.
+///
+/// The CRC is checked before deserializing so that a corrupted frame is always reported as
+/// [`FrameError::Crc`] and [`FrameError::Message`] means a genuinely foreign message. The
+/// wire form is postcard's own, canonical only: postcard also reads overlong varints (`84 00` is
+/// variant 4, like `04`), which no encoder writes; such a body is refused as
+/// [`FrameError::Message`], so a frame decodes only when it is byte for byte what [`encode`]
+/// makes of its message.
+///
+/// The canonical check compares lengths only, which is equivalent: every other form postcard
+/// accepts is a field with an overlong varint (a bool or an `Option` tag other than 0 or 1, a
+/// varint whose last byte overflows its type and an unknown enum variant are errors), and an
+/// overlong varint is longer than the shortest one. So a body that decodes to a message whose
+/// canonical encoding has the same length is that encoding, byte for byte.
+pub fn decode_message<T: DeserializeOwned + Serialize>(decoded: &[u8]) -> Result<T, FrameError> {
+    let split = decoded.len().checked_sub(CRC_LEN).ok_or(FrameError::Crc)?;
     let (message, crc_bytes) = decoded.split_at(split);
     if message.is_empty() {
         return Err(FrameError::Crc);
@@ -139,37 +151,32 @@ pub fn decode<T: DeserializeOwned + Serialize>(frame: &mut [u8]) -> Result<T, Fr
         Ok((msg, [])) => msg,
         _ => return Err(FrameError::Message),
     };
-    let canonical = Canonical {
-        expected: message,
-        at: 0,
-        same: true,
-    };
-    match postcard::serialize_with_flavor::<T, _, bool>(&msg, canonical) {
-        Ok(true) => Ok(msg),
+    match postcard::serialize_with_flavor::<T, _, usize>(&msg, SerializedLen(0)) {
+        Ok(len) if len == message.len() => Ok(msg),
         _ => Err(FrameError::Message),
     }
 }
 
-/// A postcard flavor that stores nothing: it compares the bytes it is given with `expected`
-/// (no buffer, so no size limit).
-struct Canonical<'a> {
-    expected: &'a [u8],
-    at: usize,
-    same: bool,
-}
+/// A postcard flavor that stores nothing and counts the bytes it is given: the length of a
+/// value's canonical encoding.
+struct SerializedLen(usize);
 
-impl postcard::ser_flavors::Flavor for Canonical<'_> {
-    /// True when the serialized bytes are exactly `expected`.
-    type Output = bool;
+impl postcard::ser_flavors::Flavor for SerializedLen {
+    /// The bytes serialized.
+    type Output = usize;
 
-    fn try_push(&mut self, byte: u8) -> postcard::Result<()> {
-        self.same &= self.expected.get(self.at) == Some(&byte);
-        self.at = self.at.saturating_add(1);
+    fn try_push(&mut self, _byte: u8) -> postcard::Result<()> {
+        self.0 = self.0.saturating_add(1);
         Ok(())
     }
 
-    fn finalize(self) -> postcard::Result<bool> {
-        Ok(self.same && self.at == self.expected.len())
+    fn try_extend(&mut self, data: &[u8]) -> postcard::Result<()> {
+        self.0 = self.0.saturating_add(data.len());
+        Ok(())
+    }
+
+    fn finalize(self) -> postcard::Result<usize> {
+        Ok(self.0)
     }
 }
 
@@ -301,6 +308,57 @@ mod tests {
             0x02, 0x84, 0x05, plain[2], plain[3], plain[4], plain[5], 0x00,
         ];
         assert_eq!(decode::<u32>(&mut frame), Err(FrameError::Message));
+    }
+
+    /// COBS by hand (test helper): `plain` has fewer than 254 bytes.
+    fn cobs(plain: &[u8]) -> heapless::Vec<u8, 300> {
+        let mut out = heapless::Vec::new();
+        for block in plain.split(|&b| b == 0) {
+            out.push(block.len() as u8 + 1).unwrap();
+            out.extend_from_slice(block).unwrap();
+        }
+        out.push(0).unwrap();
+        out
+    }
+
+    #[test]
+    fn an_overlong_varint_inside_a_message_is_refused_by_both_decoders() {
+        use crate::{HostToMcu, HostToMcuDecoder, Measurement, MeasurementFlags};
+        let msg = HostToMcu::Measurement(Measurement {
+            seq: 5,
+            target_index: 3,
+            m: 0.25,
+            f1_times_d: 0.0,
+            f2: -0.5,
+            image_error_px: 1.5,
+            inliers: 40,
+            flags: MeasurementFlags(1),
+            age_us: 20_000,
+        });
+        let mut out = [0u8; 128];
+        let n = encode(&msg, &mut out).unwrap();
+        let canonical = out[..n].to_vec();
+        let mut plain = [0u8; 128];
+        let len = cobs_decode_in_place(&mut out[..n - 1]).unwrap();
+        plain[..len].copy_from_slice(&out[..len]);
+        // The body: variant, then seq = 5 as `05`; written overlong as `85 00` (postcard reads it).
+        let body = &plain[..len - CRC_LEN];
+        assert_eq!(body[1], 0x05);
+        let mut long = heapless::Vec::<u8, 128>::new();
+        long.extend_from_slice(&body[..1]).unwrap();
+        long.extend_from_slice(&[0x85, 0x00]).unwrap();
+        long.extend_from_slice(&body[2..]).unwrap();
+        assert_eq!(postcard::from_bytes::<HostToMcu>(&long), Ok(msg));
+        let crc = CRC32.checksum(&long).to_le_bytes();
+        long.extend_from_slice(&crc).unwrap();
+        let mut frame = cobs(&long);
+        let mut dec = HostToMcuDecoder::new();
+        assert_eq!(dec.feed(&frame).next(), None);
+        assert_eq!(dec.stats().unknown_message, 1);
+        assert_eq!(decode::<HostToMcu>(&mut frame), Err(FrameError::Message));
+        // The canonical frame of the same message decodes in both.
+        assert_eq!(dec.feed(&canonical).next(), Some(msg));
+        assert_eq!(decode::<HostToMcu>(&mut canonical.clone()), Ok(msg));
     }
 
     #[test]

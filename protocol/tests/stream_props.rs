@@ -39,6 +39,49 @@ proptest! {
         prop_assert!(decode::<McuToHost>(&mut bytes).is_err());
     }
 
+    /// The stream decoder decodes COBS as the bytes arrive; the one-shot decode does it in place
+    /// afterwards: on any frame body (random bytes, a valid frame, or a valid frame with bytes
+    /// changed) both give the same message or the same error class.
+    #[test]
+    fn stream_and_one_shot_decoding_agree(
+        h in any_host_msg(),
+        garbage in prop::collection::vec(1u8..=255, 0..120),
+        edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 0..3),
+        mode in 0u8..3,
+    ) {
+        let mut body = match mode {
+            0 => garbage,
+            _ => frame_of(&h)[..frame_of(&h).len() - 1].to_vec(),
+        };
+        if mode == 2 && !body.is_empty() {
+            for (at, value) in &edits {
+                let i = at.index(body.len());
+                body[i] = (*value).max(1);
+            }
+        }
+        let one_shot = decode::<HostToMcu>(&mut body.clone());
+        let mut dec = HostToMcuDecoder::new();
+        let mut framed = body.clone();
+        framed.push(0);
+        let got: Vec<HostToMcu> = dec.feed(&framed).collect();
+        let s = dec.stats();
+        match one_shot {
+            Ok(m) => prop_assert_eq!(got, vec![m]),
+            Err(e) => {
+                prop_assert!(got.is_empty());
+                // An empty frame is skipped silently, an oversize one counted as such.
+                if !body.is_empty() && body.len() < HOST_TO_MCU_MAX_FRAME {
+                    let counted = match e {
+                        FrameError::Crc => s.crc_errors,
+                        FrameError::Message => s.unknown_message,
+                        _ => s.cobs_errors,
+                    };
+                    prop_assert_eq!((counted, s.dropped()), (1, 1), "{:?} {:?}", e, s);
+                }
+            }
+        }
+    }
+
     /// Random valid messages round trip and their frames respect the maximum sizes.
     #[test]
     fn random_messages_round_trip(h in any_host_msg(), m in any_mcu_msg()) {
