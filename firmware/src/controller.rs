@@ -46,6 +46,7 @@ use vpf_protocol::{ControlParams, ControllerState, FaultCode, Measurement, Segme
 use crate::config::{validate, ConfigError};
 use crate::drive::DiffDrive;
 use crate::failsafe::{LinkWatchdog, MeasurementWatchdog, MonotonicClock};
+use crate::float::min_f32;
 use crate::law::SegmentPlan;
 use crate::omega_bar::OmegaBar;
 use crate::plan::{PlanError, PlanWindow};
@@ -190,7 +191,7 @@ impl Controller {
             self.omega_bar = OmegaBar::start(&self.params, front, &first.plan);
             self.segment = Some(first);
         }
-        let Some(target_v_mps) = self.segment.map(|s| s.plan.v_mps) else {
+        let Some(target_v_mps) = self.segment.as_ref().map(|s| s.plan.v_mps) else {
             return false;
         };
         // Ramp v from what the wheels do now (0 at rest).
@@ -264,7 +265,7 @@ impl Controller {
         if self.state != ControllerState::Running && !resumes {
             return MeasurementUse::NotRunning;
         }
-        let Some(index) = self.segment.map(|s| s.index) else {
+        let Some(index) = self.segment.as_ref().map(|s| s.index) else {
             return MeasurementUse::NotRunning;
         };
         if m.target_index != index {
@@ -297,7 +298,8 @@ impl Controller {
     /// (the timeouts could not expire on such a clock); the stop holds until `Start` or `Configure`.
     pub fn tick(&mut self, now_us: u64) -> WheelCommand {
         self.observe_clock(now_us);
-        let period_us = 1_000_000 / u64::from(self.params.tick_hz.max(1));
+        // A u32 division (the M4F has no 64-bit divide instruction).
+        let period_us = u64::from(1_000_000 / u32::from(self.params.tick_hz.max(1)));
         let dt_us = match self.last_tick_us {
             Some(last_us) => now_us.saturating_sub(last_us),
             None => period_us,
@@ -330,7 +332,10 @@ impl Controller {
             }
             _ => LawOutput::default(),
         };
-        let limiter_dt_s = us_to_seconds(dt_us).min(MAX_LIMITER_TICKS * us_to_seconds(period_us));
+        let limiter_dt_s = min_f32(
+            us_to_seconds(dt_us),
+            MAX_LIMITER_TICKS * us_to_seconds(period_us),
+        );
         self.output(out, limiter_dt_s)
     }
 
@@ -397,8 +402,9 @@ impl Controller {
         let body = self.drive.body();
         self.status.state = self.state;
         self.status.target_index = self.target_index();
-        self.status.t_segment_s = self.segment.map_or(0.0, |s| s.t_s());
-        self.status.m_law = self.segment.and_then(|s| s.m()).unwrap_or(0.0);
+        let segment = self.segment.as_ref();
+        self.status.t_segment_s = segment.map_or(0.0, |s| s.t_s());
+        self.status.m_law = segment.and_then(|s| s.m()).unwrap_or(0.0);
         self.status.wheels = self.drive.wheels();
         self.status.v_mps = body.v_mps;
         self.status.omega_radps = body.omega_radps;
@@ -407,7 +413,7 @@ impl Controller {
 
     /// The key image currently targeted (the next expected one when the plan is empty).
     pub fn target_index(&self) -> u16 {
-        if let Some(seg) = self.segment {
+        if let Some(seg) = self.segment.as_ref() {
             seg.index
         } else if let Some(front) = self.plan.front() {
             front.index
@@ -448,7 +454,7 @@ impl Controller {
 
     /// v, tau, k, omega_bar of the segment being followed.
     pub fn segment_plan(&self) -> Option<SegmentPlan> {
-        self.segment.map(|s| s.plan)
+        self.segment.as_ref().map(|s| s.plan)
     }
 
     /// `Some(from_index)` when the plan window has room for more segments of the route.

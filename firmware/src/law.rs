@@ -5,6 +5,7 @@ use core::f32::consts::{FRAC_PI_2, PI};
 use libm::{atanf, expf, fabsf, tanhf};
 use vpf_protocol::{ControlMode, ControlParams, Feedforward, Segment};
 
+use crate::float::max_f32;
 use crate::smooth::smoothstep;
 
 /// (16): translational speed of a segment from its key-image curvature `m_ki`.
@@ -108,7 +109,7 @@ pub fn eg_distance_m(d_min_m: f32, taught_distance_m: f32, driven_m: f32) -> f32
     } else {
         d_min_m
     };
-    (d_seg_m - driven_m).max(EG_DISTANCE_FLOOR_FRACTION * d_min_m)
+    max_f32(d_seg_m - driven_m, EG_DISTANCE_FLOOR_FRACTION * d_min_m)
 }
 
 /// What a segment of the plan asks for, from the parameters and its `m_ki` (Algorithm 1, off-line part).
@@ -207,7 +208,7 @@ pub fn filter_gain(dt_s: f32, filter_s: f32) -> f32 {
     if !filter_enabled(filter_s) {
         return 1.0;
     }
-    let g = 1.0 - expf(-dt_s.max(0.0) / filter_s);
+    let g = 1.0 - expf(-max_f32(dt_s, 0.0) / filter_s);
     if g.is_finite() {
         g
     } else {
@@ -225,7 +226,7 @@ pub fn reference(m0: f32, t_s: f32, tau_s: f32) -> Reference {
             m_d_dot: 0.0,
         };
     }
-    let phase = PI * t_s.max(0.0) / tau_s;
+    let phase = PI * max_f32(t_s, 0.0) / tau_s;
     let (sin_phase, cos_phase) = crate::trig::sin_cos(phase);
     Reference {
         m_d: 0.5 * m0 * (1.0 + cos_phase),

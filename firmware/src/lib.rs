@@ -16,6 +16,7 @@
 //! * [`switching`]: the switching rule and the image-error rise count.
 //! * [`failsafe`]: the link and measurement timeouts.
 //! * `omega_bar`: the feedforward omega_bar of FF+RT on every tick.
+//! * [`float`]: f32 min/max and u64 <-> f32 conversions without library calls.
 //! * [`trig`]: f32-only sine and cosine for (13), with a stated error bound.
 //! * [`drive`]: differential-drive kinematics and wheel limits.
 //! * [`motor`], [`encoder`], [`speed_loop`]: the wheel hardware side (embedded-hal).
@@ -31,6 +32,7 @@ pub mod drive;
 pub mod encoder;
 pub mod failsafe;
 pub mod feedforward;
+pub mod float;
 pub mod law;
 pub mod motor;
 pub mod node;

@@ -233,9 +233,11 @@ impl Node {
         let conditions = self.faults() & CONDITION_FAULTS;
         let appeared = conditions & !self.conditions_seen;
         self.conditions_seen = conditions;
-        for code in FaultCode::ALL {
-            if appeared & code.bit() != 0 {
-                self.queue_fault(code);
+        if appeared != 0 {
+            for code in FaultCode::ALL {
+                if appeared & code.bit() != 0 {
+                    self.queue_fault(code);
+                }
             }
         }
 

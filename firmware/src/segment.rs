@@ -21,6 +21,7 @@ use vpf_protocol::{ControlParams, Measurement, MeasurementKind, Segment};
 
 use crate::drive::BodySpeeds;
 use crate::failsafe::ms_to_us;
+use crate::float::{f32_to_u64, max_f32, min_f32, u64_to_f32};
 use crate::law::{self, SegmentPlan};
 use crate::smooth::{rt_fade_in_weight, rt_fade_weight, singularity_guard_weight, us_to_seconds};
 use crate::switching::{segment_end_cause, ImageErrorRises, SwitchCause};
@@ -132,7 +133,7 @@ impl SegmentRuntime {
         } else {
             0.0
         };
-        self.t_us = (t_s * 1.0e6) as u64;
+        self.t_us = f32_to_u64(t_s * 1.0e6);
     }
 
     /// A stop begins: segment time runs by distance, through the stop and after the resume
@@ -171,12 +172,12 @@ impl SegmentRuntime {
         let clock_us = if self.distance_clock == DistanceClock::Off {
             dt_us
         } else {
-            let v_mps = self.plan.v_mps.max(f32::MIN_POSITIVE);
-            let ratio = (driven.v_mps.abs() / v_mps).min(1.0);
+            let v_mps = max_f32(self.plan.v_mps, f32::MIN_POSITIVE);
+            let ratio = min_f32(driven.v_mps.abs() / v_mps, 1.0);
             if self.distance_clock == DistanceClock::Resuming && ratio >= DISTANCE_CLOCK_END {
                 self.distance_clock = DistanceClock::Off;
             }
-            (dt_us as f32 * ratio) as u64
+            f32_to_u64(u64_to_f32(dt_us) * ratio)
         };
         self.t_us = self.t_us.saturating_add(clock_us);
         if let Some(held) = self.held {
@@ -347,7 +348,7 @@ impl SegmentRuntime {
         RtTerm {
             omega_t_radps: weight * omega_t,
             m_d: reference.m_d,
-            k_t: law::scheduled_k_t(params, start.path_deviation.max(zeta.abs())),
+            k_t: law::scheduled_k_t(params, max_f32(start.path_deviation, zeta.abs())),
         }
     }
 }

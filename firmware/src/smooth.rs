@@ -1,6 +1,8 @@
 //! Smooth (C1) blending functions: the singularity guard, the RT fade-out and the sigmoid
 //! transitions of v and of the feedforward curvature (method.md §4: no steps in omega or v).
 
+use crate::float::{f32_to_u64, u64_to_f32};
+
 /// Hermite smoothstep: 0 for `x <= edge0`, 1 for `x >= edge1`, `3u^2 - 2u^3` in between
 /// (u = (x - edge0)/(edge1 - edge0)); zero slope at both edges.
 ///
@@ -79,20 +81,20 @@ impl Transition {
     /// The value at `now_us` (`from` before the start, `to` after the end).
     pub fn value(&self, now_us: u64) -> f32 {
         let elapsed_us = now_us.saturating_sub(self.start_us);
-        let w = smoothstep(0.0, self.duration_us as f32, elapsed_us as f32);
+        let w = smoothstep(0.0, u64_to_f32(self.duration_us), u64_to_f32(elapsed_us));
         self.from + (self.to - self.from) * w
     }
 }
 
 /// Seconds to whole microseconds, saturating (negative and NaN give 0).
 pub fn seconds_to_us(t_s: f32) -> u64 {
-    // `as` saturates for floats: NaN -> 0, negative -> 0, huge -> u64::MAX.
-    (t_s * 1.0e6) as u64
+    // Saturates as `as` does: NaN -> 0, negative -> 0, huge -> u64::MAX.
+    f32_to_u64(t_s * 1.0e6)
 }
 
 /// Microseconds to seconds.
 pub fn us_to_seconds(t_us: u64) -> f32 {
-    t_us as f32 * 1.0e-6
+    u64_to_f32(t_us) * 1.0e-6
 }
 
 #[cfg(test)]

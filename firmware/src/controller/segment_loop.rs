@@ -12,19 +12,21 @@ use crate::smooth::Transition;
 impl Controller {
     /// The running part of a tick: segment time, switching rule, then the law.
     pub(super) fn run(&mut self, now_us: u64, dt_us: u64, fresh: bool) -> LawOutput {
-        let params = self.params;
         let Some(seg) = self.segment.as_mut() else {
             self.begin_stop(ControllerState::Stopped);
             return LawOutput::default();
         };
-        let ds_m = seg.advance(&params, dt_us, now_us, self.drive.body());
-        self.omega_bar.advance(ds_m, &params, &self.plan);
-        let switched = seg.ended(&params);
+        let params = &self.params;
+        let ds_m = seg.advance(params, dt_us, now_us, self.drive.body());
+        self.omega_bar.advance(ds_m, params, &self.plan);
+        let switched = seg.ended(params);
         if switched {
             self.switch(now_us);
         }
+        let params = &self.params;
         let Some(seg) = self
             .segment
+            .as_ref()
             .filter(|_| self.state == ControllerState::Running)
         else {
             return LawOutput {
@@ -36,14 +38,14 @@ impl Controller {
         let omega_bar_radps = match params.mode {
             ControlMode::FfRt => self
                 .omega_bar
-                .radps(&params, &self.plan, &seg.plan, v_mps, now_us),
+                .radps(params, &self.plan, &seg.plan, v_mps, now_us),
             ControlMode::Rt => 0.0,
         };
         let RtTerm {
             omega_t_radps,
             m_d,
             k_t,
-        } = seg.rt_term(&params, v_mps, fresh);
+        } = seg.rt_term(params, v_mps, fresh);
         let omega_radps = law::omega_radps(params.mode, k_t, omega_t_radps, omega_bar_radps);
         LawOutput {
             v_mps,
@@ -58,19 +60,21 @@ impl Controller {
     /// A stopping tick: the segment (by its distance clock) and the distance-indexed feedforward
     /// follow the distance the deceleration still drives.
     pub(super) fn coast(&mut self, now_us: u64, dt_us: u64) {
-        let params = self.params;
         if let Some(seg) = self.segment.as_mut() {
-            let ds_m = seg.advance(&params, dt_us, now_us, self.drive.body());
-            self.omega_bar.advance(ds_m, &params, &self.plan);
+            let ds_m = seg.advance(&self.params, dt_us, now_us, self.drive.body());
+            self.omega_bar.advance(ds_m, &self.params, &self.plan);
         }
     }
 
     /// Ends the current segment: the next one starts, or the route finishes, or the plan starved.
     fn switch(&mut self, now_us: u64) {
-        let ended_last = self.segment.is_some_and(|s| s.is_last);
+        let ended_last = self.segment.as_ref().is_some_and(|s| s.is_last);
         let _ended = self.plan.pop();
         self.status.switches = self.status.switches.saturating_add(1);
-        self.status.last_switch_cause = self.segment.and_then(|s| s.end_cause(&self.params));
+        self.status.last_switch_cause = self
+            .segment
+            .as_ref()
+            .and_then(|s| s.end_cause(&self.params));
         self.segment = None;
         if ended_last {
             self.begin_stop(ControllerState::Finished);
