@@ -55,6 +55,9 @@ pub struct TaughtFeedforward {
     span: Option<Span>,
     /// The span before the current one.
     previous: Option<Span>,
+    /// The span after the current one, once looked up (from the middle of the current span on,
+    /// so the look-up and its `atanf` run far from the boundary and the switch near it).
+    next: Option<Span>,
 }
 
 impl TaughtFeedforward {
@@ -66,6 +69,7 @@ impl TaughtFeedforward {
             route_m: 0.0,
             span: Some(span),
             previous: None,
+            next: None,
         })
     }
 
@@ -74,17 +78,17 @@ impl TaughtFeedforward {
     pub fn advance(&mut self, ds_m: f32, params: &ControlParams, plan: &PlanWindow) {
         self.route_m += ds_m;
         // Bounded: one span per call at most (spans are much longer than a tick's distance).
-        if let Some(current) = self.span {
-            if self.route_m >= current.end_m() {
-                let next = current
-                    .index
-                    .checked_add(1)
-                    .and_then(|i| plan.find(i))
-                    .and_then(|segment| span(params, segment, current.end_m()));
-                if let Some(next) = next {
-                    self.previous = Some(current);
-                    self.span = Some(next);
-                }
+        let Some(current) = self.span else {
+            return;
+        };
+        let past_middle = self.route_m >= current.start_m + 0.5 * current.length_m;
+        if self.next.is_none() && (past_middle || self.route_m >= current.end_m()) {
+            self.next = next_span(params, plan, &current);
+        }
+        if self.route_m >= current.end_m() {
+            if let Some(next) = self.next.take() {
+                self.previous = Some(current);
+                self.span = Some(next);
             }
         }
     }
@@ -106,12 +110,11 @@ impl TaughtFeedforward {
             return previous_per_m + (current.at(route_m) - previous_per_m) * weight;
         }
         if route_m > current.end_m() - half_m {
-            let next_per_m = current
-                .index
-                .checked_add(1)
-                .and_then(|i| plan.find(i))
-                .and_then(|segment| span(params, segment, current.end_m()))
-                .map_or(current.at(route_m), |next| next.at(route_m));
+            let next = match self.next {
+                Some(next) => Some(next),
+                None => next_span(params, plan, &current),
+            };
+            let next_per_m = next.map_or(current.at(route_m), |next| next.at(route_m));
             let weight = smoothstep(current.end_m() - half_m, current.end_m() + half_m, route_m);
             return current.at(route_m) + (next_per_m - current.at(route_m)) * weight;
         }
@@ -122,6 +125,12 @@ impl TaughtFeedforward {
     pub fn route_m(&self) -> f32 {
         self.route_m
     }
+}
+
+/// The span after `current`, when its segment is in `plan` and carries a taught rotation.
+fn next_span(params: &ControlParams, plan: &PlanWindow, current: &Span) -> Option<Span> {
+    let segment = plan.find(current.index.checked_add(1)?)?;
+    span(params, segment, current.end_m())
 }
 
 fn span(params: &ControlParams, segment: &Segment, start_m: f32) -> Option<Span> {
@@ -171,6 +180,9 @@ mod tests {
         let mut largest_change = 0.0_f32;
         while ff.route_m() < 4.5 - 0.5 * blend_m {
             let c = ff.curvature_per_m(&params, &plan, blend_m);
+            // The next span looked up ahead gives what a look-up on the tick gives.
+            let uncached = TaughtFeedforward { next: None, ..ff };
+            assert_eq!(c, uncached.curvature_per_m(&params, &plan, blend_m));
             largest_change = largest_change.max((c - previous).abs());
             previous = c;
             turned_rad += c * ds_m;
@@ -188,6 +200,26 @@ mod tests {
         let mut probe = TaughtFeedforward::start(&params, &segs[0]).unwrap();
         probe.advance(0.75, &params, &plan);
         assert!((probe.curvature_per_m(&params, &plan, blend_m) - 0.2).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_next_segment_that_arrives_after_the_middle_of_the_span_is_still_taken() {
+        let params = ControlParams {
+            feedforward: Feedforward::KeyRotation,
+            ..ControlParams::default()
+        };
+        let (first, second) = (seg(1, 1.0, 0.2), seg(2, 1.0, -0.4));
+        let mut plan = PlanWindow::new();
+        plan.push(first).unwrap();
+        let mut ff = TaughtFeedforward::start(&params, &first).unwrap();
+        ff.advance(0.8, &params, &plan);
+        assert_eq!(ff.next, None);
+        plan.push(second).unwrap();
+        ff.advance(0.1, &params, &plan);
+        assert_eq!(ff.next.map(|n| n.index), Some(2));
+        ff.advance(0.2, &params, &plan);
+        assert!((ff.curvature_per_m(&params, &plan, 0.0) + 0.4).abs() < 1e-6);
+        assert_eq!(ff.previous.map(|p| p.index), Some(1));
     }
 
     #[test]

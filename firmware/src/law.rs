@@ -28,7 +28,16 @@ pub fn omega_bar_radps(k_m: f32, v_mps: f32, m_ki: f32, d_min_m: f32) -> f32 {
 /// estimated key-to-key heading change over s_i, dphi_i / s_i. Both fall back to (17) when s_i
 /// is not a positive number.
 pub fn curvature_ff_per_m(params: &ControlParams, segment: &Segment) -> f32 {
-    match ff_rotation_rad(params, segment) {
+    curvature_from_rotation(params, segment, ff_rotation_rad(params, segment))
+}
+
+/// [`curvature_ff_per_m`] given the segment's [`ff_rotation_rad`] (computed once per segment).
+fn curvature_from_rotation(
+    params: &ControlParams,
+    segment: &Segment,
+    rotation_rad: Option<f32>,
+) -> f32 {
+    match rotation_rad {
         Some(rotation_rad) => rotation_rad / segment.taught_distance_m,
         None => params.k_m * segment.m_ki / params.d_min_m,
     }
@@ -149,8 +158,8 @@ impl SegmentPlan {
             m_ki,
         );
         let tau_s = tau_s(params.d_min_m, v_mps);
-        let curvature = curvature_ff_per_m(params, segment);
         let rotation_rad = ff_rotation_rad(params, segment);
+        let curvature = curvature_from_rotation(params, segment, rotation_rad);
         let omega_bar_radps = match rotation_rad {
             Some(_) => curvature * v_mps,
             None => omega_bar_radps(params.k_m, v_mps, m_ki, params.d_min_m),

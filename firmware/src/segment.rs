@@ -188,12 +188,8 @@ impl SegmentRuntime {
         ds_m
     }
 
-    /// Algorithm 1's exit of the segment loop ([`segment_end_cause`]).
-    pub fn ended(&self, params: &ControlParams) -> bool {
-        self.end_cause(params).is_some()
-    }
-
-    /// Why the segment ends on this tick, `None` while it lasts: the rule that ended it, or
+    /// Algorithm 1's exit of the segment loop ([`segment_end_cause`]): why the segment ends on
+    /// this tick, `None` while it lasts: the rule that ended it, or
     /// `RouteEnd` when it is the route's last segment.
     pub fn end_cause(&self, params: &ControlParams) -> Option<SwitchCause> {
         let cause = segment_end_cause(

@@ -8,6 +8,7 @@ use super::Controller;
 use crate::law;
 use crate::segment::{RtTerm, SegmentRuntime};
 use crate::smooth::Transition;
+use crate::switching::SwitchCause;
 
 impl Controller {
     /// The running part of a tick: segment time, switching rule, then the law.
@@ -19,9 +20,10 @@ impl Controller {
         let params = &self.params;
         let ds_m = seg.advance(params, dt_us, now_us, self.drive.body());
         self.omega_bar.advance(ds_m, params, &self.plan);
-        let switched = seg.ended(params);
+        let end_cause = seg.end_cause(params);
+        let switched = end_cause.is_some();
         if switched {
-            self.switch(now_us);
+            self.switch(now_us, end_cause);
         }
         let params = &self.params;
         let Some(seg) = self
@@ -66,15 +68,13 @@ impl Controller {
         }
     }
 
-    /// Ends the current segment: the next one starts, or the route finishes, or the plan starved.
-    fn switch(&mut self, now_us: u64) {
+    /// Ends the current segment for `cause`: the next one starts, or the route finishes, or the
+    /// plan starved.
+    fn switch(&mut self, now_us: u64, cause: Option<SwitchCause>) {
         let ended_last = self.segment.as_ref().is_some_and(|s| s.is_last);
         let _ended = self.plan.pop();
         self.status.switches = self.status.switches.saturating_add(1);
-        self.status.last_switch_cause = self
-            .segment
-            .as_ref()
-            .and_then(|s| s.end_cause(&self.params));
+        self.status.last_switch_cause = cause;
         self.segment = None;
         if ended_last {
             self.begin_stop(ControllerState::Finished);
