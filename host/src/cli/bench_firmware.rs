@@ -38,7 +38,9 @@ struct Case {
     figures: FirmwareFigures,
 }
 
-/// The controller configurations: RT, and FF+RT with each feedforward form.
+/// The controller configurations: RT, and FF+RT with each feedforward form, in the paper's
+/// form; then the scenarios with the extensions on (measurement filter, fade-in, switch
+/// hysteresis, feedforward blend), for TT and EG.
 fn cases() -> Vec<(String, &'static str, Option<Feedforward>)> {
     let mut v = vec![("RT".to_string(), "paper-6.2-rt", None)];
     for (label, ff) in [
@@ -48,6 +50,13 @@ fn cases() -> Vec<(String, &'static str, Option<Feedforward>)> {
         ("key-rotation-ramp", Feedforward::KeyRotationRamp),
     ] {
         v.push((format!("FF+RT {label}"), "paper-6.2-ffrtw", Some(ff)));
+    }
+    for (label, scenario) in [
+        ("RT, extensions", "vpf-6.2-rt"),
+        ("FF+RT, extensions", "vpf-6.2-ffrtw"),
+        ("RT EG, extensions", "vpf-6.1-eg"),
+    ] {
+        v.push((label.to_string(), scenario, None));
     }
     v
 }
