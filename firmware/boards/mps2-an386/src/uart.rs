@@ -26,51 +26,97 @@ const CTRL_RX_EN: u32 = 1 << 1;
 const CTRL_RX_IE: u32 = 1 << 3;
 const INT_RX: u32 = 1 << 1;
 
-/// One CMSDK UART and its RX queue.
-pub struct Uart {
-    base: usize,
-    rx: Mutex<RefCell<Deque<u8, RX_QUEUE_LEN>>>,
+/// The RX queue of one UART.
+type RxQueue = Mutex<RefCell<Deque<u8, RX_QUEUE_LEN>>>;
+
+/// One CMSDK UART at address `BASE` and its RX queue. The address is a type parameter, not a
+/// field, so the static is all zeros and lives in `.bss` (no 532-byte image of it in flash);
+/// the work is done once for both UARTs by [`Port`].
+pub struct Uart<const BASE: usize> {
+    rx: RxQueue,
 }
 
 /// The host link.
-pub static UART0: Uart = Uart::new(0x4000_4000);
+pub static UART0: Uart<0x4000_4000> = Uart::new();
 /// The plant port.
-pub static UART1: Uart = Uart::new(0x4000_5000);
+pub static UART1: Uart<0x4000_5000> = Uart::new();
 
-impl Uart {
-    const fn new(base: usize) -> Self {
+impl<const BASE: usize> Uart<BASE> {
+    const fn new() -> Self {
         Self {
-            base,
             rx: Mutex::new(RefCell::new(Deque::new())),
         }
     }
 
-    fn read(&self, offset: usize) -> u32 {
-        // SAFETY: a CMSDK UART register of this board's memory map.
-        unsafe { read_volatile((self.base + offset) as *const u32) }
-    }
-
-    fn write(&self, offset: usize, value: u32) {
-        // SAFETY: a CMSDK UART register of this board's memory map.
-        unsafe { write_volatile((self.base + offset) as *mut u32, value) }
+    fn port(&self) -> Port<'_> {
+        Port {
+            base: BASE,
+            rx: &self.rx,
+        }
     }
 
     /// Enables transmit, receive and the receive interrupt.
     pub fn init(&self) {
-        self.write(BAUDDIV, 16);
-        self.write(CTRL, CTRL_TX_EN | CTRL_RX_EN | CTRL_RX_IE);
+        self.port().init();
     }
 
     /// Sends `bytes`, waiting while the transmitter is full.
     pub fn send(&self, bytes: &[u8]) {
+        self.port().send(bytes);
+    }
+
+    /// The receive interrupt: queues received bytes; masks itself while the queue is full.
+    pub fn on_rx_interrupt(&self) {
+        self.port().on_rx_interrupt();
+    }
+
+    /// Moves queued bytes into `out`; returns how many. Unmasks the receive interrupt.
+    pub fn drain(&self, out: &mut [u8]) -> usize {
+        self.port().drain(out)
+    }
+
+    /// Bytes waiting in the queue.
+    pub fn rx_len(&self) -> usize {
+        interrupt::free(|cs| self.rx.borrow(cs).borrow().len())
+    }
+
+    /// True when bytes wait in the queue.
+    pub fn has_rx(&self) -> bool {
+        interrupt::free(|cs| !self.rx.borrow(cs).borrow().is_empty())
+    }
+}
+
+/// A UART's registers and queue, for code shared by both UARTs.
+#[derive(Clone, Copy)]
+struct Port<'a> {
+    base: usize,
+    rx: &'a RxQueue,
+}
+
+impl Port<'_> {
+    fn read(self, offset: usize) -> u32 {
+        // SAFETY: a CMSDK UART register of this board's memory map.
+        unsafe { read_volatile((self.base + offset) as *const u32) }
+    }
+
+    fn write(self, offset: usize, value: u32) {
+        // SAFETY: a CMSDK UART register of this board's memory map.
+        unsafe { write_volatile((self.base + offset) as *mut u32, value) }
+    }
+
+    fn init(self) {
+        self.write(BAUDDIV, 16);
+        self.write(CTRL, CTRL_TX_EN | CTRL_RX_EN | CTRL_RX_IE);
+    }
+
+    fn send(self, bytes: &[u8]) {
         for &b in bytes {
             while self.read(STATE) & STATE_TX_FULL != 0 {}
             self.write(DATA, u32::from(b));
         }
     }
 
-    /// The receive interrupt: queues received bytes; masks itself while the queue is full.
-    pub fn on_rx_interrupt(&self) {
+    fn on_rx_interrupt(self) {
         interrupt::free(|cs| {
             // Clear first: a byte arriving after the last read raises the interrupt again.
             self.write(INTSTATUS, INT_RX);
@@ -85,8 +131,7 @@ impl Uart {
         });
     }
 
-    /// Moves queued bytes into `out`; returns how many. Unmasks the receive interrupt.
-    pub fn drain(&self, out: &mut [u8]) -> usize {
+    fn drain(self, out: &mut [u8]) -> usize {
         let n = interrupt::free(|cs| {
             let mut q = self.rx.borrow(cs).borrow_mut();
             let mut n = 0;
@@ -105,15 +150,5 @@ impl Uart {
             self.on_rx_interrupt();
         }
         n
-    }
-
-    /// Bytes waiting in the queue.
-    pub fn rx_len(&self) -> usize {
-        interrupt::free(|cs| self.rx.borrow(cs).borrow().len())
-    }
-
-    /// True when bytes wait in the queue.
-    pub fn has_rx(&self) -> bool {
-        interrupt::free(|cs| !self.rx.borrow(cs).borrow().is_empty())
     }
 }
