@@ -10,7 +10,7 @@ use vpf_protocol::plant_port::{
 };
 use vpf_protocol::MCU_TO_HOST_MAX_FRAME;
 
-use crate::clock::Clock;
+use crate::clock::{Clock, TickTimes};
 use crate::fault::{inject, motors_off_and_exit, Irq};
 use crate::plant::PlantPort;
 use crate::uart::{RX_QUEUE_LEN, UART0, UART1};
@@ -22,13 +22,6 @@ const HOST_TX_BUF: usize = MCU_TO_HOST_MAX_FRAME * vpf_firmware::node::TX_QUEUE_
 /// Tick rate before the host's `Configure` [Hz] (the protocol's default).
 const DEFAULT_TICK_HZ: u16 = 100;
 
-/// Time of tick `k` counted from a tick `base_k` at `base_us` at `hz`: rounded microseconds.
-fn tick_time_us(base_us: u64, base_k: u32, k: u32, hz: u16) -> u64 {
-    let hz = u64::from(hz.max(1));
-    let n = u64::from(k.saturating_sub(base_k));
-    base_us + (n * 2_000_000 + hz) / (2 * hz)
-}
-
 /// The board's state between loop passes.
 struct Board {
     node: Node,
@@ -36,9 +29,9 @@ struct Board {
     plant: PlantPort,
     /// Ticks done.
     ticks: u32,
-    /// The tick rate, and the tick and time it took effect at.
+    /// The tick rate, and the time of the coming tick at it.
     tick_hz: u16,
-    rate_base: (u32, u64),
+    tick_times: TickTimes,
     /// Time of the latest tick: the stamp of the bytes received after it [us].
     now_us: u64,
     host_rx_total: u32,
@@ -71,7 +64,7 @@ fn main() -> ! {
         plant: PlantPort::new(),
         ticks: 0,
         tick_hz: DEFAULT_TICK_HZ,
-        rate_base: (0, 0),
+        tick_times: TickTimes::new(DEFAULT_TICK_HZ),
         now_us: 0,
         host_rx_total: 0,
         host_tx_total: 0,
@@ -198,7 +191,7 @@ impl Board {
 
     /// The control tick: the node's tick, its frames to the host, the wheel command to the plant.
     fn tick(&mut self) {
-        let now_us = tick_time_us(self.rate_base.1, self.rate_base.0, self.ticks, self.tick_hz);
+        let now_us = self.tick_times.now_us();
         let target_index = self.node.controller().target_index();
         let node = &mut self.node;
         let (cmd, counts) = self.clock.measure(|| node.tick(now_us));
@@ -231,13 +224,13 @@ impl Board {
         }));
         let _ = self.plant.encoder_counts();
         self.ticks = self.ticks.wrapping_add(1);
+        self.tick_times.advance();
 
         // A new rate (after Configure) counts from the next tick.
         let hz = self.node.controller().params().tick_hz.max(1);
         if hz != self.tick_hz {
-            let next_us =
-                tick_time_us(self.rate_base.1, self.rate_base.0, self.ticks, self.tick_hz);
-            self.rate_base = (self.ticks, next_us);
+            let next_us = self.tick_times.now_us();
+            self.tick_times.set_rate(next_us, hz);
             self.tick_hz = hz;
             self.clock.set_rate(hz);
         }

@@ -96,3 +96,62 @@ pub fn on_systick() {
     unsafe { syst.csr.write(CSR_CLKSOURCE_CORE) };
     TICK_DUE.store(true, Ordering::Release);
 }
+
+/// The board's time of each tick: tick k after a rate change at tick k0 and time t0 is at
+/// t0 + round((k - k0) 1e6 / hz) us. Stepped tick by tick with a quotient and a remainder in
+/// 32-bit arithmetic (the M4F has no 64-bit divide instruction; the software one is 864 bytes).
+pub struct TickTimes {
+    /// Time of the tick the rate took effect at [us].
+    base_us: u64,
+    /// round((k - k0) 1e6 / hz) as floor(((k - k0) 2e6 + hz) / 2hz): quotient and remainder.
+    quotient_us: u64,
+    remainder: u32,
+    /// 2e6 / 2hz and 2e6 mod 2hz: what one tick adds.
+    step_us: u32,
+    step_remainder: u32,
+    /// 2 hz.
+    divisor: u32,
+}
+
+impl TickTimes {
+    /// Tick 0 at time 0 at `tick_hz` (0 is taken as 1).
+    pub fn new(tick_hz: u16) -> Self {
+        let mut t = Self {
+            base_us: 0,
+            quotient_us: 0,
+            remainder: 0,
+            step_us: 0,
+            step_remainder: 0,
+            divisor: 2,
+        };
+        t.set_rate(0, tick_hz);
+        t
+    }
+
+    /// The time of the current tick [us].
+    pub fn now_us(&self) -> u64 {
+        self.base_us + self.quotient_us
+    }
+
+    /// On to the next tick.
+    pub fn advance(&mut self) {
+        self.quotient_us += u64::from(self.step_us);
+        self.remainder += self.step_remainder;
+        if self.remainder >= self.divisor {
+            self.remainder -= self.divisor;
+            self.quotient_us += 1;
+        }
+    }
+
+    /// The current tick is at `now_us` and counts at `tick_hz` from here on.
+    pub fn set_rate(&mut self, now_us: u64, tick_hz: u16) {
+        let hz = u32::from(tick_hz.max(1));
+        self.base_us = now_us;
+        self.divisor = 2 * hz;
+        self.quotient_us = 0;
+        // (0 * 2e6 + hz) / 2hz = 0 remainder hz.
+        self.remainder = hz;
+        self.step_us = 2_000_000 / self.divisor;
+        self.step_remainder = 2_000_000 % self.divisor;
+    }
+}
