@@ -81,7 +81,12 @@ impl Transition {
     /// The value at `now_us` (`from` before the start, `to` after the end).
     pub fn value(&self, now_us: u64) -> f32 {
         let elapsed_us = now_us.saturating_sub(self.start_us);
-        let w = smoothstep(0.0, u64_to_f32(self.duration_us), u64_to_f32(elapsed_us));
+        // After the end (most ticks) the weight is 1 without the float work: the same value.
+        let w = if elapsed_us >= self.duration_us {
+            1.0
+        } else {
+            smoothstep(0.0, u64_to_f32(self.duration_us), u64_to_f32(elapsed_us))
+        };
         self.from + (self.to - self.from) * w
     }
 }

@@ -85,10 +85,14 @@ impl Controller {
             self.begin_stop(ControllerState::Stopped);
             return;
         };
-        let next = SegmentRuntime::new(&self.params, next);
+        // Built in place (the runtime is large; a move would copy it).
+        let v_mps = self
+            .segment
+            .insert(SegmentRuntime::new(&self.params, next))
+            .plan
+            .v_mps;
         let blend_s = self.params.v_transition_s;
-        self.v = Transition::new(self.v.value(now_us), next.plan.v_mps, now_us, blend_s);
+        self.v = Transition::new(self.v.value(now_us), v_mps, now_us, blend_s);
         self.omega_bar.switch(&self.params, now_us);
-        self.segment = Some(next);
     }
 }
