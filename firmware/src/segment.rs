@@ -41,7 +41,7 @@ enum DistanceClock {
 }
 
 /// Start of the reference of a segment.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct ReferenceStart {
     /// m(0) of (13).
     m0: f32,
@@ -52,7 +52,7 @@ struct ReferenceStart {
 }
 
 /// The measurement the law uses, held between camera frames.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct HeldMeasurement {
     /// m as used by the law: the received m, or the filter's estimate.
     m: f32,
@@ -79,7 +79,7 @@ pub(crate) struct RtTerm {
 }
 
 /// Run-time state of the segment being followed.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct SegmentRuntime {
     /// Key image the segment ends at.
     pub index: u16,
@@ -112,6 +112,20 @@ impl SegmentRuntime {
             image_error_rises: ImageErrorRises::new(),
             distance_clock: DistanceClock::Off,
         }
+    }
+
+    /// Becomes [`SegmentRuntime::new`] of `segment`, field by field in place (a switch: the
+    /// runtime is large and a move would copy it whole).
+    pub fn renew(&mut self, params: &ControlParams, segment: &Segment) {
+        self.index = segment.index;
+        self.is_last = segment.last;
+        self.plan = SegmentPlan::new(params, segment);
+        self.t_us = 0;
+        self.reference = None;
+        self.held = None;
+        self.driven_m = 0.0;
+        self.image_error_rises = ImageErrorRises::new();
+        self.distance_clock = DistanceClock::Off;
     }
 
     /// Drops the held measurement and the reference start: the reference (13) restarts from the
@@ -346,5 +360,52 @@ impl SegmentRuntime {
             m_d: reference.m_d,
             k_t: law::scheduled_k_t(params, max_f32(start.path_deviation, zeta.abs())),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vpf_protocol::MeasurementFlags;
+
+    #[test]
+    fn a_renewed_runtime_is_a_new_one() {
+        let params = ControlParams::default();
+        let first = Segment {
+            index: 3,
+            m_ki: 0.1,
+            taught_distance_m: 1.5,
+            rotation_rad: 0.2,
+            last: false,
+        };
+        let second = Segment {
+            index: 4,
+            m_ki: -0.3,
+            taught_distance_m: 0.0,
+            rotation_rad: 0.0,
+            last: true,
+        };
+        let driven = BodySpeeds {
+            v_mps: 0.3,
+            omega_radps: 0.1,
+        };
+        let mut seg = SegmentRuntime::new(&params, &first);
+        seg.advance(&params, 10_000, 10_000, driven);
+        let m = Measurement {
+            seq: 1,
+            target_index: 3,
+            m: 0.2,
+            f2: -0.5,
+            f1_times_d: 0.0,
+            image_error_px: 3.0,
+            inliers: 30,
+            age_us: 0,
+            flags: MeasurementFlags(0),
+        };
+        seg.take_measurement(&params, &m, 10_000, driven);
+        seg.stopping();
+        assert_ne!(seg, SegmentRuntime::new(&params, &second));
+        seg.renew(&params, &second);
+        assert_eq!(seg, SegmentRuntime::new(&params, &second));
     }
 }

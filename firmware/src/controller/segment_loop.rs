@@ -6,7 +6,7 @@ use vpf_protocol::{ControlMode, ControllerState, FaultCode};
 use super::law_output::LawOutput;
 use super::Controller;
 use crate::law;
-use crate::segment::{RtTerm, SegmentRuntime};
+use crate::segment::RtTerm;
 use crate::smooth::Transition;
 use crate::switching::SwitchCause;
 
@@ -75,22 +75,20 @@ impl Controller {
         let _ended = self.plan.pop();
         self.status.switches = self.status.switches.saturating_add(1);
         self.status.last_switch_cause = cause;
-        self.segment = None;
-        if ended_last {
-            self.begin_stop(ControllerState::Finished);
-            return;
-        }
-        let Some(next) = self.plan.front() else {
-            self.set_fault(FaultCode::PlanStarved, true);
-            self.begin_stop(ControllerState::Stopped);
+        let next = self.plan.front().filter(|_| !ended_last);
+        let (Some(next), Some(segment)) = (next, self.segment.as_mut()) else {
+            self.segment = None;
+            if ended_last {
+                self.begin_stop(ControllerState::Finished);
+            } else {
+                self.set_fault(FaultCode::PlanStarved, true);
+                self.begin_stop(ControllerState::Stopped);
+            }
             return;
         };
-        // Built in place (the runtime is large; a move would copy it).
-        let v_mps = self
-            .segment
-            .insert(SegmentRuntime::new(&self.params, next))
-            .plan
-            .v_mps;
+        // Renewed in place (the runtime is large; a new one moved in would be copied whole).
+        segment.renew(&self.params, next);
+        let v_mps = segment.plan.v_mps;
         let blend_s = self.params.v_transition_s;
         self.v = Transition::new(self.v.value(now_us), v_mps, now_us, blend_s);
         self.omega_bar.switch(&self.params, now_us);
