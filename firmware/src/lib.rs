@@ -21,11 +21,13 @@
 //! * [`drive`]: differential-drive kinematics and wheel limits.
 //! * [`motor`], [`encoder`], [`speed_loop`]: the wheel hardware side (embedded-hal).
 //! * [`node`]: the protocol-facing layer a board (or the simulator) runs.
+//! * [`boot`]: the boot id a board keeps across resets.
 #![no_std]
 #![deny(missing_docs)]
 // No indexing that could panic: `get()` everywhere.
 #![deny(clippy::indexing_slicing)]
 
+pub mod boot;
 pub mod config;
 pub mod controller;
 pub mod drive;

@@ -48,6 +48,8 @@ struct Board {
 
 #[entry]
 fn main() -> ! {
+    // First, before any interrupt: the record is read and written once.
+    let boot_id = crate::boot::next_boot_id();
     let Some(cp) = cortex_m::Peripherals::take() else {
         motors_off_and_exit(FaultPath::Panic)
     };
@@ -59,7 +61,7 @@ fn main() -> ! {
         NVIC::unmask(Irq::Uart1Rx);
     }
     let mut board = Board {
-        node: Node::new(),
+        node: Node::with_boot_id(boot_id),
         clock: Clock::new(cp.SYST, DEFAULT_TICK_HZ),
         plant: PlantPort::new(),
         ticks: 0,

@@ -5,6 +5,7 @@
 //!   tick, the encoder counts in; the plant's `Go` lets the next tick run (lockstep).
 //! * SysTick: one control period at `tick_hz` after each `Go`; the tick runs at its interrupt.
 //!   The board's clock is its tick count: tick k is at round(k * 1e6 / tick_hz) us.
+//! * Boot id: a counter kept across resets in `.uninit` RAM (see `boot`).
 //! * Panic, HardFault and unexpected interrupts: motors off, then a semihosting exit with a
 //!   code (see `fault`).
 //!
@@ -14,6 +15,8 @@
 
 #[cfg(target_os = "none")]
 mod board;
+#[cfg(target_os = "none")]
+mod boot;
 #[cfg(target_os = "none")]
 mod clock;
 #[cfg(target_os = "none")]

@@ -8,6 +8,7 @@
 //! * TIM1 PWM plus a direction pin per motor driver, TIM2 and TIM3 quadrature encoders
 //!   ([`wheels`]).
 //! * A panic or a hard fault turns both motors off before halting ([`halt`]).
+//! * Each boot reports its own id, a counter kept across resets in `.uninit` RAM (`boot`).
 //!
 //! Built for the host (as a workspace member) only the pure modules and a stub `main` compile.
 #![cfg_attr(target_os = "none", no_std, no_main)]
@@ -16,6 +17,8 @@
 pub mod schedule;
 pub mod settings;
 
+#[cfg(target_os = "none")]
+mod boot;
 #[cfg(target_os = "none")]
 mod halt;
 #[cfg(target_os = "none")]

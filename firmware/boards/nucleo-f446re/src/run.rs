@@ -54,6 +54,8 @@ fn log_status(node: &Node, wheels: &Wheels) {
 
 #[entry]
 fn main() -> ! {
+    // First, before any interrupt: the record is read and written once.
+    let boot_id = crate::boot::next_boot_id();
     let Some(dp) = pac::Peripherals::take() else {
         crate::halt::motors_off();
         loop {
@@ -117,7 +119,7 @@ fn main() -> ! {
         BASE_TICK_HZ
     );
 
-    let mut node = Node::new();
+    let mut node = Node::with_boot_id(boot_id);
     let mut clock = MillisClock::new();
     let mut schedule = ControlSchedule::new(BASE_TICK_HZ);
     let mut command = WheelCommand::default();
