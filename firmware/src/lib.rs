@@ -16,22 +16,26 @@
 //! * [`switching`]: the switching rule and the image-error rise count.
 //! * [`failsafe`]: the link and measurement timeouts.
 //! * `omega_bar`: the feedforward omega_bar of FF+RT on every tick.
+//! * [`float`]: f32 min/max and u64 <-> f32 conversions without library calls.
 //! * [`trig`]: f32-only sine and cosine for (13), with a stated error bound.
 //! * [`drive`]: differential-drive kinematics and wheel limits.
 //! * [`motor`], [`encoder`], [`speed_loop`]: the wheel hardware side (embedded-hal).
 //! * [`odometry`]: encoder counts to wheel travel and body speeds (the controller's odometry).
 //! * [`node`]: the protocol-facing layer a board (or the simulator) runs.
+//! * [`boot`]: the boot id a board keeps across resets.
 #![no_std]
 #![deny(missing_docs)]
 // No indexing that could panic: `get()` everywhere.
 #![deny(clippy::indexing_slicing)]
 
+pub mod boot;
 pub mod config;
 pub mod controller;
 pub mod drive;
 pub mod encoder;
 pub mod failsafe;
 pub mod feedforward;
+pub mod float;
 pub mod law;
 pub mod motor;
 pub mod node;

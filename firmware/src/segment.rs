@@ -21,6 +21,7 @@ use vpf_protocol::{ControlParams, Measurement, MeasurementKind, Segment};
 
 use crate::drive::BodySpeeds;
 use crate::failsafe::ms_to_us;
+use crate::float::{f32_to_u64, max_f32, min_f32, u64_to_f32};
 use crate::law::{self, SegmentPlan};
 use crate::smooth::{rt_fade_in_weight, rt_fade_weight, singularity_guard_weight, us_to_seconds};
 use crate::switching::{segment_end_cause, ImageErrorRises, SwitchCause};
@@ -40,7 +41,7 @@ enum DistanceClock {
 }
 
 /// Start of the reference of a segment.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct ReferenceStart {
     /// m(0) of (13).
     m0: f32,
@@ -62,7 +63,7 @@ fn on_path_m0(kind: MeasurementKind, m_ki: f32) -> f32 {
 }
 
 /// The measurement the law uses, held between camera frames.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct HeldMeasurement {
     /// m as used by the law: the received m, or the filter's estimate.
     m: f32,
@@ -89,7 +90,7 @@ pub(crate) struct RtTerm {
 }
 
 /// Run-time state of the segment being followed.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct SegmentRuntime {
     /// Key image the segment ends at.
     pub index: u16,
@@ -124,6 +125,20 @@ impl SegmentRuntime {
         }
     }
 
+    /// Becomes [`SegmentRuntime::new`] of `segment`, field by field in place (a switch: the
+    /// runtime is large and a move would copy it whole).
+    pub fn renew(&mut self, params: &ControlParams, segment: &Segment) {
+        self.index = segment.index;
+        self.is_last = segment.last;
+        self.plan = SegmentPlan::new(params, segment);
+        self.t_us = 0;
+        self.reference = None;
+        self.held = None;
+        self.driven_m = 0.0;
+        self.image_error_rises = ImageErrorRises::new();
+        self.distance_clock = DistanceClock::Off;
+    }
+
     /// Drops the held measurement and the reference start: the reference (13) restarts from the
     /// next valid measurement (m(0) = that m, t0 = the segment time then), with omega_t = 0 until
     /// then; segment time, distance driven and the switching rule's state are kept.
@@ -143,7 +158,7 @@ impl SegmentRuntime {
         } else {
             0.0
         };
-        self.t_us = (t_s * 1.0e6) as u64;
+        self.t_us = f32_to_u64(t_s * 1.0e6);
     }
 
     /// A stop begins: segment time runs by distance, through the stop and after the resume
@@ -182,12 +197,12 @@ impl SegmentRuntime {
         let clock_us = if self.distance_clock == DistanceClock::Off {
             dt_us
         } else {
-            let v_mps = self.plan.v_mps.max(f32::MIN_POSITIVE);
-            let ratio = (driven.v_mps.abs() / v_mps).min(1.0);
+            let v_mps = max_f32(self.plan.v_mps, f32::MIN_POSITIVE);
+            let ratio = min_f32(driven.v_mps.abs() / v_mps, 1.0);
             if self.distance_clock == DistanceClock::Resuming && ratio >= DISTANCE_CLOCK_END {
                 self.distance_clock = DistanceClock::Off;
             }
-            (dt_us as f32 * ratio) as u64
+            f32_to_u64(u64_to_f32(dt_us) * ratio)
         };
         self.t_us = self.t_us.saturating_add(clock_us);
         if let Some(held) = self.held {
@@ -198,12 +213,8 @@ impl SegmentRuntime {
         ds_m
     }
 
-    /// Algorithm 1's exit of the segment loop ([`segment_end_cause`]).
-    pub fn ended(&self, params: &ControlParams) -> bool {
-        self.end_cause(params).is_some()
-    }
-
-    /// Why the segment ends on this tick, `None` while it lasts: the rule that ended it, or
+    /// Algorithm 1's exit of the segment loop ([`segment_end_cause`]): why the segment ends on
+    /// this tick, `None` while it lasts: the rule that ended it, or
     /// `RouteEnd` when it is the route's last segment.
     pub fn end_cause(&self, params: &ControlParams) -> Option<SwitchCause> {
         let cause = segment_end_cause(
@@ -358,7 +369,7 @@ impl SegmentRuntime {
         RtTerm {
             omega_t_radps: weight * omega_t,
             m_d: reference.m_d,
-            k_t: law::scheduled_k_t(params, start.path_deviation.max(zeta.abs())),
+            k_t: law::scheduled_k_t(params, max_f32(start.path_deviation, zeta.abs())),
         }
     }
 }
@@ -412,5 +423,46 @@ mod tests {
         // The same m(0) with the other sign is 0.24 off the path: full RT.
         assert_eq!(k_t_after_first(MeasurementKind::Tt, 0.12, 0.12), 1.0);
         assert_eq!(k_t_after_first(MeasurementKind::Eg, 0.12, -0.12), 1.0);
+    }
+
+    #[test]
+    fn a_renewed_runtime_is_a_new_one() {
+        let params = ControlParams::default();
+        let first = Segment {
+            index: 3,
+            m_ki: 0.1,
+            taught_distance_m: 1.5,
+            rotation_rad: 0.2,
+            last: false,
+        };
+        let second = Segment {
+            index: 4,
+            m_ki: -0.3,
+            taught_distance_m: 0.0,
+            rotation_rad: 0.0,
+            last: true,
+        };
+        let driven = BodySpeeds {
+            v_mps: 0.3,
+            omega_radps: 0.1,
+        };
+        let mut seg = SegmentRuntime::new(&params, &first);
+        seg.advance(&params, 10_000, 10_000, driven);
+        let m = Measurement {
+            seq: 1,
+            target_index: 3,
+            m: 0.2,
+            f2: -0.5,
+            f1_times_d: 0.0,
+            image_error_px: 3.0,
+            inliers: 30,
+            age_us: 0,
+            flags: MeasurementFlags(0),
+        };
+        seg.take_measurement(&params, &m, 10_000, driven);
+        seg.stopping();
+        assert_ne!(seg, SegmentRuntime::new(&params, &second));
+        seg.renew(&params, &second);
+        assert_eq!(seg, SegmentRuntime::new(&params, &second));
     }
 }
