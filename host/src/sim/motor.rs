@@ -199,7 +199,7 @@ impl Motor {
 
     /// Advances by `dt_s` under `duty` (clamped to [-1, 1], the voltage limit; not finite is 0).
     pub fn step(&mut self, duty: f64, dt_s: f64) {
-        if !(dt_s > 0.0) {
+        if dt_s.is_nan() || dt_s <= 0.0 {
             return;
         }
         let duty = if duty.is_finite() {
