@@ -34,8 +34,11 @@ fn cutting_the_host_link_stops_the_motors_within_the_failsafe_bound() {
     }
     let log = log.borrow();
     assert_eq!(log.error, None);
-    let moving =
-        |t: &&vpf_host::hil::BoardTick| t.report.left_radps != 0.0 || t.report.right_radps != 0.0;
+    // Commanded to move, or a motor driver still driving.
+    let moving = |t: &&vpf_host::hil::BoardTick| {
+        let r = &t.report;
+        r.left_radps != 0.0 || r.right_radps != 0.0 || r.left_duty != 0.0 || r.right_duty != 0.0
+    };
     let before: Vec<_> = log
         .ticks
         .iter()

@@ -175,11 +175,6 @@ impl Motor {
         }
     }
 
-    /// The wheel stops at once (a blocked wheel, or a test's reset); the angle stays.
-    pub fn halt(&mut self) {
-        self.speed_radps = 0.0;
-    }
-
     /// Speed approached and rate 1/time constant while turning in direction `sign`: omega_ss
     /// and lambda of the module's equation.
     fn target(&self, duty: f64, sign: f64) -> (f64, f64) {

@@ -155,13 +155,6 @@ impl Plant {
         self.pose = integrate(self.pose, v, omega, dt_s);
         self.distance_m += v.abs() * dt_s;
     }
-
-    /// Both wheels stop at once (a board without power on a robot that brakes hard enough not
-    /// to roll: the wheels are blocked).
-    pub fn halt_wheels(&mut self) {
-        self.left.motor.halt();
-        self.right.motor.halt();
-    }
 }
 
 fn finite_or_zero(x: f64) -> f64 {
