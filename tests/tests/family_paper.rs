@@ -56,7 +56,7 @@ fn paper_6_2_rt_follows_within_the_paper_error() {
     let rt = runs_of("paper-6.2-rt");
     for m in &rt {
         assert_eq!(m.key_images_total, 36);
-        // Stops 0.083-0.623 m short of the last key image through the motor model and the
+        // Stops 0.047-0.623 m short of the last key image through the motor model and the
         // speed loop (method.md §10; 0.145-0.499 m with wheels that followed the command at
         // once; bound 0.75 m, 20%).
         assert_followed_to_the_last_segment(m, 0.75);

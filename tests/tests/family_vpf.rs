@@ -57,16 +57,9 @@ fn vpf_6_1_switches_smoothly_with_tt_and_eg() {
 #[test]
 fn vpf_6_2_rt_completes_every_seed() {
     let runs = runs_of("vpf-6.2-rt");
-    // The switch hysteresis keeps segments from ending before their key image: every key image
-    // is reached, and the route's end on 4 of the 5 seeds. Through the motor model and the speed
-    // loop (method.md §10) seed 2 stops 0.315 m from the last key image, just outside the 0.3 m
-    // reach radius (0.026-0.502 m over seeds 1-12; with wheels that followed the command at once
-    // 0.029-0.329 m, seeds 6 and 8 outside the radius): where the route ends by the timer is
-    // a matter of millimetres per segment. Bound 0.38 m (20%).
-    let completed = runs.iter().filter(|m| m.completed).count();
-    assert!(completed >= 4, "{completed} of 5 completed");
     for m in &runs {
-        assert_followed_to_the_last_segment(m, 0.38);
+        // The switch hysteresis keeps segments from ending before their key image.
+        assert_completed(m);
     }
     // Measured mean 0.0232-0.0380 m (bound 0.046 m, 21%; the paper's 7 cm).
     assert_at_most(
@@ -85,8 +78,8 @@ fn vpf_6_2_rt_completes_every_seed() {
 #[test]
 fn vpf_6_2_ffrtw_completes_within_the_paper_error() {
     let runs = runs_of("vpf-6.2-ffrtw");
-    // 4 of the 5 seeds complete. Seed 3, the worst (below), passes keys 28 and 29 at 0.3007 and
-    // 0.3021 m through the motor model and the speed loop (method.md §10), just outside the
+    // 4 of the 5 seeds complete. Seed 3, the worst (below), passes keys 28 and 29 at 0.3021 and
+    // 0.3045 m through the motor model and the speed loop (method.md §10), just outside the
     // 0.3 m reach radius (0.297 and 0.296 m with wheels that followed the command at once).
     let completed = runs.iter().filter(|m| m.completed).count();
     assert!(completed >= 4, "{completed} of 5 completed");
@@ -98,7 +91,7 @@ fn vpf_6_2_ffrtw_completes_within_the_paper_error() {
             m.missed_key_images
         );
     }
-    // Measured mean 0.0475-0.0953 m (0.0476-0.0933 m with wheels that followed the command at
+    // Measured mean 0.0472-0.0958 m (0.0476-0.0933 m with wheels that followed the command at
     // once; bound 0.115 m, 21%; the paper's 10.6 cm, which the worst seed is within). The worst
     // seed draws a large scale error of the teach odometry, which the key-rotation feedforward
     // divides by.

@@ -106,8 +106,8 @@ fn a_lossy_link_costs_frames_but_every_seed_of_both_forms_runs_to_the_end_of_its
 #[test]
 fn an_outage_shorter_than_the_link_timeout_does_not_stop_the_controller() {
     // Measured: no stop on any seed; mean error ratio to the fault-free runs 1.00; worst final
-    // distance 0.295 m through the motor model and the speed loop (method.md §10; 0.204 m with
-    // wheels that followed the command at once; bound 0.36 m, 22%).
+    // distance 0.333 m through the motor model and the speed loop (method.md §10; 0.204 m with
+    // wheels that followed the command at once; bound 0.40 m, 20%).
     let name = "faults-link-outage-0.1s";
     let cut = runs(name);
     let clean = runs("vpf-6.2-rt");
@@ -131,7 +131,7 @@ fn an_outage_shorter_than_the_link_timeout_does_not_stop_the_controller() {
     assert_at_most(
         "final distance",
         worst(&cut, |m| m.final_distance_to_last_key_m),
-        0.36,
+        0.40,
     );
     let ratio =
         mean_of(&cut, |m| m.mean_position_error_m) / mean_of(&clean, |m| m.mean_position_error_m);

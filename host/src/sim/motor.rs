@@ -61,7 +61,7 @@ impl Default for MotorSection {
             viscous_friction_duty_per_radps: 0.002,
             left_strength: 1.0,
             right_strength: 1.0,
-            counts_per_rev: 4096,
+            counts_per_rev: 65536,
             left_encoder_scale: 1.0,
             right_encoder_scale: 1.0,
             speed_kp: 0.02,

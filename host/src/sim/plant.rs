@@ -267,9 +267,9 @@ mod tests {
         for _ in 0..100 {
             p.step(0.1, -0.2, 0.01);
         }
-        // 1 rad and -2 rad at 4096 counts per turn.
+        // 1 rad and -2 rad at 65536 counts per turn.
         let c = p.encoder_counts();
-        let per_rad = 4096.0 / std::f64::consts::TAU;
+        let per_rad = 65536.0 / std::f64::consts::TAU;
         assert_eq!(c.left, (1.0f64 * per_rad).floor() as i32);
         assert_eq!(c.right, (-2.0f64 * per_rad).floor() as i32);
     }

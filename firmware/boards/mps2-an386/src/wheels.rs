@@ -16,8 +16,8 @@ use vpf_firmware::motor::Motor;
 use vpf_firmware::odometry::{EncoderCounts, WheelOdometry, WheelTravel};
 use vpf_firmware::speed_loop::{PiGains, WheelServo};
 
-/// Encoder counts per wheel revolution.
-pub const ENCODER_COUNTS_PER_REV: u32 = 4096;
+/// Encoder counts per wheel revolution (a 1024-line encoder, 4 edges, behind a 16:1 gearbox).
+pub const ENCODER_COUNTS_PER_REV: u32 = 65536;
 /// Wheel speed at full duty (no load) [rad/s]: the feedforward of the speed loop.
 pub const WHEEL_FREE_SPEED_RADPS: f32 = 15.0;
 /// Gains of the wheel speed loop.
