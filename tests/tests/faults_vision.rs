@@ -185,11 +185,13 @@ fn a_short_occlusion_drives_on_feedforward_without_stopping() {
         }
     }
     eprintln!("closest approach beyond the fault-free run's: {worst_extra:?}");
-    // Measured at most 0.0402 m beyond it (seed 3, key 32; bound 0.05 m, 24%).
+    // Measured at most 0.0576 m beyond it through the motor model and the speed loop
+    // (method.md §10; 0.0402 m with wheels that followed the command at once; bound 0.07 m,
+    // 21%).
     assert_at_most(
         "closest approach beyond the fault-free run's",
         worst_extra.0,
-        0.05,
+        0.07,
     );
 }
 
