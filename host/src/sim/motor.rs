@@ -61,7 +61,7 @@ impl Default for MotorSection {
             viscous_friction_duty_per_radps: 0.002,
             left_strength: 1.0,
             right_strength: 1.0,
-            counts_per_rev: 4096,
+            counts_per_rev: 65536,
             left_encoder_scale: 1.0,
             right_encoder_scale: 1.0,
             speed_kp: 0.02,
@@ -175,11 +175,6 @@ impl Motor {
         }
     }
 
-    /// The wheel stops at once (a blocked wheel, or a test's reset); the angle stays.
-    pub fn halt(&mut self) {
-        self.speed_radps = 0.0;
-    }
-
     /// Speed approached and rate 1/time constant while turning in direction `sign`: omega_ss
     /// and lambda of the module's equation.
     fn target(&self, duty: f64, sign: f64) -> (f64, f64) {
@@ -199,7 +194,7 @@ impl Motor {
 
     /// Advances by `dt_s` under `duty` (clamped to [-1, 1], the voltage limit; not finite is 0).
     pub fn step(&mut self, duty: f64, dt_s: f64) {
-        if !(dt_s > 0.0) {
+        if dt_s.is_nan() || dt_s <= 0.0 {
             return;
         }
         let duty = if duty.is_finite() {
