@@ -128,7 +128,9 @@ fn a_clean_link_loses_no_frame() {
     .metrics;
     for d in [&m.link.host_to_mcu, &m.link.mcu_to_host] {
         assert_eq!((d.bytes_dropped, d.bytes_bit_flipped), (0, 0), "{d:?}");
-        assert_eq!(d.frames_sent, d.frames_decoded, "{d:?}");
+        // What was still on the line when the run ended is not lost.
+        assert_eq!(d.frames_sent, d.frames_decoded + d.frames_in_flight, "{d:?}");
+        assert_eq!(d.frames_lost, Some(0), "{d:?}");
     }
     assert_eq!(m.frames_lost_on_link, 0);
     assert!(m.frames_accounting_consistent, "{m:?}");

@@ -41,8 +41,10 @@ pub struct DirectionAccounting {
     pub frames_rejected_oversize: u64,
     /// Frames with a valid CRC that are no message the receiver knows.
     pub frames_rejected_unknown: u64,
-    /// Frames sent but never decoded (lost, corrupted, or on the line when the run ended);
-    /// `None` when the receiver decoded more frames than were sent (counts that do not add up).
+    /// Frames still on the line when the run ended (their end written, not yet read).
+    pub frames_in_flight: u64,
+    /// Frames sent but never decoded and no longer on the line (lost or corrupted); `None` when
+    /// the receiver decoded more frames than were sent (counts that do not add up).
     pub frames_lost: Option<u64>,
     /// Whether the receiver decoded no more frames than were sent; false is a counting error.
     pub frames_consistent: bool,
@@ -69,7 +71,10 @@ impl DirectionAccounting {
             frames_rejected_cobs: u64::from(decoder.cobs_errors),
             frames_rejected_oversize: u64::from(decoder.oversize),
             frames_rejected_unknown: u64::from(decoder.unknown_message),
-            frames_lost: frames_sent.checked_sub(decoded),
+            frames_in_flight: line.frames_in_flight,
+            frames_lost: frames_sent
+                .checked_sub(decoded)
+                .map(|n| n.saturating_sub(line.frames_in_flight)),
             frames_consistent: decoded <= frames_sent,
         }
     }

@@ -30,6 +30,9 @@ pub struct LineStats {
     pub bursts: u64,
     /// Bytes put on the wire inside a burst.
     pub bytes_in_bursts: u64,
+    /// Frame delimiters (COBS zero bytes) written and not yet read: the frames still on their
+    /// way when the counters were taken.
+    pub frames_in_flight: u64,
 }
 
 impl LineStats {
@@ -158,6 +161,7 @@ impl Line {
         LineStats {
             bursts: bursts.bursts,
             bytes_in_bursts: bursts.bytes_in_bursts,
+            frames_in_flight: self.in_flight.iter().filter(|&&(_, b)| b == 0).count() as u64,
             ..self.stats
         }
     }
