@@ -9,6 +9,7 @@
 //! * [`link`]: byte links to the MCU: an in-memory simulated serial line and a real serial port.
 //! * [`session`]: the host side of the protocol session (sim, hardware in the loop, live).
 //! * [`sim`]: the closed-loop simulator (scene, path, plant, metrics, plots, scenarios).
+//! * [`vision`]: synthetic camera images (textured worlds ray-cast through the camera model).
 //! * [`live`]: the simulated world against a real controller on a serial port, in wall-clock time.
 #![deny(missing_docs)]
 // No unwrap or expect outside tests: data from outside (files, the link, arguments) gives an error.
@@ -24,3 +25,4 @@ pub mod link;
 pub mod live;
 pub mod session;
 pub mod sim;
+pub mod vision;

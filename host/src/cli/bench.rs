@@ -237,3 +237,121 @@ pub fn run_bench(scenario_name: &str, runs: usize, json: bool) -> anyhow::Result
     );
     Ok(())
 }
+
+/// One camera kind's render figure.
+#[derive(Serialize)]
+struct RenderFigure {
+    camera: String,
+    scene_rects: usize,
+    frames: usize,
+    median_ms: f64,
+    p95_ms: f64,
+    with_effects_median_ms: f64,
+    setup_ms: f64,
+}
+
+/// `vpf bench render`: time per 640x480 frame of the renderer for each kind of camera, in the
+/// world of its kind (walls along an arc, a ceiling, a room), clean and with noise, blur,
+/// vignetting and a lighting change.
+pub fn run_render_bench(frames: usize, json: bool) -> anyhow::Result<()> {
+    use vpf_host::camera::{Camera, CameraIntrinsics};
+    use vpf_host::vision::render::{CameraPose, ImageSettings, Renderer, Texture, TexturedScene};
+    let k = |f: f64, xi: f64| CameraIntrinsics::new(f, f, 319.5, 239.5, xi);
+    // A gentle arc of 8 m (radius 10 m) sampled every 5 cm: the route of the frames.
+    let arc: Vec<[f64; 2]> = (0..=160)
+        .map(|i| {
+            let a = f64::from(i) * 0.05 / 10.0;
+            [10.0 * (1.0 - a.cos()), 10.0 * a.sin()]
+        })
+        .collect();
+    let texture = Texture::default();
+    let kinds: Vec<(&str, Camera, TexturedScene, f64)> = vec![
+        (
+            "perspective (walls)",
+            Camera::perspective_forward(k(500.0, 0.0), 640, 480)?,
+            TexturedScene::walls_along(&arc, 1.0, 2.0, 0.5, texture),
+            0.3,
+        ),
+        (
+            "paracatadioptric (ceiling)",
+            Camera::paracatadioptric_up(k(300.0, 1.0), 640, 480)?,
+            TexturedScene::ceiling(&arc, 3.0, 4.0, texture),
+            0.0,
+        ),
+        (
+            "hypercatadioptric (ceiling)",
+            Camera::hypercatadioptric_up(k(290.0, 0.9662), 640, 480)?,
+            TexturedScene::ceiling(&arc, 3.0, 4.0, texture),
+            0.0,
+        ),
+        (
+            "fisheye (room)",
+            Camera::fisheye_forward(k(374.0, 1.6), 640, 480)?,
+            TexturedScene::room(&arc, 2.0, 3.0, &[], texture),
+            0.5,
+        ),
+    ];
+    let effects = ImageSettings {
+        noise_sigma: 2.0,
+        blur_sigma_px: 0.8,
+        vignetting: 0.3,
+        gain_jitter: 0.05,
+        ..ImageSettings::default()
+    };
+    let frames = frames.max(2);
+    let mut out = Vec::new();
+    for (name, camera, scene, height_m) in kinds {
+        let t0 = Instant::now();
+        let renderer = Renderer::new(&camera);
+        let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let pose = |i: usize| {
+            let p = arc[(i * 7) % (arc.len() - 1)];
+            let q = arc[(i * 7) % (arc.len() - 1) + 1];
+            let phi = -(q[0] - p[0]).atan2(q[1] - p[1]);
+            CameraPose::planar(p[0], p[1], phi, height_m)
+        };
+        let time = |settings: &ImageSettings| {
+            let mut ms: Vec<f64> = (0..frames)
+                .map(|i| {
+                    let t0 = Instant::now();
+                    let image = renderer.render(&scene, &pose(i), settings, i as u64);
+                    std::hint::black_box(image);
+                    t0.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            ms.sort_by(f64::total_cmp);
+            let p95 = ms[((ms.len() as f64 * 0.95).ceil() as usize).clamp(1, ms.len()) - 1];
+            (ms[ms.len() / 2], p95)
+        };
+        let (median_ms, p95_ms) = time(&ImageSettings::default());
+        let (with_effects_median_ms, _) = time(&effects);
+        out.push(RenderFigure {
+            camera: name.into(),
+            scene_rects: scene.rects.len(),
+            frames,
+            median_ms,
+            p95_ms,
+            with_effects_median_ms,
+            setup_ms,
+        });
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "vpf bench render (640x480, {frames} frames each, {} threads)",
+        rayon::current_num_threads()
+    );
+    println!(
+        "  {:<30} {:>6} {:>10} {:>8} {:>14} {:>9}",
+        "camera (world)", "rects", "median ms", "p95 ms", "+effects ms", "setup ms"
+    );
+    for f in &out {
+        println!(
+            "  {:<30} {:>6} {:>10.2} {:>8.2} {:>14.2} {:>9.1}",
+            f.camera, f.scene_rects, f.median_ms, f.p95_ms, f.with_effects_median_ms, f.setup_ms
+        );
+    }
+    Ok(())
+}

@@ -108,6 +108,15 @@ enum Command {
 enum BenchTarget {
     /// Instructions per control tick and per frame on the emulated board (QEMU), flash and RAM.
     Firmware(bench_firmware::FirmwareBenchArgs),
+    /// Milliseconds per rendered 640x480 frame for each kind of camera (median, p95).
+    Render {
+        /// Frames timed per camera.
+        #[arg(long, default_value_t = 60)]
+        frames: usize,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// What every command that runs a route takes: the scenario, the seed, where the outputs go and
@@ -200,6 +209,10 @@ pub fn main() -> anyhow::Result<()> {
             target: Some(BenchTarget::Firmware(args)),
             ..
         } => bench_firmware::run(&args),
+        Command::Bench {
+            target: Some(BenchTarget::Render { frames, json }),
+            ..
+        } => bench::run_render_bench(frames, json),
         Command::Bench {
             target: None,
             scenario,

@@ -1,0 +1,176 @@
+//! Procedural textures rich in corners: seeded rectangles at several scales over a smooth value
+//! noise, evaluated analytically at any point of a plane and band-limited to the footprint of the
+//! pixel that sees it (finer detail than the footprint fades out instead of aliasing, and
+//! rectangle edges are anti-aliased over the footprint).
+
+use serde::{Deserialize, Serialize};
+
+/// Ratio between the cell sizes of two successive rectangle levels.
+const LEVEL_RATIO: f32 = 0.47;
+/// Probability that a cell of a level holds a rectangle.
+const RECT_PROBABILITY: u64 = 70;
+/// A level is fully drawn when its cell is at least this many footprints wide, absent below half of it.
+const LEVEL_FULL_FOOTPRINTS: f32 = 6.0;
+/// Amplitude of the value noise beside the rectangles (of the contrast).
+const NOISE_AMPLITUDE: f32 = 0.25;
+
+/// How a plane's surface looks: grey level `mean` +- `contrast` of a seeded pattern of
+/// rectangles at `levels` scales, the coarsest cells `scale_m` wide.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Texture {
+    /// Seed of the pattern (planes with different seeds look different).
+    pub seed: u64,
+    /// Mean grey level (0 to 255).
+    pub mean: f32,
+    /// Half the range of grey levels around the mean.
+    pub contrast: f32,
+    /// Cell size of the coarsest rectangles [m].
+    pub scale_m: f32,
+    /// Number of rectangle scales, each [`LEVEL_RATIO`] times the previous (1 to 8).
+    pub levels: u32,
+}
+
+impl Default for Texture {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            mean: 128.0,
+            contrast: 100.0,
+            scale_m: 0.6,
+            levels: 5,
+        }
+    }
+}
+
+/// A 64-bit mix of the inputs (splitmix64's finaliser over a running sum): the pattern's hash.
+fn hash(seed: u64, level: u32, i: i32, j: i32) -> u64 {
+    let mut z = seed
+        ^ (u64::from(level) << 56)
+        ^ ((i as u32 as u64) << 28).wrapping_mul(0x9E37_79B9)
+        ^ (j as u32 as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The `k`-th 8-bit field of `h` as a fraction in [0, 1).
+fn unit(h: u64, k: u32) -> f32 {
+    ((h >> (8 * k)) & 0xFF) as f32 / 256.0
+}
+
+/// Smooth ramp from 0 at `a` to 1 at `b`.
+fn ramp(x: f32, a: f32, b: f32) -> f32 {
+    ((x - a) / (b - a)).clamp(0.0, 1.0)
+}
+
+/// Bilinear value noise of period-1 cells at (u, v), in [-1, 1].
+fn value_noise(seed: u64, u: f32, v: f32) -> f32 {
+    let (fu, fv) = (u.floor(), v.floor());
+    let (i, j) = (fu as i32, fv as i32);
+    let (a, b) = (u - fu, v - fv);
+    // Smoothstep weights: no visible grid of creases.
+    let (a, b) = (a * a * (3.0 - 2.0 * a), b * b * (3.0 - 2.0 * b));
+    let corner = |di: i32, dj: i32| unit(hash(seed, 31, i + di, j + dj), 0) * 2.0 - 1.0;
+    let top = corner(0, 0) + (corner(1, 0) - corner(0, 0)) * a;
+    let bottom = corner(0, 1) + (corner(1, 1) - corner(0, 1)) * a;
+    top + (bottom - top) * b
+}
+
+impl Texture {
+    /// The grey level at (u, v) [m] of the plane, seen by a pixel whose footprint on the plane is
+    /// `footprint_m` wide.
+    pub fn sample(&self, u: f32, v: f32, footprint_m: f32) -> f32 {
+        let footprint_m = footprint_m.max(1e-5);
+        let noise_cell = self.scale_m * 0.5;
+        let noise_weight = ramp(
+            noise_cell / footprint_m,
+            LEVEL_FULL_FOOTPRINTS * 0.5,
+            LEVEL_FULL_FOOTPRINTS,
+        );
+        let mut value =
+            NOISE_AMPLITUDE * noise_weight * value_noise(self.seed, u / noise_cell, v / noise_cell);
+        let mut cell = self.scale_m;
+        for level in 0..self.levels.clamp(1, 8) {
+            let cells_per_footprint = cell / footprint_m;
+            let weight = ramp(
+                cells_per_footprint,
+                LEVEL_FULL_FOOTPRINTS * 0.5,
+                LEVEL_FULL_FOOTPRINTS,
+            );
+            if weight <= 0.0 {
+                break;
+            }
+            let (cu, cv) = (u / cell, v / cell);
+            let (fi, fj) = (cu.floor(), cv.floor());
+            let h = hash(self.seed, level, fi as i32, fj as i32);
+            if h % 100 < RECT_PROBABILITY {
+                // A rectangle inside the cell, at least a fifth of it on each side.
+                let x0 = 0.05 + 0.4 * unit(h, 1);
+                let x1 = x0 + 0.2 + (0.95 - x0 - 0.2) * unit(h, 2);
+                let y0 = 0.05 + 0.4 * unit(h, 3);
+                let y1 = y0 + 0.2 + (0.95 - y0 - 0.2) * unit(h, 4);
+                let (lu, lv) = (cu - fi, cv - fj);
+                // Coverage of the footprint by the rectangle: linear across its edges.
+                let half = 0.5 * footprint_m / cell;
+                let cover_u = ((lu - x0).min(x1 - lu) / (2.0 * half) + 0.5).clamp(0.0, 1.0);
+                let cover_v = ((lv - y0).min(y1 - lv) / (2.0 * half) + 0.5).clamp(0.0, 1.0);
+                let cover = cover_u * cover_v * weight;
+                let shade = unit(h, 5) * 2.0 - 1.0;
+                value += (shade - value) * cover;
+            }
+            cell *= LEVEL_RATIO;
+        }
+        (self.mean + self.contrast * value.clamp(-1.0, 1.0)).clamp(0.0, 255.0)
+    }
+
+    /// The grey level at (u, v) [m] seen sharply (a footprint of 0.1 mm).
+    pub fn sample_sharp(&self, u: f32, v: f32) -> f32 {
+        self.sample(u, v, 1e-4)
+    }
+
+    /// This texture with another seed.
+    pub fn with_seed(self, seed: u64) -> Self {
+        Self { seed, ..self }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pattern_is_deterministic_and_varies_with_the_seed() {
+        let t = Texture::default();
+        let a: Vec<f32> = (0..200)
+            .map(|k| t.sample_sharp(k as f32 * 0.013, k as f32 * 0.007))
+            .collect();
+        let b: Vec<f32> = (0..200)
+            .map(|k| t.sample_sharp(k as f32 * 0.013, k as f32 * 0.007))
+            .collect();
+        assert_eq!(a, b);
+        let other = t.with_seed(2);
+        let differ = (0..200)
+            .filter(|&k| {
+                (other.sample_sharp(k as f32 * 0.013, k as f32 * 0.007) - a[k]).abs() > 1.0
+            })
+            .count();
+        assert!(differ > 100, "{differ}");
+        // Uses much of the grey range.
+        let (lo, hi) = a
+            .iter()
+            .fold((255.0f32, 0.0f32), |(l, h), &x| (l.min(x), h.max(x)));
+        assert!(hi - lo > 100.0, "{lo} {hi}");
+    }
+
+    #[test]
+    fn a_wide_footprint_averages_the_detail_away() {
+        let t = Texture::default();
+        // Seen from far (a 1 m footprint), the pattern fades to the smooth mean.
+        let far: Vec<f32> = (0..50)
+            .map(|k| t.sample(k as f32 * 0.1, 0.3, 1.0))
+            .collect();
+        assert!(far.iter().all(|&x| (x - t.mean).abs() < 1.0), "{far:?}");
+    }
+}

@@ -1,0 +1,168 @@
+//! Ray casting against a scene's rectangles: the per-frame form of the rectangles (relative to the
+//! camera, single precision), the culling of rectangles per image tile, and the exact hit of one
+//! ray for ground truth.
+
+use super::pose::CameraPose;
+use super::scene::TexturedScene;
+use super::texture::Texture;
+use nalgebra::Vector3;
+
+/// Smallest |cos| of the incidence used to widen a pixel's footprint on a plane.
+const MIN_INCIDENCE_COS: f32 = 0.15;
+/// Nearest accepted hit [m].
+const MIN_DISTANCE_M: f32 = 1e-4;
+
+/// A rectangle seen from one camera centre, in world axes relative to the centre (f32).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct FrameRect {
+    normal: [f32; 3],
+    u_axis: [f32; 3],
+    v_axis: [f32; 3],
+    /// n . (corner - centre).
+    plane_offset: f32,
+    /// u . (centre - corner), v . (centre - corner).
+    centre_uv: [f32; 2],
+    size: [f32; 2],
+    /// Bounding sphere: centre relative to the camera, radius.
+    sphere_centre: [f32; 3],
+    sphere_radius: f32,
+    texture: Texture,
+}
+
+fn f3(v: &Vector3<f64>) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+fn dot(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// The scene's rectangles as seen from `centre_m`.
+pub(super) fn frame_rects(scene: &TexturedScene, centre_m: &Vector3<f64>) -> Vec<FrameRect> {
+    scene
+        .rects
+        .iter()
+        .map(|r| {
+            let rel = r.corner_m - centre_m;
+            let n = r.normal();
+            let mid = rel + r.u_axis * (0.5 * r.size_m[0]) + r.v_axis * (0.5 * r.size_m[1]);
+            FrameRect {
+                normal: f3(&n),
+                u_axis: f3(&r.u_axis),
+                v_axis: f3(&r.v_axis),
+                plane_offset: n.dot(&rel) as f32,
+                centre_uv: [-r.u_axis.dot(&rel) as f32, -r.v_axis.dot(&rel) as f32],
+                size: [r.size_m[0] as f32, r.size_m[1] as f32],
+                sphere_centre: f3(&mid),
+                sphere_radius: (0.5 * r.size_m[0].hypot(r.size_m[1])) as f32,
+                texture: r.texture,
+            }
+        })
+        .collect()
+}
+
+/// Whether a rectangle's bounding sphere meets the cone of directions around the unit `axis`
+/// whose half-angle has cosine `cos_half`.
+pub(super) fn sphere_meets_cone(rect: &FrameRect, axis: &[f32; 3], cos_half: f32) -> bool {
+    let c = &rect.sphere_centre;
+    let dist = dot(c, c).sqrt();
+    if dist <= rect.sphere_radius {
+        return true;
+    }
+    // a: angle between the axis and the sphere's centre; r: the sphere's angular radius.
+    let cos_a = dot(c, axis) / dist;
+    let sin_a = (1.0 - cos_a * cos_a).max(0.0).sqrt();
+    let sin_r = rect.sphere_radius / dist;
+    let cos_r = (1.0 - sin_r * sin_r).max(0.0).sqrt();
+    // The axis points into the sphere (a <= r), or the cone reaches it: a - r <= half.
+    cos_a >= cos_r || cos_a * cos_r + sin_a * sin_r >= cos_half
+}
+
+/// The grey level seen along the world direction `d` (unit) from the camera, through the
+/// rectangles `candidates` of `rects`, by a pixel of angular size `spread_rad`; `background`
+/// where nothing is hit.
+pub(super) fn shade(
+    rects: &[FrameRect],
+    candidates: &[u32],
+    d: &[f32; 3],
+    spread_rad: f32,
+    background: f32,
+) -> f32 {
+    let mut best_t = f32::INFINITY;
+    let mut best: Option<(usize, f32, f32, f32)> = None;
+    for &k in candidates {
+        let r = &rects[k as usize];
+        let denom = dot(&r.normal, d);
+        if denom == 0.0 {
+            continue;
+        }
+        let t = r.plane_offset / denom;
+        if !(t > MIN_DISTANCE_M && t < best_t) {
+            continue;
+        }
+        let a = r.centre_uv[0] + t * dot(&r.u_axis, d);
+        let b = r.centre_uv[1] + t * dot(&r.v_axis, d);
+        if (0.0..=r.size[0]).contains(&a) && (0.0..=r.size[1]).contains(&b) {
+            best_t = t;
+            best = Some((k as usize, a, b, denom.abs()));
+        }
+    }
+    match best {
+        Some((k, a, b, cos)) => {
+            let footprint = best_t * spread_rad / cos.max(MIN_INCIDENCE_COS);
+            rects[k].texture.sample(a, b, footprint)
+        }
+        None => background,
+    }
+}
+
+/// Where a ray from the camera meets the scene first.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Index of the rectangle in the scene.
+    pub rect: usize,
+    /// The world point [m].
+    pub point_m: Vector3<f64>,
+    /// Distance from the camera centre along the unit ray [m].
+    pub distance_m: f64,
+    /// Texture coordinates on the rectangle [m].
+    pub uv_m: [f64; 2],
+}
+
+/// The first rectangle of `scene` that the canonical-frame ray `ray_canonical` from the camera at
+/// `pose` meets (double precision: ground truth for tests and tracking).
+pub fn trace(
+    scene: &TexturedScene,
+    pose: &CameraPose,
+    ray_canonical: &Vector3<f64>,
+) -> Option<Hit> {
+    let norm = ray_canonical.norm();
+    if !(norm.is_finite() && norm > 0.0) {
+        return None;
+    }
+    let d = pose.world_direction(&(ray_canonical / norm));
+    let mut best: Option<Hit> = None;
+    for (k, r) in scene.rects.iter().enumerate() {
+        let n = r.normal();
+        let denom = n.dot(&d);
+        if denom == 0.0 {
+            continue;
+        }
+        let t = n.dot(&(r.corner_m - pose.centre_m)) / denom;
+        if !(t > f64::from(MIN_DISTANCE_M) && best.is_none_or(|b| t < b.distance_m)) {
+            continue;
+        }
+        let p = pose.centre_m + d * t;
+        let rel = p - r.corner_m;
+        let (a, b) = (rel.dot(&r.u_axis), rel.dot(&r.v_axis));
+        if (0.0..=r.size_m[0]).contains(&a) && (0.0..=r.size_m[1]).contains(&b) {
+            best = Some(Hit {
+                rect: k,
+                point_m: p,
+                distance_m: t,
+                uv_m: [a, b],
+            });
+        }
+    }
+    best
+}
