@@ -247,7 +247,20 @@ struct RenderFigure {
     median_ms: f64,
     p95_ms: f64,
     with_effects_median_ms: f64,
+    /// Process CPU time per clean frame over all threads [ms] (robust to other load).
+    cpu_ms_per_frame: Option<f64>,
     setup_ms: f64,
+}
+
+/// CPU time of this process so far (user + system) [ms], from /proc/self/stat (Linux).
+fn process_cpu_ms() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name (which is in parentheses): utime is the 12th, stime the 13th.
+    let rest = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    // The kernel reports in USER_HZ, 100 on Linux.
+    Some(ticks * 10.0)
 }
 
 /// `vpf bench render`: time per 640x480 frame of the renderer for each kind of camera, in the
@@ -323,7 +336,11 @@ pub fn run_render_bench(frames: usize, json: bool) -> anyhow::Result<()> {
             let p95 = ms[((ms.len() as f64 * 0.95).ceil() as usize).clamp(1, ms.len()) - 1];
             (ms[ms.len() / 2], p95)
         };
+        let cpu0 = process_cpu_ms();
         let (median_ms, p95_ms) = time(&ImageSettings::default());
+        let cpu_ms_per_frame = cpu0
+            .zip(process_cpu_ms())
+            .map(|(a, b)| (b - a) / frames as f64);
         let (with_effects_median_ms, _) = time(&effects);
         out.push(RenderFigure {
             camera: name.into(),
@@ -332,6 +349,7 @@ pub fn run_render_bench(frames: usize, json: bool) -> anyhow::Result<()> {
             median_ms,
             p95_ms,
             with_effects_median_ms,
+            cpu_ms_per_frame,
             setup_ms,
         });
     }
@@ -340,17 +358,25 @@ pub fn run_render_bench(frames: usize, json: bool) -> anyhow::Result<()> {
         return Ok(());
     }
     println!(
-        "vpf bench render (640x480, {frames} frames each, {} threads)",
+        "vpf bench render (640x480, {frames} frames each, {} threads; cpu ms/frame is the \
+         process's CPU time per clean frame over all threads, which other load does not inflate)",
         rayon::current_num_threads()
     );
     println!(
-        "  {:<30} {:>6} {:>10} {:>8} {:>14} {:>9}",
-        "camera (world)", "rects", "median ms", "p95 ms", "+effects ms", "setup ms"
+        "  {:<30} {:>6} {:>10} {:>8} {:>12} {:>12} {:>9}",
+        "camera (world)", "rects", "median ms", "p95 ms", "+effects ms", "cpu ms/frame", "setup ms"
     );
     for f in &out {
         println!(
-            "  {:<30} {:>6} {:>10.2} {:>8.2} {:>14.2} {:>9.1}",
-            f.camera, f.scene_rects, f.median_ms, f.p95_ms, f.with_effects_median_ms, f.setup_ms
+            "  {:<30} {:>6} {:>10.2} {:>8.2} {:>12.2} {:>12} {:>9.1}",
+            f.camera,
+            f.scene_rects,
+            f.median_ms,
+            f.p95_ms,
+            f.with_effects_median_ms,
+            f.cpu_ms_per_frame
+                .map_or_else(|| "-".into(), |c| format!("{c:.2}")),
+            f.setup_ms
         );
     }
     Ok(())

@@ -206,6 +206,14 @@ impl Renderer {
     pub fn radiance(&self, scene: &TexturedScene, pose: &CameraPose) -> Vec<f32> {
         let rects = trace::frame_rects(scene, &pose.centre_m);
         let r = pose.world_from_canonical.map(|v| v as f32);
+        // Nearest first, so a pixel stops at the first rectangle beyond its hit.
+        let mut by_distance: Vec<u32> = (0..rects.len() as u32).collect();
+        by_distance.sort_by(|&a, &b| {
+            rects[a as usize]
+                .near_m
+                .total_cmp(&rects[b as usize].near_m)
+        });
+        let by_distance = &by_distance;
         let mut out = vec![0.0f32; self.width * self.height];
         out.par_chunks_mut(self.width * TILE_PX)
             .enumerate()
@@ -216,7 +224,9 @@ impl Renderer {
                         Some(cone) => {
                             let a = pose.world_from_canonical * cone.axis;
                             let axis = [a.x as f32, a.y as f32, a.z as f32];
-                            (0..rects.len() as u32)
+                            by_distance
+                                .iter()
+                                .copied()
                                 .filter(|&k| {
                                     trace::sphere_meets_cone(
                                         &rects[k as usize],
@@ -232,6 +242,7 @@ impl Renderer {
                 }
                 for (row_in_band, row) in band.chunks_mut(self.width).enumerate() {
                     let y = ty * TILE_PX + row_in_band;
+                    let mut hint = None;
                     for (x, value) in row.iter_mut().enumerate() {
                         let i = y * self.width + x;
                         let Some(c) = self.rays[i] else {
@@ -249,6 +260,7 @@ impl Renderer {
                             &d,
                             self.spread_rad[i],
                             scene.background,
+                            &mut hint,
                         );
                     }
                 }

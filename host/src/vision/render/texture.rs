@@ -65,14 +65,30 @@ fn ramp(x: f32, a: f32, b: f32) -> f32 {
     ((x - a) / (b - a)).clamp(0.0, 1.0)
 }
 
+/// floor(x) as an integer, without a library call (the baseline x86-64 target has no rounding
+/// instruction); exact for |x| < 2^31.
+fn floor_i32(x: f32) -> i32 {
+    let i = x as i32;
+    i - i32::from((i as f32) > x)
+}
+
+/// A cheap 32-bit hash of a lattice point (one multiply per input): the value noise's.
+fn lattice_hash(seed: u32, i: i32, j: i32) -> u32 {
+    let mut h = seed ^ (i as u32).wrapping_mul(0x8DA6_B343) ^ (j as u32).wrapping_mul(0xD816_3841);
+    h ^= h >> 15;
+    h = h.wrapping_mul(0x2C1B_3C6D);
+    h ^ (h >> 12)
+}
+
 /// Bilinear value noise of period-1 cells at (u, v), in [-1, 1].
 fn value_noise(seed: u64, u: f32, v: f32) -> f32 {
-    let (fu, fv) = (u.floor(), v.floor());
-    let (i, j) = (fu as i32, fv as i32);
-    let (a, b) = (u - fu, v - fv);
+    let (i, j) = (floor_i32(u), floor_i32(v));
+    let (a, b) = (u - i as f32, v - j as f32);
     // Smoothstep weights: no visible grid of creases.
     let (a, b) = (a * a * (3.0 - 2.0 * a), b * b * (3.0 - 2.0 * b));
-    let corner = |di: i32, dj: i32| unit(hash(seed, 31, i + di, j + dj), 0) * 2.0 - 1.0;
+    let seed = (seed ^ (seed >> 32)) as u32;
+    let corner =
+        |di: i32, dj: i32| (lattice_hash(seed, i + di, j + dj) >> 24) as f32 * (2.0 / 255.0) - 1.0;
     let top = corner(0, 0) + (corner(1, 0) - corner(0, 0)) * a;
     let bottom = corner(0, 1) + (corner(1, 1) - corner(0, 1)) * a;
     top + (bottom - top) * b
@@ -103,8 +119,9 @@ impl Texture {
                 break;
             }
             let (cu, cv) = (u / cell, v / cell);
-            let (fi, fj) = (cu.floor(), cv.floor());
-            let h = hash(self.seed, level, fi as i32, fj as i32);
+            let (ci, cj) = (floor_i32(cu), floor_i32(cv));
+            let (fi, fj) = (ci as f32, cj as f32);
+            let h = hash(self.seed, level, ci, cj);
             if h % 100 < RECT_PROBABILITY {
                 // A rectangle inside the cell, at least a fifth of it on each side.
                 let x0 = 0.05 + 0.4 * unit(h, 1);

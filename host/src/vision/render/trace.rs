@@ -23,6 +23,8 @@ pub(super) struct FrameRect {
     /// u . (centre - corner), v . (centre - corner).
     centre_uv: [f32; 2],
     size: [f32; 2],
+    /// Distance from the camera to the nearest point of the bounding sphere (0 inside it) [m].
+    pub(super) near_m: f32,
     /// Bounding sphere: centre relative to the camera, radius.
     sphere_centre: [f32; 3],
     sphere_radius: f32,
@@ -53,6 +55,7 @@ pub(super) fn frame_rects(scene: &TexturedScene, centre_m: &Vector3<f64>) -> Vec
                 plane_offset: n.dot(&rel) as f32,
                 centre_uv: [-r.u_axis.dot(&rel) as f32, -r.v_axis.dot(&rel) as f32],
                 size: [r.size_m[0] as f32, r.size_m[1] as f32],
+                near_m: (mid.norm() - 0.5 * r.size_m[0].hypot(r.size_m[1])).max(0.0) as f32,
                 sphere_centre: f3(&mid),
                 sphere_radius: (0.5 * r.size_m[0].hypot(r.size_m[1])) as f32,
                 texture: r.texture,
@@ -78,39 +81,66 @@ pub(super) fn sphere_meets_cone(rect: &FrameRect, axis: &[f32; 3], cos_half: f32
     cos_a >= cos_r || cos_a * cos_r + sin_a * sin_r >= cos_half
 }
 
+/// Distance along the unit world direction `d` to the rectangle `r`, with its texture
+/// coordinates and |cos| of the incidence, if hit nearer than `best_t`.
+#[inline]
+fn hit_rect(r: &FrameRect, d: &[f32; 3], best_t: f32) -> Option<(f32, f32, f32, f32)> {
+    let denom = dot(&r.normal, d);
+    if denom == 0.0 {
+        return None;
+    }
+    let t = r.plane_offset / denom;
+    if !(t > MIN_DISTANCE_M && t < best_t) {
+        return None;
+    }
+    let a = r.centre_uv[0] + t * dot(&r.u_axis, d);
+    let b = r.centre_uv[1] + t * dot(&r.v_axis, d);
+    ((0.0..=r.size[0]).contains(&a) && (0.0..=r.size[1]).contains(&b)).then_some((
+        t,
+        a,
+        b,
+        denom.abs(),
+    ))
+}
+
 /// The grey level seen along the world direction `d` (unit) from the camera, through the
-/// rectangles `candidates` of `rects`, by a pixel of angular size `spread_rad`; `background`
-/// where nothing is hit.
+/// rectangles `candidates` of `rects` (in increasing [`FrameRect::near_m`]), by a pixel of angular
+/// size `spread_rad`; `background` where nothing is hit. `hint` is the rectangle the previous
+/// pixel hit (tried first: neighbours mostly see the same one), updated to this pixel's.
 pub(super) fn shade(
     rects: &[FrameRect],
     candidates: &[u32],
     d: &[f32; 3],
     spread_rad: f32,
     background: f32,
+    hint: &mut Option<u32>,
 ) -> f32 {
     let mut best_t = f32::INFINITY;
-    let mut best: Option<(usize, f32, f32, f32)> = None;
-    for &k in candidates {
-        let r = &rects[k as usize];
-        let denom = dot(&r.normal, d);
-        if denom == 0.0 {
-            continue;
-        }
-        let t = r.plane_offset / denom;
-        if !(t > MIN_DISTANCE_M && t < best_t) {
-            continue;
-        }
-        let a = r.centre_uv[0] + t * dot(&r.u_axis, d);
-        let b = r.centre_uv[1] + t * dot(&r.v_axis, d);
-        if (0.0..=r.size[0]).contains(&a) && (0.0..=r.size[1]).contains(&b) {
+    let mut best: Option<(u32, f32, f32, f32)> = None;
+    if let Some(k) = *hint {
+        if let Some((t, a, b, cos)) = hit_rect(&rects[k as usize], d, best_t) {
             best_t = t;
-            best = Some((k as usize, a, b, denom.abs()));
+            best = Some((k, a, b, cos));
         }
     }
+    for &k in candidates {
+        let r = &rects[k as usize];
+        if r.near_m >= best_t {
+            break; // this and every later candidate lie beyond the hit
+        }
+        if Some(k) == *hint {
+            continue;
+        }
+        if let Some((t, a, b, cos)) = hit_rect(r, d, best_t) {
+            best_t = t;
+            best = Some((k, a, b, cos));
+        }
+    }
+    *hint = best.map(|b| b.0);
     match best {
         Some((k, a, b, cos)) => {
             let footprint = best_t * spread_rad / cos.max(MIN_INCIDENCE_COS);
-            rects[k].texture.sample(a, b, footprint)
+            rects[k as usize].texture.sample(a, b, footprint)
         }
         None => background,
     }
