@@ -1,7 +1,7 @@
 //! The `vpf` command: simulations of the paper's setups and of scenario files.
 //!
 //! `vpf sim --scenario NAME|FILE`, `vpf run --port PATH --scenario NAME|FILE`, `vpf hil`,
-//! `vpf scenarios`, `vpf demo`, `vpf bench`. An error prints one line `vpf: error: ...` on
+//! `vpf render`, `vpf scenarios`, `vpf demo`, `vpf bench`. An error prints one line `vpf: error: ...` on
 //! stderr. Bad input (a scenario name or file it refuses, naming the file and the field; a bad
 //! argument or port) exits with status 2, like clap's usage errors; any other failure with 1.
 

@@ -8,6 +8,7 @@
 //! rotation `R_mount` (sensor -> canonical), so [`Camera::project`] and [`Camera::lift`] take and return
 //! canonical rays.
 
+pub mod calib;
 mod distortion;
 mod error;
 mod intrinsics;

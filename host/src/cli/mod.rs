@@ -4,6 +4,7 @@ mod bench;
 mod bench_firmware;
 mod demo;
 mod hil;
+mod render;
 mod run;
 mod sim;
 
@@ -75,6 +76,9 @@ enum Command {
     Run(RunArgs),
     /// Runs a scenario with the firmware on the emulated board (QEMU mps2-an386) behind the link.
     Hil(hil::HilArgs),
+    /// Renders a scenario's teach drive as PNG frames with their true poses (poses.csv) and the
+    /// camera's calibration.toml.
+    Render(render::RenderArgs),
     /// Lists the built-in scenarios.
     Scenarios,
     /// A whole route of the paper's 6.2 set-up with FF+RT and the project's extensions
@@ -198,6 +202,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Sim(args) => sim::run(&args),
         Command::Run(args) => run::run(&args),
         Command::Hil(args) => hil::run(&args),
+        Command::Render(args) => render::run(&args),
         Command::Scenarios => {
             for (name, description) in Scenario::list_builtins() {
                 println!("{name:<30} {description}");

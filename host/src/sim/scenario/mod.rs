@@ -16,6 +16,7 @@ pub mod geometry;
 mod parse;
 pub mod restarts;
 pub mod sections;
+pub mod textured_world;
 pub mod vision_faults;
 
 pub use builtins::BUILTINS;
@@ -27,6 +28,7 @@ pub use sections::{
     EstimatorSection, LinkSection, MetricsSection, NoiseSection, PlantSection, RatesSection, Robot,
     SweepSection, TeachSection, DEFAULT_MIN_INLIERS,
 };
+pub use textured_world::{WorldPreset, WorldSection};
 pub use vision_faults::VisionFaultsSection;
 
 use super::error::{read_text, SimError};
@@ -96,6 +98,9 @@ pub struct Scenario {
     /// What the camera stops seeing during the run (none by default).
     #[serde(default)]
     pub vision_faults: VisionFaultsSection,
+    /// The textured world of rendered images (`vpf render`).
+    #[serde(default)]
+    pub world: WorldSection,
     /// A noise sweep (Monte Carlo over several noise levels), if any.
     #[serde(default)]
     pub sweep: Option<SweepSection>,
@@ -181,6 +186,7 @@ impl Scenario {
         self.rates.check(origin)?;
         self.metrics.check(origin)?;
         self.vision_faults.check(origin)?;
+        self.world.check(origin)?;
         if let Some(sw) = &self.sweep {
             sw.check(origin)?;
         }
