@@ -57,7 +57,7 @@ impl Default for WorldSection {
             wall_distance_m: 1.0,
             wall_height_m: 2.5,
             panel_m: 0.5,
-            margin_m: 2.0,
+            margin_m: 5.0,
             texture: Texture::default(),
             boxes: Vec::new(),
             frame_step_m: 0.05,
