@@ -260,5 +260,62 @@ fn pixels_outside_the_model_are_black_and_rays_lift() {
     let image = r.render(&room(), &pose(), &ImageSettings::default(), 0);
     assert_eq!(image.get_pixel(0, 0)[0], 0);
     assert!(image.get_pixel(320, 240)[0] > 0);
-    let _ = Vector3::<f64>::zeros();
+}
+
+#[test]
+fn the_world_builders_place_their_surfaces() {
+    let route: Vec<[f64; 2]> = (0..=40).map(|i| [0.0, f64::from(i) * 0.1]).collect();
+    let t = Texture::default();
+    // Walls 1 m either side of a straight 4 m route, 2 m high, panels of about 0.5 m.
+    let walls = TexturedScene::walls_along(&route, 1.0, 2.0, 0.5, t);
+    let vertical: Vec<_> = walls
+        .rects
+        .iter()
+        .filter(|r| r.normal().z.abs() < 1e-9)
+        .collect();
+    let sides: Vec<_> = vertical
+        .iter()
+        .filter(|r| (r.corner_m.x.abs() - 1.0).abs() < 1e-9 && r.u_axis.y.abs() > 0.99)
+        .collect();
+    assert_eq!(sides.len(), 16, "{}", sides.len());
+    assert!(sides
+        .iter()
+        .all(|r| (r.size_m[1] - 2.0).abs() < 1e-9 && (r.size_m[0] - 0.5).abs() < 1e-6));
+    // The end walls across the route, 1 m beyond its ends; one floor at z = 0.
+    assert!(vertical.iter().any(|r| (r.corner_m.y - 5.0).abs() < 1e-9));
+    assert!(vertical.iter().any(|r| (r.corner_m.y + 1.0).abs() < 1e-9));
+    let floors: Vec<_> = walls
+        .rects
+        .iter()
+        .filter(|r| r.normal().z.abs() > 0.99)
+        .collect();
+    assert_eq!(floors.len(), 1);
+    assert_eq!(floors[0].corner_m.z, 0.0);
+    // Panels have their own patterns.
+    assert_ne!(sides[0].texture.seed, sides[1].texture.seed);
+    // A ceiling over the route and its margin.
+    let ceiling = TexturedScene::ceiling(&route, 3.0, 2.0, t);
+    let c = &ceiling.rects[0];
+    assert_eq!(
+        (c.corner_m.x, c.corner_m.y, c.corner_m.z),
+        (-2.0, -2.0, 3.0)
+    );
+    assert!((c.size_m[0] - 4.0).abs() < 1e-9 && (c.size_m[1] - 8.0).abs() < 1e-9);
+    // A box: four sides and a top; the camera above the route sees the ceiling straight up.
+    let mut with_box = TexturedScene::new();
+    with_box.add_box(
+        &BoxSpec {
+            centre_m: [0.0, 0.0],
+            size_m: [1.0, 2.0, 0.5],
+            yaw_rad: 0.0,
+        },
+        t,
+    );
+    assert_eq!(with_box.rects.len(), 5);
+    let up = CameraPose::planar(0.0, 1.0, 0.0, 1.0);
+    let hit = trace(&ceiling, &up, &Vector3::new(0.0, -1.0, 0.0)).unwrap();
+    assert!(
+        (hit.distance_m - 2.0).abs() < 1e-12
+            && (hit.point_m - Vector3::new(0.0, 1.0, 3.0)).norm() < 1e-12
+    );
 }
