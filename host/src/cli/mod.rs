@@ -4,6 +4,7 @@ mod bench;
 mod bench_firmware;
 mod demo;
 mod hil;
+mod render;
 mod run;
 mod sim;
 
@@ -75,6 +76,9 @@ enum Command {
     Run(RunArgs),
     /// Runs a scenario with the firmware on the emulated board (QEMU mps2-an386) behind the link.
     Hil(hil::HilArgs),
+    /// Renders a scenario's teach drive as PNG frames with their true poses (poses.csv) and the
+    /// camera's calibration.toml.
+    Render(render::RenderArgs),
     /// Lists the built-in scenarios.
     Scenarios,
     /// A whole route of the paper's 6.2 set-up with FF+RT and the project's extensions
@@ -108,6 +112,15 @@ enum Command {
 enum BenchTarget {
     /// Instructions per control tick and per frame on the emulated board (QEMU), flash and RAM.
     Firmware(bench_firmware::FirmwareBenchArgs),
+    /// Milliseconds per rendered 640x480 frame for each kind of camera (median, p95).
+    Render {
+        /// Frames timed per camera.
+        #[arg(long, default_value_t = 60)]
+        frames: usize,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// What every command that runs a route takes: the scenario, the seed, where the outputs go and
@@ -189,6 +202,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Sim(args) => sim::run(&args),
         Command::Run(args) => run::run(&args),
         Command::Hil(args) => hil::run(&args),
+        Command::Render(args) => render::run(&args),
         Command::Scenarios => {
             for (name, description) in Scenario::list_builtins() {
                 println!("{name:<30} {description}");
@@ -200,6 +214,10 @@ pub fn main() -> anyhow::Result<()> {
             target: Some(BenchTarget::Firmware(args)),
             ..
         } => bench_firmware::run(&args),
+        Command::Bench {
+            target: Some(BenchTarget::Render { frames, json }),
+            ..
+        } => bench::run_render_bench(frames, json),
         Command::Bench {
             target: None,
             scenario,

@@ -237,6 +237,7 @@ mod tests {
             bytes_corrupted: 2,
             bursts: 1,
             bytes_in_bursts: 5,
+            frames_in_flight: 1,
         };
         let dec = DecodeStats {
             frames_ok: 7,
@@ -246,7 +247,9 @@ mod tests {
             oversize: 1,
         };
         let d = DirectionAccounting::new(&line, 10, &dec);
-        assert_eq!((d.bytes_dropped, d.frames_lost), (14, Some(3)));
+        // 10 sent, 7 decoded, 1 still on the line: 2 lost.
+        assert_eq!((d.bytes_dropped, d.frames_lost), (14, Some(2)));
+        assert_eq!(d.frames_in_flight, 1);
         assert_eq!((d.bytes_dropped_in_burst, d.bytes_dropped_outage), (3, 1));
         assert_eq!(d.frames_rejected_crc, 2);
         assert!(d.frames_consistent);
