@@ -247,10 +247,12 @@ mod tests {
             starts_m[usize::from(i)] = starts_m[usize::from(i - 1)] + f64::from(length(i - 1));
         }
         let (mut driven_m, mut worst_m) = (0.0_f64, 0.0_f64);
+        let mut plain_route_m = 0.0_f32;
         let mut index = 1u16;
         while index < 10_000 {
             ff.advance(ds_m, &params, &plan);
             driven_m += f64::from(ds_m);
+            plain_route_m += ds_m;
             index = ff.span.map_or(0, |s| s.index);
             // The window drops the segments behind the current one and takes the next.
             while plan.front().is_some_and(|s| s.index + 1 < index) {
@@ -265,6 +267,10 @@ mod tests {
             assert!(c.is_finite());
         }
         assert!(driven_m > 15_000.0);
+        // What a plain f32 route distance would read: far off (4 mm is 4.1 of its 1 mm steps
+        // at 8-16 km and rounds to 4).
+        let plain_error_m = (f64::from(plain_route_m) - driven_m).abs();
+        assert!(plain_error_m > 100.0, "{plain_error_m}");
         // With a plain f32 sum of the ticks into each span it was 0.053 m after 15 km; the
         // compensated sum keeps it within a tenth of a millimetre.
         assert!(worst_m < 1e-4, "{worst_m}");

@@ -54,6 +54,27 @@ pub struct SwitchMetrics {
     /// alternation from one segment to the next (on a straight, an oscillation about the path),
     /// near 0 a steady side (on a bend) [-].
     pub m0_sign_changes: f64,
+    /// Gain of the heading error from one switch to the next, the least-squares slope g of
+    /// e_(n+1) = g e_n over consecutive switches to a next key image: near -1 each segment hands
+    /// the next one its heading error with the sign turned, and the errors alternate without
+    /// dying out (|g| > 1: they grow); near 0 a segment removes it (method.md §7.15) [-].
+    pub heading_flip_gain: f64,
+}
+
+/// Least-squares slope of e_(n+1) against e_n over consecutive finite values (0 without any).
+pub fn flip_gain(errors: &[f64]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for w in errors.windows(2) {
+        if w[0].is_finite() && w[1].is_finite() {
+            num += w[0] * w[1];
+            den += w[0] * w[0];
+        }
+    }
+    if den > 0.0 {
+        num / den
+    } else {
+        0.0
+    }
 }
 
 /// Mean, mean of |x| and max of |x| of the finite values (0s when there are none).
@@ -137,6 +158,11 @@ pub fn switch_metrics(events: &[SwitchEvent]) -> SwitchMetrics {
         } else {
             0.0
         },
+        heading_flip_gain: flip_gain(
+            &to_next()
+                .map(|e| e.heading_error_rad)
+                .collect::<Vec<f64>>(),
+        ),
     }
 }
 
@@ -209,5 +235,17 @@ mod tests {
         let only_end = switch_metrics(&[event(1, Some(SwitchCause::RouteEnd), 0.1, f64::NAN)]);
         assert_eq!(only_end.timeout_share, 0.0);
         assert_eq!(only_end.total, 1);
+    }
+
+    #[test]
+    fn the_flip_gain_is_the_slope_from_one_switch_to_the_next() {
+        // Alternating and growing by 1.5 per switch: -1.5; decaying by half, same side: 0.5.
+        let grow = [0.01, -0.015, 0.0225, -0.03375];
+        assert!((flip_gain(&grow) + 1.5).abs() < 1e-12);
+        assert!((flip_gain(&[0.08, 0.04, 0.02, 0.01]) - 0.5).abs() < 1e-12);
+        assert_eq!(flip_gain(&[0.1]), 0.0);
+        assert_eq!(flip_gain(&[0.0, 0.0, 0.0]), 0.0);
+        // NaN pairs are left out.
+        assert!((flip_gain(&[0.02, -0.02, f64::NAN, 0.04, -0.04]) + 1.0).abs() < 1e-12);
     }
 }

@@ -1,5 +1,7 @@
-//! `switches.svg`: the along-path error at each switch against the key image left, marked by
-//! the switch's cause, and above it m(0) and m_ki of each segment a switch started.
+//! `switches.svg`: m(0) and m_ki of each segment a switch started, the along-path error at each
+//! switch against the key image left, marked by the switch's cause, and the heading error at each
+//! switch (an alternation of its sign from one switch to the next is the oscillation of
+//! method.md §7.15).
 
 use super::error::SimError;
 use super::plots::{draw_legend, framed_chart, plot_err, range, Frame};
@@ -63,9 +65,9 @@ fn marker<DB: DrawingBackend, C: Clone + 'static>(
 
 /// Writes the switch plot of `switches` to `file`.
 pub fn plot_switches(file: &std::path::Path, switches: &[SwitchEvent]) -> Result<(), SimError> {
-    let root = SVGBackend::new(file, (900, 600)).into_drawing_area();
+    let root = SVGBackend::new(file, (900, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
-    let areas = root.split_evenly((2, 1));
+    let areas = root.split_evenly((3, 1));
     let frame = || Frame {
         margin_px: 8,
         y_label_area_px: 60,
@@ -138,6 +140,31 @@ pub fn plot_switches(file: &std::path::Path, switches: &[SwitchEvent]) -> Result
             .legend(move |(x, y)| marker(cause, (x + 8, y), color));
     }
     draw_legend(&mut chart)?;
+
+    // Heading error at each switch, joined from one switch to the next.
+    let heading: Vec<(f64, f64)> = switches
+        .iter()
+        .filter(|e| e.cause != Some(SwitchCause::RouteEnd))
+        .map(|e| (key(e), e.heading_error_rad))
+        .filter(finite)
+        .collect();
+    let (y0, y1) = range(heading.iter().map(|p| p.1).chain([0.0]));
+    let mut chart = framed_chart(
+        &areas[2],
+        "heading error at each switch (robot minus path tangent)",
+        frame(),
+        (x0..x1 + 1.0, y0..y1),
+        ("key image left", "heading error [rad]"),
+    )?;
+    chart
+        .draw_series(LineSeries::new(
+            heading.iter().copied(),
+            BLUE.mix(0.6).stroke_width(1),
+        ))
+        .map_err(plot_err)?
+        .label("heading error")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLUE));
+    draw_legend(&mut chart)?;
     root.present().map_err(plot_err)
 }
 
@@ -171,7 +198,14 @@ mod tests {
         plot_switches(&file, &switches).unwrap();
         let text = std::fs::read_to_string(&file).unwrap();
         assert!(text.starts_with("<svg"));
-        for label in ["image error", "timeout", "route end", "m(0)", "m_ki"] {
+        for label in [
+            "image error",
+            "timeout",
+            "route end",
+            "m(0)",
+            "m_ki",
+            "heading error",
+        ] {
             assert!(text.contains(label), "{label} missing");
         }
         assert!(!text.contains("cause not told"), "no untold switch here");

@@ -1,0 +1,77 @@
+//! A long route's first 200 key images (about 300 m: a 250 m straight, a bend of 0.5 rad there and
+//! back, and on), seeds 1-5, in the paper's form (`long-paper-1km-rt`) and the project's
+//! (`long-vpf-1km-rt`), through the whole loop under a generated field of points. The paper's
+//! reference (13), anchored at m(0) and reaching 0 at tau, hands the heading error at a key image
+//! to the next one with the sign turned (a flip gain near -1, method.md §7.15), and on the
+//! straight it swings into oscillations; the reference over half the span damps it. Every bound
+//! keeps a margin of at least 20% over the worst seed measured (or is the goal where that is
+//! looser); the measured range is stated beside it.
+
+use vpf_host::sim::metrics::Metrics;
+use vpf_tests::{
+    assert_at_least, assert_at_most, assert_completed, best, builtin_world, run_world, worst,
+};
+
+/// Key images of the shortened route.
+const KEYS: usize = 200;
+
+fn runs(name: &str) -> Vec<Metrics> {
+    let world = builtin_world(name);
+    (1..=5)
+        .map(|seed| run_world(&world, KEYS, seed).metrics)
+        .collect()
+}
+
+fn gain(m: &Metrics) -> f64 {
+    m.switches.heading_flip_gain
+}
+
+#[test]
+fn on_a_long_straight_the_vpf_form_does_not_oscillate_and_the_paper_form_does() {
+    let ours = runs("long-vpf-1km-rt");
+    let theirs = runs("long-paper-1km-rt");
+    for m in ours.iter().chain(&theirs) {
+        eprintln!(
+            "{} seed {}: mean {:.4} m, max {:.4} m, heading max {:.4} rad, flip gain {:.3}, \
+             timeout share {:.3}, along-path error at switches {:.3} m",
+            m.scenario,
+            m.seed,
+            m.mean_position_error_m,
+            m.max_position_error_m,
+            m.max_angular_error_rad,
+            gain(m),
+            m.switches.timeout_share,
+            m.switches.mean_along_path_error_m
+        );
+        assert_completed(m);
+        assert_eq!(m.key_images_total, KEYS);
+    }
+    // The goals: max 0.10 m (measured 0.024-0.034 m), heading 0.15 rad (0.046-0.053 rad),
+    // mean 1.5 cm (0.57-0.62 cm).
+    assert_at_most(
+        "vpf max position error",
+        worst(&ours, |m| m.max_position_error_m),
+        0.10,
+    );
+    assert_at_most(
+        "vpf max heading error",
+        worst(&ours, |m| m.max_angular_error_rad),
+        0.15,
+    );
+    assert_at_most(
+        "vpf mean position error",
+        worst(&ours, |m| m.mean_position_error_m),
+        0.015,
+    );
+    // The mechanism: flip gain -0.893 to -0.952 in the paper's form (bound: at most -0.74),
+    // -0.563 to -0.654 with the reference over half the span (bound: at least -0.79).
+    assert_at_most("paper flip gain", worst(&theirs, gain), -0.74);
+    assert_at_least("vpf flip gain", best(&ours, gain), -0.79);
+    // And its effect: the paper form swings to 0.134-0.415 m (bound: at least 0.11 m on every
+    // seed), 4-12 times the vpf form's largest error.
+    assert_at_least(
+        "paper max position error",
+        best(&theirs, |m| m.max_position_error_m),
+        0.11,
+    );
+}
