@@ -157,7 +157,7 @@ fn span(params: &ControlParams, segment: &Segment, start_m: f32) -> Option<Span>
 
 #[cfg(test)]
 mod tests {
-    #![allow(clippy::unwrap_used)]
+    #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
     use super::*;
     use vpf_protocol::Feedforward;
 

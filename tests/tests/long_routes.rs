@@ -28,8 +28,12 @@ fn gain(m: &Metrics) -> f64 {
 
 #[test]
 fn on_a_long_straight_the_vpf_form_does_not_oscillate_and_the_paper_form_does() {
-    let ours = runs("long-vpf-1km-rt");
-    let theirs = runs("long-paper-1km-rt");
+    // The two forms on the two cores.
+    let (ours, theirs) = std::thread::scope(|scope| {
+        let ours = scope.spawn(|| runs("long-vpf-1km-rt"));
+        let theirs = runs("long-paper-1km-rt");
+        (ours.join().expect("the vpf form's runs"), theirs)
+    });
     for m in ours.iter().chain(&theirs) {
         eprintln!(
             "{} seed {}: mean {:.4} m, max {:.4} m, heading max {:.4} rad, flip gain {:.3}, \

@@ -158,11 +158,7 @@ pub fn switch_metrics(events: &[SwitchEvent]) -> SwitchMetrics {
         } else {
             0.0
         },
-        heading_flip_gain: flip_gain(
-            &to_next()
-                .map(|e| e.heading_error_rad)
-                .collect::<Vec<f64>>(),
-        ),
+        heading_flip_gain: flip_gain(&to_next().map(|e| e.heading_error_rad).collect::<Vec<f64>>()),
     }
 }
 

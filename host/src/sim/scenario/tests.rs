@@ -422,3 +422,38 @@ fn link_bursts_and_outages_are_read_and_a_bad_one_is_refused_naming_the_field() 
     );
     assert!(e.contains("x.toml") && e.contains("sideways"), "{e}");
 }
+
+#[test]
+fn a_long_route_is_described_by_pieces_repeats_and_a_field() {
+    let text = format!(
+        "{BASE}\n[scene]\nfield = {{ spacing_m = 5.0, z_min_m = 12.0, z_max_m = 18.0 }}\n\
+         [path]\nprimitives = [{{ kind = \"straight\", length_m = 100.0 }}, \
+         {{ kind = \"u_turn\", radius_m = 5.0, side = \"right\" }}]\nrepeat = 3\n"
+    );
+    let s = Scenario::from_toml(&text, "t").unwrap();
+    let w = World::build(&s, std::path::Path::new(".")).unwrap();
+    assert!((w.path.length_m() - 3.0 * (100.0 + 5.0 * std::f64::consts::PI)).abs() < 1e-6);
+    assert_eq!(w.scene.field().map(|f| f.spacing_m), Some(5.0));
+    let refused = |from: &str, to: &str| {
+        let bad = text.replace(from, to);
+        let s = Scenario::from_toml(&bad, "t").and_then(|s| {
+            World::build(&s, std::path::Path::new(".")).map(|_| ())
+        });
+        s.unwrap_err().to_string()
+    };
+    let e = refused("z_max_m = 18.0", "z_max_m = 10.0");
+    assert_eq!(e, "t: scene.field: z_max_m must be >= z_min_m");
+    let e = refused("repeat = 3", "repeat = 0");
+    assert_eq!(e, "t: path.repeat = 0 must be in 1..=10000");
+    let e = refused("side = \"right\"", "side = \"up\"");
+    assert!(e.starts_with("t: "), "{e}");
+    assert!(e.contains("up"), "{e}");
+    // `repeat` without primitives, and a field beside explicit points, are refused.
+    let e = refused(
+        "primitives = [{ kind = \"straight\", length_m = 100.0 }, { kind = \"u_turn\", radius_m = 5.0, side = \"right\" }]\n",
+        "preset = \"paper-loop\"\n",
+    );
+    assert_eq!(e, "t: path.repeat: only applies to `primitives`");
+    let e = refused("[scene]\n", "[scene]\npoints = [[0.0, 0.0, 10.0]]\n");
+    assert!(e.starts_with("t: scene"), "{e}");
+}
