@@ -436,9 +436,8 @@ fn a_long_route_is_described_by_pieces_repeats_and_a_field() {
     assert_eq!(w.scene.field().map(|f| f.spacing_m), Some(5.0));
     let refused = |from: &str, to: &str| {
         let bad = text.replace(from, to);
-        let s = Scenario::from_toml(&bad, "t").and_then(|s| {
-            World::build(&s, std::path::Path::new(".")).map(|_| ())
-        });
+        let s = Scenario::from_toml(&bad, "t")
+            .and_then(|s| World::build(&s, std::path::Path::new(".")).map(|_| ()));
         s.unwrap_err().to_string()
     };
     let e = refused("z_max_m = 18.0", "z_max_m = 10.0");
