@@ -22,5 +22,7 @@ pub mod geometry;
 pub mod hil;
 pub mod link;
 pub mod live;
+
 pub mod session;
 pub mod sim;
+pub mod vision;

@@ -1,58 +1,17 @@
-//! The host estimator of one camera frame: the TT or EG measurement against the current target
-//! key image and the image error (19), packed as a protocol [`Measurement`]. A frame the
-//! estimator cannot use is flagged invalid with the reason, never sent as valid
-//! (method.md §7.13):
-//!
-//! * `TOO_FEW_FEATURES`: fewer matched points than the estimator needs, or fewer inliers than
-//!   `min_inliers`;
-//! * `DEGENERATE`: a fit whose conditioning is below `min_conditioning` (the EG's short baseline,
-//!   a planar or collinear scene), an epipole at infinity, or a TT |f2| below `min_abs_f2`;
-//! * `ESTIMATION_FAILED`: RANSAC found no consensus, or a value is not finite.
+//! The simulator's estimator of one camera frame: the scene points seen by the target key image,
+//! the previous key image and the current frame (matched by their index), measured by the shared
+//! [`crate::vision::measure`] builder, whose docs list the validity rules.
 
 use super::render::Frame;
 use super::teach::{common_pixels, common_rays, KeyImage};
-use crate::geometry::{
-    eg_measurement, image_error_px, tt_measurement, GeometryError, MeasurementOptions,
-};
+use crate::geometry::image_error_px;
+use crate::vision::measure::{measure_rays, FrameRays};
+pub use crate::vision::measure::{EstimatorConfig, DEFAULT_MIN_ABS_F2, MIN_POINTS};
 use vpf_protocol::{Measurement, MeasurementFlags, MeasurementKind};
 
-/// Fewest points the simulator hands to an estimator (the planar TT needs 7 triplets, the 8-point
-/// EG 8 pairs: the estimator itself reports the exact need).
-pub const MIN_POINTS: usize = 7;
-
-/// Estimator settings of a run.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EstimatorConfig {
-    /// TT or EG.
-    pub kind: MeasurementKind,
-    /// Options of the TT estimator.
-    pub tt: MeasurementOptions,
-    /// Options of the EG estimator.
-    pub eg: MeasurementOptions,
-    /// A fit whose `next_over_largest` conditioning is below this is flagged DEGENERATE.
-    pub min_conditioning: f64,
-    /// A measurement whose estimate rests on fewer inliers than this is flagged
-    /// TOO_FEW_FEATURES (the paper's real robot stopped below 30 matches).
-    pub min_inliers: usize,
-    /// A TT measurement with |f2| below this is flagged DEGENERATE: (14) divides by f2.
-    pub min_abs_f2: f64,
-}
-
-/// Default of [`EstimatorConfig::min_abs_f2`]: far below the firmware's singularity guard
-/// (`f2_guard`, 0.05), which already fades the RT term out there, so only a numerically
-/// singular TT measurement is refused.
-pub const DEFAULT_MIN_ABS_F2: f64 = 1e-6;
-
-fn flag_of(e: &GeometryError) -> u8 {
-    match e {
-        GeometryError::TooFewPoints { .. } => MeasurementFlags::TOO_FEW_FEATURES,
-        GeometryError::Degenerate => MeasurementFlags::DEGENERATE,
-        _ => MeasurementFlags::ESTIMATION_FAILED,
-    }
-}
-
 /// The measurement of `current` against target key `target_index` (`keys[target_index]`, with
-/// `keys[target_index - 1]` as the TT's previous view). `seq` and `age_us` are filled by the caller.
+/// `keys[target_index - 1]` as the TT's previous view), built by the shared
+/// [`measure_rays`] from the scene points all views see. `seq` and `age_us` are filled by the caller.
 pub fn measure(
     cfg: &EstimatorConfig,
     keys: &[KeyImage],
@@ -60,93 +19,49 @@ pub fn measure(
     current: &Frame,
 ) -> Measurement {
     let i = usize::from(target_index);
-    let mut out = Measurement {
-        seq: 0,
-        target_index,
-        m: 0.0,
-        f2: 0.0,
-        f1_times_d: 0.0,
-        image_error_px: 0.0,
-        inliers: 0,
-        age_us: 0,
-        flags: MeasurementFlags::invalid(MeasurementFlags::ESTIMATION_FAILED),
-    };
     let (Some(target), Some(prev)) = (keys.get(i), i.checked_sub(1).and_then(|p| keys.get(p)))
     else {
-        return out;
+        return Measurement {
+            seq: 0,
+            target_index,
+            m: 0.0,
+            f2: 0.0,
+            f1_times_d: 0.0,
+            image_error_px: 0.0,
+            inliers: 0,
+            age_us: 0,
+            flags: MeasurementFlags::invalid(MeasurementFlags::ESTIMATION_FAILED),
+        };
     };
     let (cur_px, tgt_px) = common_pixels(current, &target.frame);
     let image_error = image_error_px(&cur_px, &tgt_px);
-    let estimate: Result<(f64, f64, f64, usize, f64), GeometryError> = match cfg.kind {
+    let estimate = match cfg.kind {
         MeasurementKind::Tt => {
-            let (ids, r) = common_rays(&[&target.frame, &prev.frame, current]);
-            let needed = MIN_POINTS.max(cfg.min_inliers);
-            if ids.len() < needed {
-                Err(GeometryError::TooFewPoints {
-                    needed,
-                    got: ids.len(),
-                })
-            } else {
-                tt_measurement(&r[0], &r[1], &r[2], &cfg.tt)
-                    .map(|t| (t.m, t.f2, 0.0, t.inliers, t.conditioning.next_over_largest))
-            }
+            let (_, r) = common_rays(&[&target.frame, &prev.frame, current]);
+            let rays = FrameRays::Triplets {
+                target: &r[0],
+                previous: &r[1],
+                current: &r[2],
+            };
+            measure_rays(cfg, target_index, rays, image_error)
         }
         MeasurementKind::Eg => {
-            let (ids, r) = common_rays(&[current, &target.frame]);
-            let needed = (MIN_POINTS + 1).max(cfg.min_inliers);
-            if ids.len() < needed {
-                Err(GeometryError::TooFewPoints {
-                    needed,
-                    got: ids.len(),
-                })
-            } else {
-                eg_measurement(&r[0], &r[1], &cfg.eg).map(|e| {
-                    (
-                        e.m,
-                        e.f2,
-                        e.f1_times_d,
-                        e.inliers,
-                        e.conditioning.next_over_largest,
-                    )
-                })
-            }
+            let (_, r) = common_rays(&[current, &target.frame]);
+            let rays = FrameRays::Pairs {
+                current: &r[0],
+                target: &r[1],
+            };
+            measure_rays(cfg, target_index, rays, image_error)
         }
     };
-    match (estimate, image_error) {
-        (Ok((m, f2, f1_times_d, inliers, cond)), Ok(err)) => {
-            out.m = m as f32;
-            out.f2 = f2 as f32;
-            out.f1_times_d = f1_times_d as f32;
-            out.image_error_px = err as f32;
-            out.inliers = u16::try_from(inliers).unwrap_or(u16::MAX);
-            let finite = [out.m, out.f2, out.f1_times_d, out.image_error_px]
-                .iter()
-                .all(|v| v.is_finite());
-            let singular_f2 = cfg.kind == MeasurementKind::Tt && f2.abs() < cfg.min_abs_f2;
-            out.flags = if !finite {
-                MeasurementFlags::invalid(MeasurementFlags::ESTIMATION_FAILED)
-            } else if inliers < cfg.min_inliers {
-                MeasurementFlags::invalid(MeasurementFlags::TOO_FEW_FEATURES)
-            } else if cond.is_nan() || cond < cfg.min_conditioning || singular_f2 {
-                MeasurementFlags::invalid(MeasurementFlags::DEGENERATE)
-            } else {
-                MeasurementFlags::valid()
-            };
-        }
-        (Err(e), _) | (_, Err(e)) => {
-            if let GeometryError::TooFewPoints { got, .. } = e {
-                out.inliers = u16::try_from(got).unwrap_or(u16::MAX);
-            }
-            out.flags = MeasurementFlags::invalid(flag_of(&e));
-        }
-    }
-    out
+    estimate.measurement
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::camera::Camera;
+    use crate::geometry::MeasurementOptions;
     use crate::sim::path::Path;
     use crate::sim::render::render_noise_free;
     use crate::sim::scene::Scene;

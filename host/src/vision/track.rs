@@ -1,0 +1,1 @@
+//! Correspondences of a segment (placeholder, filled below).
