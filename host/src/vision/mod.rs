@@ -9,6 +9,7 @@ pub mod frontend;
 pub mod lk;
 pub mod measure;
 pub mod pyramid;
+pub mod synthetic;
 pub mod texture;
 pub mod track;
 
