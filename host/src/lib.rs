@@ -22,6 +22,7 @@ pub mod geometry;
 pub mod hil;
 pub mod link;
 pub mod live;
+pub mod memory;
 
 pub mod session;
 pub mod sim;

@@ -1,0 +1,196 @@
+//! `vpf estimate`: one measurement from three images (target key, previous key, current) and a
+//! calibration, printed as one JSON object. Also the calibration and image loading that `vpf teach`
+//! shares.
+
+use super::BadInput;
+use anyhow::Context;
+use image::GrayImage;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use vpf_host::camera::{Camera, CameraConfig};
+use vpf_host::geometry::EstimatorKind;
+use vpf_host::vision::frontend::{
+    match_three, measure_pixels, pixel_estimator_config, FrontEndOptions,
+};
+use vpf_host::vision::measure::EstimatedModel;
+use vpf_protocol::MeasurementKind;
+
+/// Arguments of `vpf estimate`.
+#[derive(clap::Args, Debug)]
+pub struct EstimateArgs {
+    /// Camera calibration (the project's camera TOML: intrinsics, width_px, height_px, mounting).
+    #[arg(long)]
+    pub calib: PathBuf,
+    /// The target key image I_i.
+    #[arg(long)]
+    pub target: PathBuf,
+    /// The previous key image I_(i-1).
+    #[arg(long)]
+    pub previous: PathBuf,
+    /// The current image.
+    #[arg(long)]
+    pub current: PathBuf,
+    /// Trifocal tensor (tt) or epipolar geometry (eg).
+    #[arg(long, value_enum, default_value = "tt")]
+    pub method: Method,
+    /// Planar (12 elements of T, 4 of E) or full estimator.
+    #[arg(long, value_enum, default_value = "planar")]
+    pub estimator: Estimator,
+    /// Print the JSON object (the only output form; kept for scripts that pass it).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The measurement method.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Trifocal tensor of (target, previous, current).
+    Tt,
+    /// Essential matrix of (current, target).
+    Eg,
+}
+
+/// The estimator of the method.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Estimator {
+    /// Only the elements planar motion leaves non-zero.
+    Planar,
+    /// All elements.
+    Full,
+}
+
+/// The camera of a calibration file (the project's camera TOML). Errors name the file and field.
+pub fn load_camera(path: &Path) -> Result<(Camera, CameraConfig), BadInput> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| BadInput::new(format!("{}: cannot read: {e}", path.display())))?;
+    let de = toml::Deserializer::parse(&text)
+        .map_err(|e| BadInput::new(format!("{}: {e}", path.display())))?;
+    let config: CameraConfig = serde_path_to_error::deserialize(de).map_err(|e| {
+        BadInput::new(format!(
+            "{}: field `{}`: {}",
+            path.display(),
+            e.path(),
+            e.inner().message()
+        ))
+    })?;
+    let camera = Camera::from_config(&config)
+        .map_err(|e| BadInput::new(format!("{}: {e}", path.display())))?;
+    Ok((camera, config))
+}
+
+/// A grayscale image of the camera's size. Errors name the file.
+pub fn load_image(path: &Path, camera: &Camera) -> Result<GrayImage, BadInput> {
+    let img = image::open(path)
+        .map_err(|e| BadInput::new(format!("{}: cannot read the image: {e}", path.display())))?
+        .into_luma8();
+    let want = (camera.width_px(), camera.height_px());
+    if img.dimensions() != want {
+        return Err(BadInput::new(format!(
+            "{}: the image is {}x{} px, the calibration's camera {}x{}",
+            path.display(),
+            img.width(),
+            img.height(),
+            want.0,
+            want.1
+        )));
+    }
+    Ok(img)
+}
+
+/// What `vpf estimate` prints.
+#[derive(Serialize, Debug)]
+pub struct EstimateReport {
+    /// "tt" or "eg".
+    pub method: &'static str,
+    /// "planar" or "full".
+    pub estimator: &'static str,
+    /// Whether the measurement is valid.
+    pub valid: bool,
+    /// Protocol flags (reasons when invalid).
+    pub flags: u8,
+    /// m.
+    pub m: f32,
+    /// f2.
+    pub f2: f32,
+    /// f1 * d (EG; 0 for TT).
+    pub f1_d: f32,
+    /// RANSAC inliers.
+    pub inliers: u16,
+    /// Correspondences handed to the estimator.
+    pub matches: usize,
+    /// Image error (19) [px].
+    pub image_error_px: f32,
+    /// The tensor normalised by T232 (27 values, 0-based [i][j][k] row-major, views target,
+    /// previous, current), TT only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tensor: Option<Vec<f64>>,
+    /// The essential matrix (9 values, row-major), EG only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub essential: Option<Vec<f64>>,
+    /// e_cx (EG only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub e_cx: Option<f64>,
+    /// e_tx (EG only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub e_tx: Option<f64>,
+    /// Time of tracking and estimation (images loaded) [ms].
+    pub time_ms: f64,
+}
+
+/// The report of `args` (everything but printing).
+pub fn estimate(args: &EstimateArgs) -> anyhow::Result<EstimateReport> {
+    let (camera, _) = load_camera(&args.calib)?;
+    let target = load_image(&args.target, &camera)?;
+    let previous = load_image(&args.previous, &camera)?;
+    let current = load_image(&args.current, &camera)?;
+    let kind = match args.method {
+        Method::Tt => MeasurementKind::Tt,
+        Method::Eg => MeasurementKind::Eg,
+    };
+    let estimator = match args.estimator {
+        Estimator::Planar => EstimatorKind::Planar,
+        Estimator::Full => EstimatorKind::Full,
+    };
+    let t0 = Instant::now();
+    let pixels = match_three(&target, &previous, &current, &FrontEndOptions::default())
+        .context("tracking")?;
+    let cfg = pixel_estimator_config(&camera, kind, estimator);
+    let est = measure_pixels(&camera, &cfg, 1, &pixels);
+    let time_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let m = est.measurement;
+    let mut report = EstimateReport {
+        method: if kind == MeasurementKind::Tt { "tt" } else { "eg" },
+        estimator: if estimator == EstimatorKind::Planar { "planar" } else { "full" },
+        valid: m.flags.is_valid(),
+        flags: m.flags.0,
+        m: m.m,
+        f2: m.f2,
+        f1_d: m.f1_times_d,
+        inliers: m.inliers,
+        matches: est.matches,
+        image_error_px: m.image_error_px,
+        tensor: None,
+        essential: None,
+        e_cx: None,
+        e_tx: None,
+        time_ms,
+    };
+    match est.model {
+        Some(EstimatedModel::Tensor(t)) => report.tensor = Some(t.elements().to_vec()),
+        Some(EstimatedModel::Essential { matrix, e_cx, e_tx }) => {
+            report.essential = Some(matrix.transpose().iter().copied().collect());
+            report.e_cx = Some(e_cx);
+            report.e_tx = Some(e_tx);
+        }
+        None => {}
+    }
+    Ok(report)
+}
+
+/// Runs `vpf estimate`: prints the JSON object.
+pub fn run(args: &EstimateArgs) -> anyhow::Result<()> {
+    let report = estimate(args)?;
+    println!("{}", serde_json::to_string_pretty(&report)?);
+    Ok(())
+}
