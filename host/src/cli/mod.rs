@@ -1,11 +1,14 @@
 //! Command-line parsing and the sub-commands of `vpf`.
 
 mod bench;
+mod bench_estimator;
 mod bench_firmware;
 mod demo;
+mod estimate;
 mod hil;
 mod run;
 mod sim;
+mod teach;
 
 use clap::{Parser, Subcommand};
 use std::fmt;
@@ -75,6 +78,10 @@ enum Command {
     Run(RunArgs),
     /// Runs a scenario with the firmware on the emulated board (QEMU mps2-an386) behind the link.
     Hil(hil::HilArgs),
+    /// Builds a visual memory from an image sequence (key images, features, matches, m_ki).
+    Teach(teach::TeachArgs),
+    /// One measurement (m, f2, ...) from three images: target key, previous key, current.
+    Estimate(estimate::EstimateArgs),
     /// Lists the built-in scenarios.
     Scenarios,
     /// A whole route of the paper's 6.2 set-up with FF+RT and the project's extensions
@@ -108,6 +115,8 @@ enum Command {
 enum BenchTarget {
     /// Instructions per control tick and per frame on the emulated board (QEMU), flash and RAM.
     Firmware(bench_firmware::FirmwareBenchArgs),
+    /// The image front end per stage (pyramid, tracking, RANSAC) on 640x480 frames.
+    Estimator(bench_estimator::EstimatorBenchArgs),
 }
 
 /// What every command that runs a route takes: the scenario, the seed, where the outputs go and
@@ -189,6 +198,8 @@ pub fn main() -> anyhow::Result<()> {
         Command::Sim(args) => sim::run(&args),
         Command::Run(args) => run::run(&args),
         Command::Hil(args) => hil::run(&args),
+        Command::Teach(args) => teach::run(&args),
+        Command::Estimate(args) => estimate::run(&args),
         Command::Scenarios => {
             for (name, description) in Scenario::list_builtins() {
                 println!("{name:<30} {description}");
@@ -200,6 +211,10 @@ pub fn main() -> anyhow::Result<()> {
             target: Some(BenchTarget::Firmware(args)),
             ..
         } => bench_firmware::run(&args),
+        Command::Bench {
+            target: Some(BenchTarget::Estimator(args)),
+            ..
+        } => bench_estimator::run(&args),
         Command::Bench {
             target: None,
             scenario,
