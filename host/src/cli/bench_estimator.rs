@@ -50,16 +50,23 @@ struct Report {
 
 fn stage(name: &'static str, mut v: Vec<f64>) -> Stage {
     v.sort_by(f64::total_cmp);
-    let at = |f: f64| v.get(((v.len().saturating_sub(1)) as f64 * f).round() as usize).copied().unwrap_or(f64::NAN);
-    Stage { name, median_ms: at(0.5), p95_ms: at(0.95) }
+    let at = |f: f64| {
+        v.get(((v.len().saturating_sub(1)) as f64 * f).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    Stage {
+        name,
+        median_ms: at(0.5),
+        p95_ms: at(0.95),
+    }
 }
 
 /// Runs the bench.
 pub fn run(args: &EstimatorBenchArgs) -> anyhow::Result<()> {
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| std::env::temp_dir().join(format!("vpf-bench-estimator-{}", std::process::id())));
+    let dir = args.out.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("vpf-bench-estimator-{}", std::process::id()))
+    });
     std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
     let k = CameraIntrinsics::new(400.0, 400.0, 319.5, 239.5, 0.0);
     let camera = Camera::perspective_forward(k, 640, 480)?;
@@ -69,19 +76,32 @@ pub fn run(args: &EstimatorBenchArgs) -> anyhow::Result<()> {
     for i in 0..n {
         // A slow forward drive with a gentle weave, about 3 cm and 0.6 degrees between frames.
         let s = i as f64;
-        let pose = RoomPose { x_m: 0.2 * (s * 0.08).sin(), y_m: -3.0 + 0.03 * s, phi_rad: 0.1 * (s * 0.05).sin() };
+        let pose = RoomPose {
+            x_m: 0.2 * (s * 0.08).sin(),
+            y_m: -3.0 + 0.03 * s,
+            phi_rad: 0.1 * (s * 0.05).sin(),
+        };
         let img = room.render(&camera, &pose);
         let path = dir.join(format!("frame_{i:04}.png"));
-        img.save(&path).with_context(|| format!("{}", path.display()))?;
+        img.save(&path)
+            .with_context(|| format!("{}", path.display()))?;
         // Benchmark what is read back from disk, as OpenCV will.
-        frames.push(image::open(&path).with_context(|| format!("{}", path.display()))?.into_luma8());
+        frames.push(
+            image::open(&path)
+                .with_context(|| format!("{}", path.display()))?
+                .into_luma8(),
+        );
     }
     let cam_json = serde_json::json!({ "fx": k.alpha_x, "fy": k.alpha_y, "cx": k.u0, "cy": k.v0, "width": 640, "height": 480 });
     std::fs::write(dir.join("camera.json"), cam_json.to_string())?;
-    let corners_opts = CornerOptions { max_corners: 300, ..CornerOptions::default() };
+    let corners_opts = CornerOptions {
+        max_corners: 300,
+        ..CornerOptions::default()
+    };
     let lk = LkOptions::default();
     let cfg = pixel_estimator_config(&camera, MeasurementKind::Eg, EstimatorKind::Planar);
-    let (mut t_corners, mut t_pyr, mut t_track, mut t_ransac, mut t_total) = (vec![], vec![], vec![], vec![], vec![]);
+    let (mut t_corners, mut t_pyr, mut t_track, mut t_ransac, mut t_total) =
+        (vec![], vec![], vec![], vec![], vec![]);
     let mut tracked = Vec::new();
     // One warm-up pass, then the measured one.
     for pass in 0..2 {
@@ -89,7 +109,10 @@ pub fn run(args: &EstimatorBenchArgs) -> anyhow::Result<()> {
             let t0 = Instant::now();
             let corners = detect_corners(&pair[0], &corners_opts, &[]);
             let t1 = Instant::now();
-            let (a, b) = (Pyramid::build(&pair[0], DEFAULT_LEVELS), Pyramid::build(&pair[1], DEFAULT_LEVELS));
+            let (a, b) = (
+                Pyramid::build(&pair[0], DEFAULT_LEVELS),
+                Pyramid::build(&pair[1], DEFAULT_LEVELS),
+            );
             let t2 = Instant::now();
             let moved = track(&a, &b, &corners, None, &lk)?;
             let t3 = Instant::now();
@@ -129,16 +152,28 @@ pub fn run(args: &EstimatorBenchArgs) -> anyhow::Result<()> {
             stage("total", t_total),
         ],
     };
-    std::fs::write(dir.join("ours.json"), serde_json::to_string_pretty(&report)?)?;
+    std::fs::write(
+        dir.join("ours.json"),
+        serde_json::to_string_pretty(&report)?,
+    )?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        println!("{} frame pairs of 640x480 in {}, tracked points median {} (min {})", report.pairs, report.frames_dir, report.median_tracked_points, report.min_tracked_points);
+        println!(
+            "{} frame pairs of 640x480 in {}, tracked points median {} (min {})",
+            report.pairs,
+            report.frames_dir,
+            report.median_tracked_points,
+            report.min_tracked_points
+        );
         println!("{:<10} {:>10} {:>10}", "stage", "median ms", "p95 ms");
         for s in &report.stages {
             println!("{:<10} {:>10.3} {:>10.3}", s.name, s.median_ms, s.p95_ms);
         }
-        println!("OpenCV on the same frames: python3 bench/opencv_compare.py {}", report.frames_dir);
+        println!(
+            "OpenCV on the same frames: python3 bench/opencv_compare.py {}",
+            report.frames_dir
+        );
     }
     Ok(())
 }

@@ -160,8 +160,16 @@ pub fn estimate(args: &EstimateArgs) -> anyhow::Result<EstimateReport> {
     let time_ms = t0.elapsed().as_secs_f64() * 1e3;
     let m = est.measurement;
     let mut report = EstimateReport {
-        method: if kind == MeasurementKind::Tt { "tt" } else { "eg" },
-        estimator: if estimator == EstimatorKind::Planar { "planar" } else { "full" },
+        method: if kind == MeasurementKind::Tt {
+            "tt"
+        } else {
+            "eg"
+        },
+        estimator: if estimator == EstimatorKind::Planar {
+            "planar"
+        } else {
+            "full"
+        },
         valid: m.flags.is_valid(),
         flags: m.flags.0,
         m: m.m,

@@ -71,7 +71,11 @@ fn odometry_at(path: &Path, times_s: &[f64]) -> Result<Vec<f64>, BadInput> {
         match v.as_deref() {
             Ok([t, l, r]) if t.is_finite() && l.is_finite() && r.is_finite() => {
                 if rows.last().is_some_and(|p| p.0 >= *t) {
-                    return Err(BadInput::new(format!("{}: line {}: field `t_s`: times must increase", path.display(), n + 1)));
+                    return Err(BadInput::new(format!(
+                        "{}: line {}: field `t_s`: times must increase",
+                        path.display(),
+                        n + 1
+                    )));
                 }
                 rows.push((*t, (l + r) / 2.0));
             }
@@ -85,7 +89,10 @@ fn odometry_at(path: &Path, times_s: &[f64]) -> Result<Vec<f64>, BadInput> {
         }
     }
     let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
-        return Err(BadInput::new(format!("{}: no odometry rows", path.display())));
+        return Err(BadInput::new(format!(
+            "{}: no odometry rows",
+            path.display()
+        )));
     };
     let base = {
         let t0 = times_s.first().copied().unwrap_or(first.0);
@@ -131,7 +138,12 @@ pub fn run(args: &TeachArgs) -> anyhow::Result<()> {
                     f.file_stem()
                         .and_then(|s| s.to_str())
                         .and_then(|s| s.parse::<f64>().ok())
-                        .ok_or_else(|| BadInput::new(format!("{}: with --odometry a frame's name must be its time in seconds", f.display())))
+                        .ok_or_else(|| {
+                            BadInput::new(format!(
+                                "{}: with --odometry a frame's name must be its time in seconds",
+                                f.display()
+                            ))
+                        })
                 })
                 .collect();
             Some(odometry_at(path, &times?)?)
@@ -153,18 +165,32 @@ pub fn run(args: &TeachArgs) -> anyhow::Result<()> {
     );
     let frames = files.iter().enumerate().map(|(i, f)| {
         load_image(f, &camera).map(|image| TeachFrame {
-            name: f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+            name: f
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
             image,
             odometry_m: odometry.as_ref().and_then(|o| o.get(i).copied()),
         })
     });
-    let memory = teach(calibration, frames, &options, |_| bar.inc(1)).map_err(|e| BadInput::new(e))?;
+    let memory =
+        teach(calibration, frames, &options, |_| bar.inc(1)).map_err(|e| BadInput::new(e))?;
     bar.finish_and_clear();
     memory.save(&args.out)?;
     let spacing: Vec<usize> = memory.segments.iter().map(|s| s.spacing_frames).collect();
-    let features: Vec<usize> = memory.keys.iter().map(|k| k.matches.len()).skip(1).collect();
+    let features: Vec<usize> = memory
+        .keys
+        .iter()
+        .map(|k| k.matches.len())
+        .skip(1)
+        .collect();
     let mean = |v: &[usize]| v.iter().sum::<usize>() as f64 / v.len().max(1) as f64;
-    println!("{} frames, {} key images -> {}", files.len(), memory.keys.len(), args.out.display());
+    println!(
+        "{} frames, {} key images -> {}",
+        files.len(),
+        memory.keys.len(),
+        args.out.display()
+    );
     println!(
         "spacing: {:.1} frames mean ({}..{})",
         mean(&spacing),
@@ -173,7 +199,10 @@ pub fn run(args: &TeachArgs) -> anyhow::Result<()> {
     );
     let metres: Vec<f64> = memory.segments.iter().filter_map(|s| s.spacing_m).collect();
     if !metres.is_empty() {
-        println!("spacing by odometry: {:.3} m mean", metres.iter().sum::<f64>() / metres.len() as f64);
+        println!(
+            "spacing by odometry: {:.3} m mean",
+            metres.iter().sum::<f64>() / metres.len() as f64
+        );
     }
     println!(
         "features tracked key to key: {:.0} mean, {} min",
