@@ -202,3 +202,88 @@ pub fn run(args: &EstimateArgs) -> anyhow::Result<()> {
     println!("{}", serde_json::to_string_pretty(&report)?);
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vpf_host::vision::synthetic::{true_tt_m_f2, Room, RoomPose};
+
+    const CALIB: &str = "width_px = 320\nheight_px = 240\nmounting = \"forward\"\n\
+        [intrinsics]\nalpha_x = 200.0\nalpha_y = 200.0\nu0 = 159.5\nv0 = 119.5\nxi = 0.0\n";
+
+    #[test]
+    fn estimate_on_a_rendered_triplet_prints_m_near_the_truth_and_bad_input_is_named() {
+        let dir = std::env::temp_dir().join(format!("vpf-estimate-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let calib = dir.join("camera.toml");
+        std::fs::write(&calib, CALIB).unwrap();
+        let (camera, _) = load_camera(&calib).unwrap();
+        let poses = [
+            RoomPose {
+                x_m: 0.0,
+                y_m: 0.0,
+                phi_rad: 0.0,
+            },
+            RoomPose {
+                x_m: 0.0,
+                y_m: -0.3,
+                phi_rad: 0.0,
+            },
+            RoomPose {
+                x_m: 0.08,
+                y_m: -0.15,
+                phi_rad: 0.03,
+            },
+        ];
+        let names = ["target.png", "previous.png", "current.png"];
+        for (p, n) in poses.iter().zip(names) {
+            Room::default()
+                .render(&camera, p)
+                .save(dir.join(n))
+                .unwrap();
+        }
+        let mut args = EstimateArgs {
+            calib: calib.clone(),
+            target: dir.join(names[0]),
+            previous: dir.join(names[1]),
+            current: dir.join(names[2]),
+            method: Method::Tt,
+            estimator: Estimator::Planar,
+            json: true,
+        };
+        let r = estimate(&args).unwrap();
+        let (m_true, _) = true_tt_m_f2(&poses[0], &poses[1], &poses[2]);
+        assert!(r.valid, "{r:?}");
+        assert!(
+            (f64::from(r.m) - m_true).abs() < 0.02,
+            "m {} vs {m_true}",
+            r.m
+        );
+        assert_eq!(r.tensor.as_ref().map(Vec::len), Some(27));
+        // Normalised by T232 (0-based [1][2][1] = index 9 + 6 + 1).
+        assert!((r.tensor.as_ref().unwrap()[16] - 1.0).abs() < 1e-9);
+        assert!(r.matches >= 50 && usize::from(r.inliers) <= r.matches);
+        args.method = Method::Eg;
+        let r = estimate(&args).unwrap();
+        assert_eq!(r.essential.as_ref().map(Vec::len), Some(9));
+        assert!(r.e_cx.is_some() && r.e_tx.is_some() && r.tensor.is_none());
+        // Bad input: exit status 2, the file and field named.
+        std::fs::write(
+            &calib,
+            CALIB.replace("alpha_x = 200.0", "alpha_x = \"big\""),
+        )
+        .unwrap();
+        let e = estimate(&args).unwrap_err();
+        assert_eq!(crate::cli::exit_code(&e), crate::cli::EXIT_BAD_INPUT);
+        assert!(
+            e.to_string().contains("camera.toml") && e.to_string().contains("alpha_x"),
+            "{e}"
+        );
+        std::fs::write(&calib, CALIB).unwrap();
+        args.current = dir.join("absent.png");
+        let e = estimate(&args).unwrap_err();
+        assert_eq!(crate::cli::exit_code(&e), crate::cli::EXIT_BAD_INPUT);
+        assert!(e.to_string().contains("absent.png"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
