@@ -173,8 +173,7 @@ pub fn run(args: &TeachArgs) -> anyhow::Result<()> {
             odometry_m: odometry.as_ref().and_then(|o| o.get(i).copied()),
         })
     });
-    let memory =
-        teach(calibration, frames, &options, |_| bar.inc(1)).map_err(|e| BadInput::new(e))?;
+    let memory = teach(calibration, frames, &options, |_| bar.inc(1)).map_err(BadInput::new)?;
     bar.finish_and_clear();
     memory.save(&args.out)?;
     let spacing: Vec<usize> = memory.segments.iter().map(|s| s.spacing_frames).collect();

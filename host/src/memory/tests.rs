@@ -159,9 +159,12 @@ fn broken(name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> String {
     e
 }
 
+/// An edit of memory.json.
+type Edit = Box<dyn FnOnce(&mut serde_json::Value)>;
+
 #[test]
 fn broken_memories_name_the_file_and_field() {
-    let cases: Vec<(&str, Box<dyn FnOnce(&mut serde_json::Value)>, &str)> = vec![
+    let cases: Vec<(&str, Edit, &str)> = vec![
         (
             "version",
             Box::new(|v| v["format_version"] = 7.into()),
