@@ -8,7 +8,7 @@ use image::GrayImage;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use vpf_host::camera::{Camera, CameraConfig};
+use vpf_host::camera::{calib, Camera, CameraConfig};
 use vpf_host::geometry::EstimatorKind;
 use vpf_host::vision::frontend::{
     match_three, measure_pixels, pixel_estimator_config, FrontEndOptions,
@@ -19,7 +19,7 @@ use vpf_protocol::MeasurementKind;
 /// Arguments of `vpf estimate`.
 #[derive(clap::Args, Debug)]
 pub struct EstimateArgs {
-    /// Camera calibration (the project's camera TOML: intrinsics, width_px, height_px, mounting).
+    /// Camera calibration: Kalibr camchain, OpenCV omnidir or camodocal MEI YAML, or vpf's TOML.
     #[arg(long)]
     pub calib: PathBuf,
     /// The target key image I_i.
@@ -60,23 +60,13 @@ pub enum Estimator {
     Full,
 }
 
-/// The camera of a calibration file (the project's camera TOML). Errors name the file and field.
+/// The camera of a calibration file: Kalibr camchain, OpenCV omnidir, camodocal MEI YAML or the
+/// project's TOML (`camera::calib`). Errors name the file and field.
 pub fn load_camera(path: &Path) -> Result<(Camera, CameraConfig), BadInput> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| BadInput::new(format!("{}: cannot read: {e}", path.display())))?;
-    let de = toml::Deserializer::parse(&text)
-        .map_err(|e| BadInput::new(format!("{}: {e}", path.display())))?;
-    let config: CameraConfig = serde_path_to_error::deserialize(de).map_err(|e| {
-        BadInput::new(format!(
-            "{}: field `{}`: {}",
-            path.display(),
-            e.path(),
-            e.inner().message()
-        ))
-    })?;
-    let camera = Camera::from_config(&config)
-        .map_err(|e| BadInput::new(format!("{}: {e}", path.display())))?;
-    Ok((camera, config))
+    let origin = path.display().to_string();
+    let calibration = calib::read(path).map_err(BadInput::new)?;
+    let camera = calibration.camera(&origin).map_err(BadInput::new)?;
+    Ok((camera, calibration.config))
 }
 
 /// A grayscale image of the camera's size. Errors name the file.

@@ -6,6 +6,7 @@ mod bench_firmware;
 mod demo;
 mod estimate;
 mod hil;
+mod render;
 mod run;
 mod sim;
 mod teach;
@@ -82,6 +83,9 @@ enum Command {
     Teach(teach::TeachArgs),
     /// One measurement (m, f2, ...) from three images: target key, previous key, current.
     Estimate(estimate::EstimateArgs),
+    /// Renders a scenario's teach drive as PNG frames with their true poses (poses.csv) and the
+    /// camera's calibration.toml.
+    Render(render::RenderArgs),
     /// Lists the built-in scenarios.
     Scenarios,
     /// A whole route of the paper's 6.2 set-up with FF+RT and the project's extensions
@@ -117,6 +121,15 @@ enum BenchTarget {
     Firmware(bench_firmware::FirmwareBenchArgs),
     /// The image front end per stage (pyramid, tracking, RANSAC) on 640x480 frames.
     Estimator(bench_estimator::EstimatorBenchArgs),
+    /// Milliseconds per rendered 640x480 frame for each kind of camera (median, p95).
+    Render {
+        /// Frames timed per camera.
+        #[arg(long, default_value_t = 60)]
+        frames: usize,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// What every command that runs a route takes: the scenario, the seed, where the outputs go and
@@ -200,6 +213,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Hil(args) => hil::run(&args),
         Command::Teach(args) => teach::run(&args),
         Command::Estimate(args) => estimate::run(&args),
+        Command::Render(args) => render::run(&args),
         Command::Scenarios => {
             for (name, description) in Scenario::list_builtins() {
                 println!("{name:<30} {description}");
@@ -215,6 +229,10 @@ pub fn main() -> anyhow::Result<()> {
             target: Some(BenchTarget::Estimator(args)),
             ..
         } => bench_estimator::run(&args),
+        Command::Bench {
+            target: Some(BenchTarget::Render { frames, json }),
+            ..
+        } => bench::run_render_bench(frames, json),
         Command::Bench {
             target: None,
             scenario,

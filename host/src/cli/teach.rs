@@ -13,7 +13,7 @@ pub struct TeachArgs {
     /// Directory of the teach drive's images (PNG or JPEG, taken in name order).
     #[arg(long)]
     pub images: PathBuf,
-    /// Camera calibration (the project's camera TOML).
+    /// Camera calibration: Kalibr camchain, OpenCV omnidir or camodocal MEI YAML, or vpf's TOML.
     #[arg(long)]
     pub calib: PathBuf,
     /// Output directory of the memory.
