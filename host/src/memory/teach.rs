@@ -210,7 +210,8 @@ fn key_of(
 }
 
 /// The features of a new key image: the tracks arriving from the last key (re-tracked from the key
-/// image itself, seeded by the tracked positions, so the matches carry no drift), then fresh corners.
+/// image itself, seeded by the tracked positions, so the matches carry no drift; where the motion
+/// since the key is too large for that, the frame-to-frame track is kept), then fresh corners.
 fn new_key_features(
     key_pyramid: &Pyramid,
     pyramid: &Pyramid,
@@ -232,8 +233,8 @@ fn new_key_features(
         .unwrap_or_else(|_| vec![None; origin.len()]);
     let mut features = Vec::new();
     let mut matches = Vec::new();
-    for ((i, _), q) in tracks.alive.iter().zip(direct) {
-        if let Some(q) = q {
+    for ((i, chained), q) in tracks.alive.iter().zip(direct) {
+        if let Some(q) = q.or(Some(*chained)) {
             matches.push([features.len(), *i]);
             features.push(q);
         }
