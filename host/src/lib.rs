@@ -23,6 +23,8 @@ pub mod geometry;
 pub mod hil;
 pub mod link;
 pub mod live;
+pub mod memory;
+
 pub mod session;
 pub mod sim;
 pub mod vision;

@@ -1,12 +1,15 @@
 //! Command-line parsing and the sub-commands of `vpf`.
 
 mod bench;
+mod bench_estimator;
 mod bench_firmware;
 mod demo;
+mod estimate;
 mod hil;
 mod render;
 mod run;
 mod sim;
+mod teach;
 
 use clap::{Parser, Subcommand};
 use std::fmt;
@@ -76,6 +79,10 @@ enum Command {
     Run(RunArgs),
     /// Runs a scenario with the firmware on the emulated board (QEMU mps2-an386) behind the link.
     Hil(hil::HilArgs),
+    /// Builds a visual memory from an image sequence (key images, features, matches, m_ki).
+    Teach(teach::TeachArgs),
+    /// One measurement (m, f2, ...) from three images: target key, previous key, current.
+    Estimate(estimate::EstimateArgs),
     /// Renders a scenario's teach drive as PNG frames with their true poses (poses.csv) and the
     /// camera's calibration.toml.
     Render(render::RenderArgs),
@@ -112,6 +119,8 @@ enum Command {
 enum BenchTarget {
     /// Instructions per control tick and per frame on the emulated board (QEMU), flash and RAM.
     Firmware(bench_firmware::FirmwareBenchArgs),
+    /// The image front end per stage (pyramid, tracking, RANSAC) on 640x480 frames.
+    Estimator(bench_estimator::EstimatorBenchArgs),
     /// Milliseconds per rendered 640x480 frame for each kind of camera (median, p95).
     Render {
         /// Frames timed per camera.
@@ -202,6 +211,8 @@ pub fn main() -> anyhow::Result<()> {
         Command::Sim(args) => sim::run(&args),
         Command::Run(args) => run::run(&args),
         Command::Hil(args) => hil::run(&args),
+        Command::Teach(args) => teach::run(&args),
+        Command::Estimate(args) => estimate::run(&args),
         Command::Render(args) => render::run(&args),
         Command::Scenarios => {
             for (name, description) in Scenario::list_builtins() {
@@ -214,6 +225,10 @@ pub fn main() -> anyhow::Result<()> {
             target: Some(BenchTarget::Firmware(args)),
             ..
         } => bench_firmware::run(&args),
+        Command::Bench {
+            target: Some(BenchTarget::Estimator(args)),
+            ..
+        } => bench_estimator::run(&args),
         Command::Bench {
             target: Some(BenchTarget::Render { frames, json }),
             ..

@@ -1,5 +1,23 @@
 //! From pixels: synthetic images of textured worlds and the image processing on them.
 //!
 //! * [`render`]: textured planar worlds ray-cast through any camera of the unified model.
+//! * [`pyramid`], [`corners`], [`lk`]: image pyramids, Shi-Tomasi corners, pyramidal Lucas-Kanade
+//!   tracking with a forward-backward check.
+//! * [`track`]: the correspondences of a segment followed into the live images.
+//! * [`frontend`], [`measure`]: the per-frame estimator front end (method.md §3).
+//! * [`texture`], [`synthetic`]: a procedural texture and a small textured room for tests and benches.
+//!
+//! Images are the `image` crate's [`image::GrayImage`] (8-bit grayscale).
 
+pub mod corners;
+pub mod frontend;
+pub mod lk;
+pub mod measure;
+pub mod pyramid;
 pub mod render;
+pub mod synthetic;
+pub mod texture;
+pub mod track;
+
+#[cfg(test)]
+mod tests_tracking;

@@ -66,7 +66,7 @@ pub struct EstimatorSection {
 pub const DEFAULT_MIN_INLIERS: usize = 30;
 
 /// Default of `estimator.min_parallax_rad` (method.md §7.14).
-pub const DEFAULT_MIN_PARALLAX_RAD: f64 = 0.004;
+pub use crate::vision::measure::DEFAULT_MIN_PARALLAX_RAD;
 
 impl Default for EstimatorSection {
     fn default() -> Self {
