@@ -27,6 +27,8 @@ mod plant;
 #[cfg(target_os = "none")]
 mod uart;
 #[cfg(target_os = "none")]
+mod vectors;
+#[cfg(target_os = "none")]
 mod wheels;
 
 #[cfg(not(target_os = "none"))]
