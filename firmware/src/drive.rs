@@ -6,6 +6,8 @@
 //! omega = r (w_r - w_l)/b.
 
 use libm::fabsf;
+
+use crate::float::max_f32;
 use vpf_protocol::DriveParams;
 
 /// A pair of wheel speeds [rad/s].
@@ -36,7 +38,7 @@ impl WheelSpeeds {
 
     /// The larger of the two magnitudes [rad/s].
     pub fn max_abs_radps(&self) -> f32 {
-        fabsf(self.left_radps).max(fabsf(self.right_radps))
+        max_f32(fabsf(self.left_radps), fabsf(self.right_radps))
     }
 
     /// Both wheels multiplied by `factor`.
@@ -103,7 +105,7 @@ pub fn limit_acceleration(
     target: WheelSpeeds,
     dt_s: f32,
 ) -> WheelSpeeds {
-    let step_radps = params.max_wheel_accel_radps2 * dt_s.max(0.0);
+    let step_radps = params.max_wheel_accel_radps2 * max_f32(dt_s, 0.0);
     let change = WheelSpeeds {
         left_radps: target.left_radps - current.left_radps,
         right_radps: target.right_radps - current.right_radps,
@@ -154,9 +156,10 @@ impl DiffDrive {
     /// The acceleration limit in force [rad/s^2].
     pub fn accel_limit_radps2(&self) -> f32 {
         if self.link_loss_stop {
-            self.params
-                .max_wheel_accel_radps2
-                .max(self.params.link_loss_decel_radps2)
+            max_f32(
+                self.params.max_wheel_accel_radps2,
+                self.params.link_loss_decel_radps2,
+            )
         } else {
             self.params.max_wheel_accel_radps2
         }
