@@ -54,7 +54,8 @@ impl WheelTravel {
     /// The mean wheel speeds over `dt_s` [rad/s]; `None` when `dt_s` is not positive or a
     /// result is not finite.
     pub fn speeds_over(self, dt_s: f32) -> Option<WheelSpeeds> {
-        if !(dt_s > 0.0) {
+        let positive = dt_s > 0.0;
+        if !positive {
             return None;
         }
         let speeds = WheelSpeeds {
