@@ -136,6 +136,10 @@ pub fn decode<T: DeserializeOwned + Serialize>(frame: &mut [u8]) -> Result<T, Fr
 /// varint whose last byte overflows its type and an unknown enum variant are errors), and an
 /// overlong varint is longer than the shortest one. So a body that decodes to a message whose
 /// canonical encoding has the same length is that encoding, byte for byte.
+///
+/// Always inlined: the message is then built where the stream decoder hands it on, not moved out
+/// of a call (on the MCU: 4 to 8 instructions less per measurement frame, 64 bytes of flash).
+#[inline(always)]
 pub fn decode_message<T: DeserializeOwned + Serialize>(decoded: &[u8]) -> Result<T, FrameError> {
     let split = decoded.len().checked_sub(CRC_LEN).ok_or(FrameError::Crc)?;
     let (message, crc_bytes) = decoded.split_at(split);
