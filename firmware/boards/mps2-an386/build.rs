@@ -17,7 +17,7 @@ fn main() {
     }
     // cortex-m-rt's `device` feature includes device.x for the interrupt handlers' names; this
     // board's table (src/vectors.rs) points every line at DefaultHandler, so it names none.
-    let device = b"/* mps2-an386: every external interrupt is DefaultHandler (src/vectors.rs). */\n";
+    let device = b"/* mps2-an386: every interrupt is DefaultHandler (src/vectors.rs) */\n";
     if let Err(e) = fs::write(out.join("device.x"), device) {
         println!("cargo:warning=writing device.x into {}: {e}", out.display());
     }
