@@ -257,6 +257,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::indexing_slicing)] // a fixed table of span starts, indexed by the bounded loop
     fn fifteen_km_of_ticks_keep_the_spans_where_f64_puts_them() {
         // 10,000 spans of 1.42-1.6 m (15.1 km) driven in ticks of 4 mm (0.4 m/s at 100 Hz),
         // the plan window refilled as a node would: the span in use and the distance into it

@@ -51,7 +51,12 @@ fn a_short_route_on_the_emulated_board_stays_within_the_simulators_bounds() {
 
     // Deterministic for a seed: a second run gives the same metrics and instruction counts.
     let again = run_hil(&world, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{e}"));
-    let json = |m| vpf_host::sim::metrics::to_json(m).unwrap_or_else(|e| panic!("{e}"));
+    // The estimator's wall times are the only figures that are not deterministic.
+    let json = |m: &vpf_host::sim::metrics::Metrics| {
+        let mut m = m.clone();
+        m.estimator = m.estimator.without_wall_times();
+        vpf_host::sim::metrics::to_json(&m).unwrap_or_else(|e| panic!("{e}"))
+    };
     assert_eq!(json(&again.run.metrics), json(hil));
     assert_eq!(again.figures, out.figures);
     assert_eq!(again.log.ticks, out.log.ticks);

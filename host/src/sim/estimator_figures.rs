@@ -89,8 +89,9 @@ impl EstimatorLog {
     }
 }
 
-/// The `estimator` figures of `metrics.json`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// The `estimator` figures of `metrics.json`. Equality leaves the wall times out: the rest is
+/// deterministic for a seed.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 pub struct EstimatorFigures {
     /// Frames the estimator measured.
     pub frames_measured: u64,
@@ -110,6 +111,16 @@ pub struct EstimatorFigures {
     pub max_abs_m_error: f64,
     /// Valid measurements the m error was taken over.
     pub m_error_frames: u64,
+}
+
+impl PartialEq for EstimatorFigures {
+    fn eq(&self, other: &Self) -> bool {
+        let (a, b) = (self.without_wall_times(), other.without_wall_times());
+        (a.frames_measured, a.frames_valid, a.min_inliers, a.m_error_frames)
+            == (b.frames_measured, b.frames_valid, b.min_inliers, b.m_error_frames)
+            && (a.mean_inliers, a.rms_m_error, a.max_abs_m_error)
+                == (b.mean_inliers, b.rms_m_error, b.max_abs_m_error)
+    }
 }
 
 impl EstimatorFigures {
