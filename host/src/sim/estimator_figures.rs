@@ -116,10 +116,18 @@ pub struct EstimatorFigures {
 impl PartialEq for EstimatorFigures {
     fn eq(&self, other: &Self) -> bool {
         let (a, b) = (self.without_wall_times(), other.without_wall_times());
-        (a.frames_measured, a.frames_valid, a.min_inliers, a.m_error_frames)
-            == (b.frames_measured, b.frames_valid, b.min_inliers, b.m_error_frames)
-            && (a.mean_inliers, a.rms_m_error, a.max_abs_m_error)
-                == (b.mean_inliers, b.rms_m_error, b.max_abs_m_error)
+        (
+            a.frames_measured,
+            a.frames_valid,
+            a.min_inliers,
+            a.m_error_frames,
+        ) == (
+            b.frames_measured,
+            b.frames_valid,
+            b.min_inliers,
+            b.m_error_frames,
+        ) && (a.mean_inliers, a.rms_m_error, a.max_abs_m_error)
+            == (b.mean_inliers, b.rms_m_error, b.max_abs_m_error)
     }
 }
 
