@@ -5,9 +5,9 @@
 use super::render::Frame;
 use super::teach::{common_pixels, common_rays, KeyImage};
 use crate::geometry::image_error_px;
-use crate::vision::measure::{measure_rays, FrameRays};
+use crate::vision::measure::{measure_rays, unmeasured, FrameRays};
 pub use crate::vision::measure::{EstimatorConfig, DEFAULT_MIN_ABS_F2, MIN_POINTS};
-use vpf_protocol::{Measurement, MeasurementFlags, MeasurementKind};
+use vpf_protocol::{Measurement, MeasurementKind};
 
 /// The measurement of `current` against target key `target_index` (`keys[target_index]`, with
 /// `keys[target_index - 1]` as the TT's previous view), built by the shared
@@ -21,17 +21,7 @@ pub fn measure(
     let i = usize::from(target_index);
     let (Some(target), Some(prev)) = (keys.get(i), i.checked_sub(1).and_then(|p| keys.get(p)))
     else {
-        return Measurement {
-            seq: 0,
-            target_index,
-            m: 0.0,
-            f2: 0.0,
-            f1_times_d: 0.0,
-            image_error_px: 0.0,
-            inliers: 0,
-            age_us: 0,
-            flags: MeasurementFlags::invalid(MeasurementFlags::ESTIMATION_FAILED),
-        };
+        return unmeasured(target_index);
     };
     let (cur_px, tgt_px) = common_pixels(current, &target.frame);
     let image_error = image_error_px(&cur_px, &tgt_px);
@@ -67,6 +57,7 @@ mod tests {
     use crate::sim::scene::Scene;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+    use vpf_protocol::MeasurementFlags;
 
     fn setup() -> (Camera, Scene, Vec<KeyImage>) {
         let cam = Camera::paper_paracatadioptric_6_2();

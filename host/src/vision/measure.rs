@@ -123,16 +123,10 @@ fn flag_of(e: &GeometryError) -> u8 {
     }
 }
 
-/// The measurement of one frame against target key `target_index` from its matched `rays` and
-/// the image error (19) computed by the caller from its pixels. The method follows the rays'
-/// variant (triplets: TT, pairs: EG); `cfg` gives the estimator options and the validity rules.
-pub fn measure_rays(
-    cfg: &EstimatorConfig,
-    target_index: u16,
-    rays: FrameRays<'_>,
-    image_error: Result<f64, GeometryError>,
-) -> Estimate {
-    let mut out = Measurement {
+/// A measurement against `target_index` that has nothing measured yet: every value 0, flagged
+/// invalid (`ESTIMATION_FAILED`) until an estimate says otherwise.
+pub fn unmeasured(target_index: u16) -> Measurement {
+    Measurement {
         seq: 0,
         target_index,
         m: 0.0,
@@ -142,7 +136,19 @@ pub fn measure_rays(
         inliers: 0,
         age_us: 0,
         flags: MeasurementFlags::invalid(MeasurementFlags::ESTIMATION_FAILED),
-    };
+    }
+}
+
+/// The measurement of one frame against target key `target_index` from its matched `rays` and
+/// the image error (19) computed by the caller from its pixels. The method follows the rays'
+/// variant (triplets: TT, pairs: EG); `cfg` gives the estimator options and the validity rules.
+pub fn measure_rays(
+    cfg: &EstimatorConfig,
+    target_index: u16,
+    rays: FrameRays<'_>,
+    image_error: Result<f64, GeometryError>,
+) -> Estimate {
+    let mut out = unmeasured(target_index);
     let matches = rays.len();
     let (needed, is_tt) = match rays {
         FrameRays::Triplets { .. } => (MIN_POINTS.max(cfg.min_inliers), true),
