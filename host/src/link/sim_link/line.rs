@@ -122,6 +122,9 @@ impl Line {
             if wire != byte {
                 self.stats.bytes_corrupted += 1;
             }
+            if wire == 0 {
+                self.stats.frames_in_flight += 1;
+            }
             self.in_flight
                 .push_back((done.saturating_add(self.latency_ticks), wire));
         }
@@ -134,6 +137,9 @@ impl Line {
             match self.in_flight.front() {
                 Some(&(arrival, byte)) if arrival <= now => {
                     *slot = byte;
+                    if byte == 0 {
+                        self.stats.frames_in_flight = self.stats.frames_in_flight.saturating_sub(1);
+                    }
                     self.in_flight.pop_front();
                     n += 1;
                 }
@@ -161,7 +167,6 @@ impl Line {
         LineStats {
             bursts: bursts.bursts,
             bytes_in_bursts: bursts.bytes_in_bursts,
-            frames_in_flight: self.in_flight.iter().filter(|&&(_, b)| b == 0).count() as u64,
             ..self.stats
         }
     }
