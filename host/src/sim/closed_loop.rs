@@ -10,6 +10,7 @@ use super::link_faults::{FaultEvent, OutageTracker};
 use super::mcu::{Mcu, McuPort};
 use super::measure::measure;
 use super::metrics::{summarise, RunSummaryInput};
+use super::pixels::PixelCamera;
 use super::plant::Plant;
 use super::recorder::Recorder;
 use super::render::render;
@@ -110,6 +111,8 @@ pub struct ClosedLoop<'a, M: Mcu> {
     restarts: RestartSchedule,
     /// Since when the controller has been standing in `Stopped` [us].
     stopped_since_us: Option<u64>,
+    /// The rendered camera and the replay front end (pixels mode).
+    pixel_camera: Option<PixelCamera<'a>>,
 }
 
 impl<'a, M: Mcu> ClosedLoop<'a, M> {
@@ -121,7 +124,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             sc.restarts.mcu_resets(&sc.origin)?,
         );
         let mut link = SimLink::new(setup.link.clone()).map_err(SimError::Link)?;
-        let mut session = HostSession::new(setup.params, setup.memory.segments.clone());
+        let mut session = HostSession::new(setup.params, setup.session_segments());
         session
             .open(&mut link.host(), 0)
             .map_err(SimError::Session)?;
@@ -163,6 +166,11 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             outages: OutageTracker::new(&setup.link.outages),
             restarts,
             stopped_since_us: None,
+            pixel_camera: world
+                .pixels
+                .as_ref()
+                .zip(setup.pixels.as_ref())
+                .map(|(w, p)| PixelCamera::new(w, p, world.camera, setup.camera_height_m)),
         })
     }
 
@@ -235,7 +243,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                     r.faults.extend_from_slice(s.faults());
                 }
                 RestartEvent::HostUp { session_id } => {
-                    let segments = self.setup.memory.segments.clone();
+                    let segments = self.setup.session_segments();
                     let mut session =
                         HostSession::new(self.setup.params, segments).with_session_id(session_id);
                     session
@@ -349,31 +357,38 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         if session.phase() != Phase::Started || target < 1 || usize::from(target) >= keys.len() {
             return;
         }
-        let w = self.world;
-        let mut frame = render(
-            &w.camera,
-            &w.scene,
-            &self.plant.plant.pose(),
-            self.setup.camera_height_m,
-            self.setup.pixel_sigma_px,
-            &mut self.camera.rng,
-        );
-        self.setup.vision_faults.apply(
-            &mut frame,
-            self.recorder.elapsed_s(t_us),
-            self.recorder.arc_length_m(),
-        );
-        let started = Instant::now();
-        let mut m = measure(&self.setup.estimator, keys, target, &frame);
-        let wall_ms = started.elapsed().as_secs_f64() * 1e3;
+        let pose = self.plant.plant.pose();
+        let (mut m, wall_ms, next) = match self.pixel_camera.as_mut() {
+            Some(camera) => {
+                let f = camera.frame(&pose, target);
+                self.recorder.estimator.rendered(f.render_ms);
+                (f.replay.measurement, f.measure_ms, f.replay.next)
+            }
+            None => {
+                let w = self.world;
+                let mut frame = render(
+                    &w.camera,
+                    &w.scene,
+                    &pose,
+                    self.setup.camera_height_m,
+                    self.setup.pixel_sigma_px,
+                    &mut self.camera.rng,
+                );
+                self.setup.vision_faults.apply(
+                    &mut frame,
+                    self.recorder.elapsed_s(t_us),
+                    self.recorder.arc_length_m(),
+                );
+                let started = Instant::now();
+                let m = measure(&self.setup.estimator, keys, target, &frame);
+                (m, started.elapsed().as_secs_f64() * 1e3, None)
+            }
+        };
         let i = usize::from(target);
         let truth = match (i.checked_sub(1).and_then(|p| keys.get(p)), keys.get(i)) {
-            (Some(previous), Some(key)) => true_m(
-                self.setup.estimator.kind,
-                &previous.pose,
-                &key.pose,
-                &self.plant.plant.pose(),
-            ),
+            (Some(previous), Some(key)) => {
+                true_m(self.setup.estimator.kind, &previous.pose, &key.pose, &pose)
+            }
             _ => None,
         };
         self.recorder.estimator.frame(&m, wall_ms, truth);
@@ -382,6 +397,15 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         self.host
             .pending
             .push_back((t_us + self.camera.latency_us, m));
+        // The next target's measurement goes out after the current one's; it counts as a frame
+        // of its own in the frame accounting.
+        if let Some(mut n) = next {
+            n.age_us = m.age_us;
+            self.recorder.frames.taken(n.flags.is_valid());
+            self.host
+                .pending
+                .push_back((t_us + self.camera.latency_us, n));
+        }
     }
 
     /// The measurements whose latency has passed go onto the link.
@@ -424,6 +448,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             recorder,
             outages,
             restarts,
+            pixel_camera,
             ..
         } = self;
         let events = |faults: &mut dyn Iterator<Item = (u64, FaultCode)>| -> Vec<FaultEvent> {
@@ -480,7 +505,10 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             settled_from_key: sc.metrics.settled_from_key,
             link_outages: outages.reports(),
             firmware_faults: events(&mut port.faults_sent().iter().copied()),
-            estimator: recorder.estimator.figures(),
+            estimator: recorder
+                .estimator
+                .figures()
+                .with_tracking(pixel_camera.map(|c| c.figures())),
             faults_received_by_host: events(
                 &mut retired
                     .faults

@@ -9,6 +9,7 @@
 //! deterministic for a seed ([`EstimatorFigures::without_wall_times`]).
 
 use super::pose::Pose;
+use crate::memory::replay::TrackingFigures;
 use serde::{Deserialize, Serialize};
 use vpf_protocol::{Measurement, MeasurementKind};
 
@@ -43,6 +44,7 @@ pub struct EstimatorLog {
     m_error_sq_sum: f64,
     m_error_abs_max: f64,
     m_compared: u64,
+    render_ms: Vec<f64>,
 }
 
 impl EstimatorLog {
@@ -62,10 +64,17 @@ impl EstimatorLog {
         }
     }
 
+    /// Takes the wall time of rendering one frame (pixels mode) [ms].
+    pub fn rendered(&mut self, wall_ms: f64) {
+        self.render_ms.push(wall_ms);
+    }
+
     /// The figures of the frames so far.
     pub fn figures(&self) -> EstimatorFigures {
         let mut ms = self.wall_ms.clone();
         ms.sort_by(f64::total_cmp);
+        let mut render = self.render_ms.clone();
+        render.sort_by(f64::total_cmp);
         let n = self.inliers.len();
         EstimatorFigures {
             frames_measured: self.wall_ms.len() as u64,
@@ -85,6 +94,9 @@ impl EstimatorLog {
             },
             max_abs_m_error: self.m_error_abs_max,
             m_error_frames: self.m_compared,
+            render_ms_median: quantile(&render, 0.5),
+            render_ms_p95: quantile(&render, 0.95),
+            tracking: None,
         }
     }
 }
@@ -111,6 +123,45 @@ pub struct EstimatorFigures {
     pub max_abs_m_error: f64,
     /// Valid measurements the m error was taken over.
     pub m_error_frames: u64,
+    /// Median wall time of rendering one frame [ms] (pixels mode; 0 otherwise; not deterministic).
+    #[serde(default)]
+    pub render_ms_median: f64,
+    /// 95th percentile of the wall time of rendering one frame [ms] (not deterministic).
+    #[serde(default)]
+    pub render_ms_p95: f64,
+    /// The replay front end's tracking figures (pixels mode only).
+    #[serde(default)]
+    pub tracking: Option<TrackingFiguresJson>,
+}
+
+/// The tracking figures of the pixels mode in `metrics.json`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TrackingFiguresJson {
+    /// Frames measured against the controller's target.
+    pub frames: u64,
+    /// Features lost: per frame, the segment's features not followed into it, summed.
+    pub features_lost: u64,
+    /// Mean features lost per frame.
+    pub features_lost_per_frame: u64,
+    /// Re-anchorings of the trackers against their key images.
+    pub reanchors: u64,
+    /// Frames with too few tracks (`vision.min_tracks`).
+    pub frames_few_tracks: u64,
+    /// Frames also measured against the next target (near the end of a segment).
+    pub next_target_frames: u64,
+}
+
+impl From<TrackingFigures> for TrackingFiguresJson {
+    fn from(t: TrackingFigures) -> Self {
+        Self {
+            frames: t.frames,
+            features_lost: t.features_lost,
+            features_lost_per_frame: t.features_lost / t.frames.max(1),
+            reanchors: t.reanchors,
+            frames_few_tracks: t.frames_few_tracks,
+            next_target_frames: t.next_target_frames,
+        }
+    }
 }
 
 impl PartialEq for EstimatorFigures {
@@ -128,6 +179,7 @@ impl PartialEq for EstimatorFigures {
             b.m_error_frames,
         ) && (a.mean_inliers, a.rms_m_error, a.max_abs_m_error)
             == (b.mean_inliers, b.rms_m_error, b.max_abs_m_error)
+            && a.tracking == b.tracking
     }
 }
 
@@ -137,6 +189,18 @@ impl EstimatorFigures {
         Self {
             estimator_ms_median: 0.0,
             estimator_ms_p95: 0.0,
+            render_ms_median: 0.0,
+            render_ms_p95: 0.0,
+            ..self
+        }
+    }
+}
+
+impl EstimatorFigures {
+    /// The figures with the replay front end's tracking figures (pixels mode).
+    pub fn with_tracking(self, tracking: Option<TrackingFigures>) -> Self {
+        Self {
+            tracking: tracking.map(TrackingFiguresJson::from),
             ..self
         }
     }

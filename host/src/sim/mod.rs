@@ -17,6 +17,9 @@
 //! * [`world`]: a scenario with every part built, shared by many runs.
 //! * [`render`]: synthetic images from a true pose, with pixel noise.
 //! * [`teach`]: key images, the teach odometry and the plan (m_ki per segment).
+//! * [`teach_pixels`]: the teach drive rendered, the visual memory taught from it, its plan.
+//! * [`pixel_setup`]: the set-up of a pixels-mode run (teach, estimator, initial localisation).
+//! * [`pixels`]: the camera of the pixels mode: rendered frames through the replay front end.
 //! * [`measure`]: the host estimator of one frame -> a protocol measurement.
 //! * [`vision_faults`]: occlusions and lost points applied to the camera frames.
 //! * [`stop_metrics`]: the stops for lost measurements and the resumes, in `metrics.json`.
@@ -58,6 +61,9 @@ pub mod stop_metrics;
 pub mod switch_metrics;
 pub mod switch_plot;
 pub mod teach;
+pub mod teach_pixels;
+pub mod pixel_setup;
+pub mod pixels;
 pub mod trajectory;
 pub mod vision_faults;
 pub mod world;

@@ -20,6 +20,7 @@ pub use super::recorder::SwitchEvent;
 use super::scenario::Scenario;
 use super::sim_board::SimBoard;
 use super::teach::{teach, Memory, OdometryReading, TeachDrive};
+use super::pixels::PixelSetup;
 use super::vision_faults::VisionFaults;
 pub use super::world::World;
 use crate::geometry::{EstimatorKind, MeasurementOptions};
@@ -113,12 +114,26 @@ pub struct RunSetup {
     pub limit_us: u64,
     /// What the camera does not see, and when.
     pub vision_faults: VisionFaults,
+    /// The pixels mode's memory, estimator and start (`None` in the points mode).
+    pub pixels: Option<PixelSetup>,
 }
 
 impl RunSetup {
     /// The stream of the current images' pixel noise.
     pub fn frame_rng(&self) -> ChaCha8Rng {
         stream(self.seed, STREAM_FRAME_NOISE)
+    }
+
+    /// The segments the host streams: the plan from the key the replay starts at (the whole
+    /// plan in the points mode).
+    pub fn session_segments(&self) -> Vec<Segment> {
+        let start = self.pixels.as_ref().map_or(0, |p| p.start_key);
+        self.memory
+            .segments
+            .iter()
+            .filter(|s| usize::from(s.index) > start)
+            .copied()
+            .collect()
     }
 
     /// The robot at the scenario's start pose, with its own wheel-noise stream.
@@ -133,7 +148,8 @@ impl RunSetup {
     }
 }
 
-fn stream(seed: u64, s: u64) -> ChaCha8Rng {
+/// The stream `s` of the run's `seed` (the streams are the `STREAM_*` constants).
+pub fn stream(seed: u64, s: u64) -> ChaCha8Rng {
     let mut r = ChaCha8Rng::seed_from_u64(seed);
     r.set_stream(s);
     r
@@ -191,6 +207,62 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
     let count = opts
         .max_keys
         .map_or(sc.keys.count, |k| k.min(sc.keys.count));
+    let (memory, pixels) = if world.pixels.is_some() {
+        let (memory, pixels) = super::pixel_setup::prepare(world, seed, opts.max_keys, &eg)?;
+        (memory, Some(pixels))
+    } else {
+        (teach_points(world, seed, count, key_sigma_px, camera_height_m, &tt, &eg)?, None)
+    };
+    let params = world.control_params(&memory)?;
+    let nominal_s = nominal_duration_s(&params, &memory);
+    let limit_s = if sc.time_limit_s > 0.0 {
+        sc.time_limit_s
+    } else {
+        2.0 * nominal_s
+    } + SETUP_ALLOWANCE_S;
+    let vision_faults = VisionFaults::build(
+        &sc.vision_faults,
+        &sc.origin,
+        world.scene.mask_size(),
+        &mut stream(seed, STREAM_VISION_FAULTS),
+    )?;
+    let points_estimator = EstimatorConfig {
+        kind: params.kind,
+        tt,
+        eg,
+        min_conditioning: MIN_CONDITIONING,
+        min_inliers: sc.estimator.min_inliers,
+        min_abs_f2: DEFAULT_MIN_ABS_F2,
+        min_parallax_rad: sc.estimator.min_parallax_rad,
+    };
+    Ok(RunSetup {
+        seed,
+        estimator: pixels.as_ref().map_or(points_estimator, |p| p.estimator),
+        memory,
+        params,
+        pixel_sigma_px: sigma_px,
+        camera_height_m,
+        link: SimLinkConfig {
+            seed,
+            ..world.link.clone()
+        },
+        limit_us: (limit_s * 1e6) as u64,
+        vision_faults,
+        pixels,
+    })
+}
+
+/// The points-mode teach phase: key images placed along the path and rendered from the scene.
+fn teach_points(
+    world: &World,
+    seed: u64,
+    count: usize,
+    key_sigma_px: f64,
+    camera_height_m: f64,
+    tt: &MeasurementOptions,
+    eg: &MeasurementOptions,
+) -> Result<Memory, SimError> {
+    let sc = &world.scenario;
     let key_s = world.path.key_positions(
         &mut stream(seed, STREAM_KEYS),
         sc.keys.min_spacing_m,
@@ -206,48 +278,13 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
         key_sigma_px,
         odometry: world.odometry,
     };
-    let memory = teach(
+    teach(
         &drive,
-        &tt,
-        &eg,
+        tt,
+        eg,
         &mut stream(seed, STREAM_KEY_NOISE),
         &mut stream(seed, STREAM_ODOMETRY),
-    )?;
-    let params = world.control_params(&memory)?;
-    let nominal_s = nominal_duration_s(&params, &memory);
-    let limit_s = if sc.time_limit_s > 0.0 {
-        sc.time_limit_s
-    } else {
-        2.0 * nominal_s
-    } + SETUP_ALLOWANCE_S;
-    let vision_faults = VisionFaults::build(
-        &sc.vision_faults,
-        &sc.origin,
-        world.scene.mask_size(),
-        &mut stream(seed, STREAM_VISION_FAULTS),
-    )?;
-    Ok(RunSetup {
-        seed,
-        estimator: EstimatorConfig {
-            kind: params.kind,
-            tt,
-            eg,
-            min_conditioning: MIN_CONDITIONING,
-            min_inliers: sc.estimator.min_inliers,
-            min_abs_f2: DEFAULT_MIN_ABS_F2,
-            min_parallax_rad: sc.estimator.min_parallax_rad,
-        },
-        memory,
-        params,
-        pixel_sigma_px: sigma_px,
-        camera_height_m,
-        link: SimLinkConfig {
-            seed,
-            ..world.link.clone()
-        },
-        limit_us: (limit_s * 1e6) as u64,
-        vision_faults,
-    })
+    )
 }
 
 /// Runs the closed loop of `setup` with `mcu` behind the link.

@@ -8,6 +8,7 @@ use super::pose::Pose;
 use super::scenario::{Robot, Scenario};
 use super::scene::Scene;
 use super::teach::{Memory, OdometryModel};
+use super::teach_pixels::PixelWorld;
 use crate::camera::Camera;
 use crate::link::SimLinkConfig;
 use vpf_protocol::ControlParams;
@@ -38,6 +39,8 @@ pub struct World {
     /// The controller parameters that do not depend on the teach phase
     /// ([`Scenario::base_control_params`]).
     pub base_params: ControlParams,
+    /// The rendered world and its renderer, in the pixels mode (`vision.source = "pixels"`).
+    pub pixels: Option<PixelWorld>,
 }
 
 impl World {
@@ -61,11 +64,18 @@ impl World {
             ));
         }
         let robot = scenario.plant.build(origin)?;
+        let camera = scenario.camera.build(origin)?;
+        let pixels = if scenario.vision.pixels() {
+            Some(PixelWorld::build(scenario, &path, &camera)?)
+        } else {
+            None
+        };
         Ok(Self {
             scenario: scenario.clone(),
             start: scenario.start.build(origin, &path)?,
             scene: scenario.scene.build(origin, base_dir)?,
-            camera: scenario.camera.build(origin)?,
+            camera,
+            pixels,
             link: scenario.link.build(origin)?,
             odometry: scenario.teach.build(origin, robot.wheels.track_width_m)?,
             base_params: scenario.base_control_params()?,

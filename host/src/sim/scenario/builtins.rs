@@ -7,11 +7,25 @@
 //! * `long-*`: routes of 1 km and more under a generated field of points (`[scene] field`), as
 //!   twins `long-paper-*` (the paper's form) and `long-vpf-*` (the extensions each file names), the
 //!   15 km route of 10,000 key images and a Monte Carlo over seeds.
+//! * `*-pixels`: the simulator from rendered images (`vision.source = "pixels"`): 6.4, 6.2 and a
+//!   fisheye in the spirit of 6.5.
 //! * `faults-*`: a `paper-*` or `vpf-*` scenario (its `base`) with faults: restarts of either end,
 //!   a lossy link (`faults-lossy-link-*`), link outages (`faults-link-outage-*`), lost features.
 
 /// The built-in scenarios: (name, TOML text).
 pub const BUILTINS: &[(&str, &str)] = &[
+    (
+        "paper-6.4-pixels",
+        include_str!("../../../../scenarios/paper-6.4-pixels.toml"),
+    ),
+    (
+        "paper-6.2-pixels",
+        include_str!("../../../../scenarios/paper-6.2-pixels.toml"),
+    ),
+    (
+        "vpf-6.5-fisheye-pixels",
+        include_str!("../../../../scenarios/vpf-6.5-fisheye-pixels.toml"),
+    ),
     (
         "paper-6.1-tt",
         include_str!("../../../../scenarios/paper-6.1-tt.toml"),
@@ -118,11 +132,17 @@ pub const BUILTINS: &[(&str, &str)] = &[
     ),
 ];
 
-/// The built-ins of the two families (`paper-*` and `vpf-*`), without the `faults-*` ones.
+/// Whether built-in `name` replays from pixels (`*-pixels`).
+pub fn is_pixels(name: &str) -> bool {
+    name.ends_with("-pixels")
+}
+
+/// The built-ins of the two families (`paper-*` and `vpf-*`), without the `faults-*` and the
+/// `*-pixels` ones.
 pub fn family_builtins() -> impl Iterator<Item = &'static (&'static str, &'static str)> {
     BUILTINS
         .iter()
-        .filter(|(n, _)| n.starts_with("paper-") || n.starts_with("vpf-"))
+        .filter(|(n, _)| (n.starts_with("paper-") || n.starts_with("vpf-")) && !is_pixels(n))
 }
 
 #[cfg(test)]
@@ -170,8 +190,33 @@ mod tests {
     }
 
     #[test]
+    fn the_pixels_builtins_replay_from_rendered_images() {
+        let names: Vec<&str> = BUILTINS
+            .iter()
+            .map(|(n, _)| *n)
+            .filter(|n| super::is_pixels(n))
+            .collect();
+        assert_eq!(
+            names,
+            ["paper-6.4-pixels", "paper-6.2-pixels", "vpf-6.5-fisheye-pixels"]
+        );
+        for name in names {
+            let s = Scenario::builtin(name).unwrap().unwrap();
+            assert!(s.vision.pixels(), "{name}");
+            let w = World::build(&s, std::path::Path::new(".")).unwrap();
+            let pw = w.pixels.as_ref().unwrap();
+            assert!(pw.scene.rects.len() >= 3, "{name}");
+            assert!(w.camera.width_px() >= 640, "{name}");
+        }
+        let fisheye = Scenario::builtin("vpf-6.5-fisheye-pixels").unwrap().unwrap();
+        assert_eq!(fisheye.controller.measurement, MeasurementKind::Eg);
+        assert_eq!(fisheye.controller.v_min_mps, Some(0.1));
+        assert_eq!(fisheye.controller.d_min_m, Some(0.6));
+    }
+
+    #[test]
     fn every_builtin_parses_and_builds() {
-        assert_eq!(BUILTINS.len(), 26);
+        assert_eq!(BUILTINS.len(), 29);
         assert_eq!(family_builtins().count(), 12);
         for (name, text) in BUILTINS {
             let s = Scenario::builtin(name).unwrap().unwrap();
@@ -291,7 +336,7 @@ mod tests {
 
     #[test]
     fn no_paper_file_turns_on_an_extension() {
-        for (name, _) in BUILTINS.iter().filter(|(n, _)| n.starts_with("paper-")) {
+        for (name, _) in family_builtins().filter(|(n, _)| n.starts_with("paper-")) {
             let s = Scenario::builtin(name).unwrap().unwrap();
             let setup = paper_setup(name);
             // The paper's form: the defaults with the section's own values; k_m by the rule.
@@ -338,7 +383,7 @@ mod tests {
 
     #[test]
     fn every_vpf_twin_names_its_extensions() {
-        for (name, text) in BUILTINS.iter().filter(|(n, _)| n.starts_with("vpf-")) {
+        for (name, text) in family_builtins().filter(|(n, _)| n.starts_with("vpf-")) {
             let s = Scenario::builtin(name).unwrap().unwrap();
             let p = s.base_control_params().unwrap();
             assert_eq!(p.rt_fade_in_fraction, 0.1, "{name}");

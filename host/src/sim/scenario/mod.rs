@@ -18,6 +18,7 @@ pub mod restarts;
 pub mod sections;
 pub mod textured_world;
 pub mod vision_faults;
+pub mod vision_source;
 
 pub use builtins::BUILTINS;
 pub use controller::{paper_k_m, ControllerSection, ScenarioName};
@@ -30,6 +31,7 @@ pub use sections::{
 };
 pub use textured_world::{WorldPreset, WorldSection};
 pub use vision_faults::VisionFaultsSection;
+pub use vision_source::{VisionSection, VisionSource};
 
 use super::error::{read_text, SimError};
 use super::motor::MotorSection;
@@ -102,9 +104,12 @@ pub struct Scenario {
     /// What the camera stops seeing during the run (none by default).
     #[serde(default)]
     pub vision_faults: VisionFaultsSection,
-    /// The textured world of rendered images (`vpf render`).
+    /// The textured world of rendered images (`vpf render`, pixels mode).
     #[serde(default)]
     pub world: WorldSection,
+    /// Where the measurements come from: scene points or rendered pixels.
+    #[serde(default)]
+    pub vision: VisionSection,
     /// A noise sweep (Monte Carlo over several noise levels), if any.
     #[serde(default)]
     pub sweep: Option<SweepSection>,
@@ -197,6 +202,14 @@ impl Scenario {
             self.estimator.min_parallax_rad,
         )?;
         self.world.check(origin)?;
+        self.vision.check(origin)?;
+        if self.vision.pixels() && !self.vision_faults.is_empty() {
+            return Err(SimError::field(
+                origin,
+                "vision_faults",
+                ": vision faults hide scene points, which the pixels mode (vision.source = \"pixels\") does not have; remove one of them",
+            ));
+        }
         if let Some(sw) = &self.sweep {
             sw.check(origin)?;
         }

@@ -1,0 +1,115 @@
+//! The replay front end on rendered frames: localisation, m against the true m along a segment,
+//! the next target's measurement near the end and the tracker's hand-over at the switch.
+
+use super::*;
+use crate::camera::{CameraConfig, CameraIntrinsics, Mounting};
+use crate::geometry::EstimatorKind;
+use crate::memory::teach::{teach, TeachFrame, TeachOptions};
+use crate::vision::frontend::pixel_estimator_config;
+use crate::vision::synthetic::{true_tt_m_f2, Room, RoomPose};
+
+fn calibration() -> CameraConfig {
+    CameraConfig {
+        intrinsics: CameraIntrinsics::new(200.0, 200.0, 159.5, 119.5, 0.0),
+        width_px: 320,
+        height_px: 240,
+        mounting: Mounting::Forward,
+    }
+}
+
+fn taught(i: usize) -> RoomPose {
+    RoomPose {
+        x_m: 0.0,
+        y_m: -4.0 + 0.05 * i as f64,
+        phi_rad: 0.0,
+    }
+}
+
+/// Keys at frames 0, 6, 12, 18 of a straight drive (0.3 m apart).
+fn memory(room: &Room) -> VisualMemory {
+    let cam = Camera::from_config(&calibration()).unwrap();
+    let frames = (0..19).map(|i| {
+        Ok::<_, String>(TeachFrame {
+            name: format!("{i}"),
+            image: room.render(&cam, &taught(i)),
+            odometry_m: Some(0.05 * i as f64),
+        })
+    });
+    let o = TeachOptions {
+        min_tracked_fraction: 0.0,
+        max_spacing_frames: 6,
+        ..TeachOptions::default()
+    };
+    teach(calibration(), frames, &o, |_| {}).unwrap()
+}
+
+#[test]
+fn localisation_picks_the_key_image_nearest_the_live_frame() {
+    let room = Room::default();
+    let memory = memory(&room);
+    assert_eq!(memory.keys.len(), 4);
+    let cam = memory.camera().unwrap();
+    for (key, frame) in [(0usize, 1usize), (1, 6), (2, 11), (3, 18)] {
+        // 4 cm to the side, slightly turned, near the key's frame.
+        let p = taught(frame);
+        let live = RoomPose {
+            x_m: 0.04,
+            phi_rad: 0.02,
+            ..p
+        };
+        let got = localise(&memory, &room.render(&cam, &live));
+        assert_eq!(got, Some(key), "live frame near taught frame {frame}");
+    }
+    assert!(similarity(&thumbnail(&memory.keys[1].image), &thumbnail(&memory.keys[1].image)) > 0.999);
+}
+
+#[test]
+fn the_front_end_measures_m_near_the_truth_and_the_next_target_near_the_end() {
+    let room = Room::default();
+    let memory = memory(&room);
+    let cam = memory.camera().unwrap();
+    let cfg = pixel_estimator_config(&cam, MeasurementKind::Tt, EstimatorKind::Planar);
+    let mut front = ReplayFrontEnd::new(&memory, cam, cfg, ReplayOptions::default());
+    let (previous, target) = (taught(6), taught(12));
+    let mut worst: f64 = 0.0;
+    let mut next_seen = 0;
+    let mut first_next = None;
+    for k in 0..14 {
+        let pose = RoomPose {
+            x_m: 0.05,
+            y_m: previous.y_m + 0.02 + 0.02 * k as f64,
+            phi_rad: 0.02,
+        };
+        let f = front.frame(2, &room.render(&cam, &pose));
+        assert!(f.measurement.flags.is_valid(), "frame {k}: {f:?}");
+        assert_eq!(f.measurement.target_index, 2);
+        let (m_true, f2_true) = true_tt_m_f2(&target, &previous, &pose);
+        worst = worst.max((f64::from(f.measurement.m) - m_true).abs());
+        if let Some(n) = f.next {
+            assert_eq!(n.target_index, 3);
+            assert!(f2_true > -0.4, "next target measured at f2 {f2_true}");
+            next_seen += 1;
+            first_next.get_or_insert(k);
+        }
+    }
+    eprintln!("worst |m - m_true| {worst:.4}, next-target frames {next_seen} from {first_next:?}");
+    assert!(worst < 0.05, "{worst}");
+    // f2 rises above -0.25 about 4 frames before the target (0.08 m of 0.3 m).
+    assert!(next_seen >= 2, "{next_seen}");
+    // The switch hands the next target's tracker over: its measurement stays valid.
+    let pose = RoomPose {
+        x_m: 0.05,
+        y_m: target.y_m + 0.02,
+        phi_rad: 0.02,
+    };
+    let f = front.frame(3, &room.render(&cam, &pose));
+    assert!(f.measurement.flags.is_valid(), "{f:?}");
+    assert_eq!(f.measurement.target_index, 3);
+    let t = front.figures();
+    assert_eq!(t.frames, 15);
+    assert_eq!(t.next_target_frames as usize, next_seen);
+    assert!(t.reanchors >= 1, "{t:?}");
+    // Outside the route: nothing to measure.
+    let f = front.frame(4, &room.render(&cam, &pose));
+    assert!(!f.measurement.flags.is_valid());
+}
