@@ -152,72 +152,85 @@ fn refused(text: &str, field: &str) -> String {
     shown
 }
 
+/// Broken copies of the examples: (example, text replaced, replacement, field the error names).
+/// Missing fields, wrong types, wrong models, wrong counts and values out of range.
+const BROKEN: &[(&str, &str, &str, &str)] = &[
+    (
+        "kalibr",
+        "  resolution: [640, 480]\n",
+        "",
+        "cam0.resolution",
+    ),
+    ("kalibr", "[640, 480]", "[640, wide]", "cam0.resolution"),
+    (
+        "kalibr",
+        "camera_model: omni",
+        "camera_model: eucm",
+        "cam0.camera_model",
+    ),
+    (
+        "kalibr",
+        "distortion_model: radtan",
+        "distortion_model: equidistant",
+        "cam0.distortion_model",
+    ),
+    ("kalibr", "[1.1421, 803.2,", "[803.2,", "cam0.intrinsics"),
+    ("kalibr", "1.1421", "-1.0", "intrinsics.xi"),
+    ("opencv", "xi: !!opencv-matrix", "xj: !!opencv-matrix", "xi"),
+    (
+        "opencv",
+        "image_width: 1280",
+        "image_width: big",
+        "image_width",
+    ),
+    (
+        "opencv",
+        "rows: 3\n   cols: 3",
+        "rows: 2\n   cols: 3",
+        "camera_matrix",
+    ),
+    (
+        "opencv",
+        "[ 345.2, 0.,",
+        "[ 345.2, 3.5,",
+        "camera_matrix.data[1]",
+    ),
+    (
+        "mei",
+        "model_type: MEI",
+        "model_type: KANNALA_BRANDT",
+        "model_type",
+    ),
+    ("mei", "   xi: 1.7\n", "", "mirror_parameters.xi"),
+    (
+        "mei",
+        "gamma1: 1100.5",
+        "gamma1: [1100.5]",
+        "projection_parameters.gamma1",
+    ),
+    ("mei", "gamma2: 1101.2", "gamma2: 0.0", "intrinsics.alpha_y"),
+    ("toml", "xi = 1.0\n", "", "intrinsics.xi"),
+    ("toml", "width_px = 1024", "width_px = \"wide\"", "width_px"),
+    (
+        "toml",
+        "mounting = \"up\"",
+        "mounting = \"sideways\"",
+        "mounting",
+    ),
+];
+
 #[test]
 fn broken_files_are_refused_naming_the_field() {
-    let kalibr = example!("kalibr-omni-camchain.yaml");
-    // Missing field, wrong type, wrong model, wrong count.
-    refused(
-        &kalibr.replace("  resolution: [640, 480]\n", ""),
-        "cam0.resolution",
-    );
-    refused(
-        &kalibr.replace("[640, 480]", "[640, wide]"),
-        "cam0.resolution",
-    );
-    refused(
-        &kalibr.replace("camera_model: omni", "camera_model: eucm"),
-        "cam0.camera_model",
-    );
-    refused(
-        &kalibr.replace("distortion_model: radtan", "distortion_model: equidistant"),
-        "cam0.distortion_model",
-    );
-    refused(
-        &kalibr.replace("[1.1421, 803.2,", "[803.2,"),
-        "cam0.intrinsics",
-    );
-    refused(&kalibr.replace("1.1421", "-1.0"), "intrinsics.xi");
-    let opencv = example!("opencv-omnidir.yml");
-    refused(
-        &opencv.replace("xi: !!opencv-matrix", "xj: !!opencv-matrix"),
-        "xi",
-    );
-    refused(
-        &opencv.replace("image_width: 1280", "image_width: big"),
-        "image_width",
-    );
-    refused(
-        &opencv.replace("rows: 3\n   cols: 3", "rows: 2\n   cols: 3"),
-        "camera_matrix",
-    );
-    refused(
-        &opencv.replace("[ 345.2, 0.,", "[ 345.2, 3.5,"),
-        "camera_matrix.data[1]",
-    );
-    let mei = example!("camodocal-mei.yaml");
-    refused(
-        &mei.replace("model_type: MEI", "model_type: KANNALA_BRANDT"),
-        "model_type",
-    );
-    refused(&mei.replace("   xi: 1.7\n", ""), "mirror_parameters.xi");
-    refused(
-        &mei.replace("gamma1: 1100.5", "gamma1: [1100.5]"),
-        "projection_parameters.gamma1",
-    );
-    refused(
-        &mei.replace("gamma2: 1101.2", "gamma2: 0.0"),
-        "intrinsics.alpha_y",
-    );
-    let toml = example!("vpf-camera.toml");
-    refused(&toml.replace("xi = 1.0\n", ""), "intrinsics.xi");
-    refused(
-        &toml.replace("width_px = 1024", "width_px = \"wide\""),
-        "width_px",
-    );
-    refused(
-        &toml.replace("mounting = \"up\"", "mounting = \"sideways\""),
-        "mounting",
-    );
+    for &(example, from, to, field) in BROKEN {
+        let text = match example {
+            "kalibr" => example!("kalibr-omni-camchain.yaml"),
+            "opencv" => example!("opencv-omnidir.yml"),
+            "mei" => example!("camodocal-mei.yaml"),
+            _ => example!("vpf-camera.toml"),
+        };
+        assert!(text.contains(from), "{example} has no {from:?}");
+        refused(&text.replace(from, to), field);
+    }
     // Not YAML at all, and a file that does not exist: the file is named.
     let e = read_str("cam0:\n  camera_model: omni\n   - [", "f").unwrap_err();
     assert!(e.to_string().starts_with("f: "), "{e}");
