@@ -2,6 +2,7 @@
 #![deny(missing_docs)]
 
 pub mod bad_input;
+pub mod pty_controller;
 
 use vpf_host::sim::metrics::Metrics;
 use vpf_host::sim::run::{run, RunOptions, RunOutput, World};

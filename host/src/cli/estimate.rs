@@ -13,6 +13,7 @@ use vpf_host::geometry::EstimatorKind;
 use vpf_host::vision::frontend::{
     match_three, measure_pixels, pixel_estimator_config, FrontEndOptions,
 };
+use vpf_host::vision::image_files::read_gray;
 use vpf_host::vision::measure::EstimatedModel;
 use vpf_protocol::MeasurementKind;
 
@@ -71,21 +72,7 @@ pub fn load_camera(path: &Path) -> Result<(Camera, CameraConfig), BadInput> {
 
 /// A grayscale image of the camera's size. Errors name the file.
 pub fn load_image(path: &Path, camera: &Camera) -> Result<GrayImage, BadInput> {
-    let img = image::open(path)
-        .map_err(|e| BadInput::new(format!("{}: cannot read the image: {e}", path.display())))?
-        .into_luma8();
-    let want = (camera.width_px(), camera.height_px());
-    if img.dimensions() != want {
-        return Err(BadInput::new(format!(
-            "{}: the image is {}x{} px, the calibration's camera {}x{}",
-            path.display(),
-            img.width(),
-            img.height(),
-            want.0,
-            want.1
-        )));
-    }
-    Ok(img)
+    read_gray(path, (camera.width_px(), camera.height_px())).map_err(BadInput::new)
 }
 
 /// What `vpf estimate` prints.

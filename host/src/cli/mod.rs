@@ -8,6 +8,7 @@ mod estimate;
 mod hil;
 mod render;
 mod run;
+mod run_images;
 mod sim;
 mod teach;
 
@@ -200,8 +201,19 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
     /// Scenario, seed, output directory (default: out/live-<scenario name>), key images.
+    /// With `--memory` the scenario gives only the controller, estimator and rate settings.
     #[command(flatten)]
     pub route: RouteArgs,
+    /// Replay this visual memory (a `vpf teach` output) instead of the simulated world's route;
+    /// needs `--images`.
+    #[arg(long, requires = "images")]
+    pub memory: Option<PathBuf>,
+    /// The camera: a directory of PNG/JPEG images, in name order (with `--memory`).
+    #[arg(long, requires = "memory")]
+    pub images: Option<PathBuf>,
+    /// Frames per second of `--images` (default: the scenario's `rates.camera_hz`).
+    #[arg(long, requires = "images")]
+    pub fps: Option<f64>,
 }
 
 /// Parses the command line and runs the sub-command.

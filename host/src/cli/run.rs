@@ -1,7 +1,8 @@
 //! `vpf run`: the simulated world against a real controller on a serial port, in wall-clock
-//! time. Ctrl-C sends `Stop` and waits for the standstill telemetry.
+//! time; or, with `--memory` and `--images`, a visual memory replayed on an image sequence
+//! against it. Ctrl-C sends `Stop` and waits for the standstill telemetry.
 
-use super::{BadInput, RunArgs};
+use super::{run_images, BadInput, RunArgs};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -18,6 +19,9 @@ use vpf_host::sim::trajectory::trajectory_csv;
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if args.baud == 0 {
         return Err(BadInput::new("--baud must be a positive number of bits per second").into());
+    }
+    if let (Some(memory), Some(images)) = (&args.memory, &args.images) {
+        return run_images::run(args, memory, images);
     }
     let world = args.route.world(|_| {})?;
     let link = SerialLink::open(&args.port, args.baud).map_err(|e| BadInput::new(&e))?;
@@ -36,18 +40,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let telemetry_file = std::fs::File::create(&telemetry_path)
         .with_context(|| format!("creating {}", telemetry_path.display()))?;
 
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&stop);
-    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
-        .context("installing the Ctrl-C handler")?;
-
+    let stop = stop_on_ctrl_c()?;
     let mut live = LiveLoop::new(&world, &setup, link)?;
     live.log_telemetry(Box::new(std::io::BufWriter::new(telemetry_file)))?;
     let last_key = setup.memory.keys.len().saturating_sub(1) as u64;
-    let bar = ProgressBar::new(last_key);
-    if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {msg}") {
-        bar.set_style(style);
-    }
+    let bar = progress_bar(last_key);
     eprintln!(
         "vpf run: {} on {} at {} baud, {} key images; Ctrl-C stops the robot",
         world.scenario.name,
@@ -63,8 +60,37 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A flag that turns true on Ctrl-C.
+pub fn stop_on_ctrl_c() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+        .context("installing the Ctrl-C handler")?;
+    Ok(stop)
+}
+
+/// The progress bar over the key images up to `last_key`.
+pub fn progress_bar(last_key: u64) -> ProgressBar {
+    let bar = ProgressBar::new(last_key);
+    if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {msg}") {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// How a run ended, in words.
+pub fn end_text(end: LiveEnd) -> &'static str {
+    match end {
+        LiveEnd::Finished => "finished",
+        LiveEnd::StoppedOnRequest => "stopped on request (standstill reported)",
+        LiveEnd::StoppedByController => "stopped by the controller",
+        LiveEnd::TimeUp => "time limit reached",
+        LiveEnd::ImagesEnded => "the images ended (Stop sent, standstill reported)",
+    }
+}
+
 /// The progress line: key k of n, v, omega, inliers, state.
-fn show(bar: &ProgressBar, p: &LiveProgress) {
+pub fn show(bar: &ProgressBar, p: &LiveProgress) {
     bar.set_position(u64::from(p.target_index.saturating_sub(1)));
     bar.set_message(format!(
         "key {}/{}  v {:.2} m/s  omega {:+.3} rad/s  inliers {}  {}{}",
@@ -94,12 +120,7 @@ fn write_outputs(dir: &std::path::Path, out: &LiveOutput) -> anyhow::Result<()> 
 
 fn report(out: &LiveOutput, dir: &std::path::Path) {
     let s = &out.summary;
-    let how = match s.end {
-        LiveEnd::Finished => "finished",
-        LiveEnd::StoppedOnRequest => "stopped on request (standstill reported)",
-        LiveEnd::StoppedByController => "stopped by the controller",
-        LiveEnd::TimeUp => "time limit reached",
-    };
+    let how = end_text(s.end);
     eprintln!(
         "{}: {how}; {}/{} key images reached, {:.1} s, mean position error {:.3} m, {} telemetry \
          frames, {} dropped",

@@ -34,19 +34,9 @@ pub struct TeachArgs {
     pub max_spacing_m: Option<f64>,
 }
 
-/// The image files of `dir`, sorted by name.
+/// The image files of `dir`, sorted by name: at least two.
 fn image_files(dir: &Path) -> Result<Vec<PathBuf>, BadInput> {
-    let entries = std::fs::read_dir(dir)
-        .map_err(|e| BadInput::new(format!("{}: cannot list: {e}", dir.display())))?;
-    let mut files: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.extension()
-                .and_then(|x| x.to_str())
-                .is_some_and(|x| matches!(x.to_ascii_lowercase().as_str(), "png" | "jpg" | "jpeg"))
-        })
-        .collect();
-    files.sort();
+    let files = vpf_host::vision::image_files::image_files(dir).map_err(BadInput::new)?;
     if files.len() < 2 {
         return Err(BadInput::new(format!(
             "{}: {} PNG/JPEG images; a teach drive needs at least 2",

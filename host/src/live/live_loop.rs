@@ -5,13 +5,16 @@
 //! 1 ms, paces the loop), records a new telemetry frame, then takes a camera frame when one is due
 //! and sends the measurements whose processing latency has passed.
 
-use super::telemetry_csv::TelemetryCsv;
+pub use super::controller_link::{
+    is_standstill, HANDSHAKE_TIMEOUT_US, STANDSTILL_RADPS, STOP_WAIT_US,
+};
+use super::controller_link::{ControllerLink, LiveRun};
 use super::LiveError;
 use crate::link::ByteLink;
-use crate::session::{HostSession, Phase, RETRY_US};
 use crate::sim::mcu::{ControllerProbe, McuTick};
 use crate::sim::measure::measure;
 use crate::sim::metrics::TickRecord;
+use crate::sim::pixels::PixelCamera;
 use crate::sim::plant::Plant;
 use crate::sim::reach::reached;
 use crate::sim::recorder::{Recorder, SwitchEvent};
@@ -19,19 +22,8 @@ use crate::sim::render::render;
 use crate::sim::run::{RunSetup, World};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use std::collections::VecDeque;
 use std::io::Write;
-use std::time::Instant;
-use vpf_protocol::{ControllerState, Measurement, Telemetry};
-
-/// How long a stop waits for the standstill telemetry [us].
-pub const STOP_WAIT_US: u64 = 3_000_000;
-
-/// How long the session set-up (Hello to Start) may take by default [us].
-pub const HANDSHAKE_TIMEOUT_US: u64 = 10_000_000;
-
-/// Wheel speed below which a wheel counts as standing still [rad/s].
-pub const STANDSTILL_RADPS: f32 = 1e-3;
+use vpf_protocol::{ControllerState, Telemetry};
 
 /// How a live run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -45,6 +37,9 @@ pub enum LiveEnd {
     StoppedByController,
     /// The scenario's time limit passed.
     TimeUp,
+    /// The image sequence ended (a run from images): `Stop` was sent and the telemetry then
+    /// showed a standstill.
+    ImagesEnded,
 }
 
 /// What the loop shows while it runs.
@@ -116,158 +111,95 @@ pub struct LiveOutput {
     pub last_telemetry: Option<Telemetry>,
 }
 
-/// The stop in progress: when `Stop` was last sent.
-#[derive(Clone, Copy, Debug)]
-struct Stopping {
-    first_sent_us: u64,
-    last_sent_us: u64,
-}
-
 /// One live run over the link `L`.
 pub struct LiveLoop<'a, L: ByteLink> {
     world: &'a World,
     setup: &'a RunSetup,
-    link: L,
-    session: HostSession,
-    started: Instant,
+    ctl: ControllerLink<'a, L>,
     plant: Plant,
     plant_t_us: u64,
     wheels_radps: (f64, f64),
     frame_rng: ChaCha8Rng,
-    latency_us: u64,
     next_frame_k: u64,
-    pending: VecDeque<(u64, Measurement)>,
     recorder: Recorder<'a>,
-    log: Option<TelemetryCsv<Box<dyn Write + 'a>>>,
-    last_tick: Option<u32>,
     last_target: Option<u16>,
-    telemetry_frames: u64,
-    inliers: u16,
-    stopping: Option<Stopping>,
-    handshake_timeout_us: u64,
+    /// The rendered camera and the replay front end (pixels mode).
+    pixel_camera: Option<PixelCamera<'a>>,
 }
 
 impl<'a, L: ByteLink> LiveLoop<'a, L> {
     /// A run of `setup` in `world` with the controller behind `link`; the session opens now
     /// (Hello). The clock starts here.
-    pub fn new(world: &'a World, setup: &'a RunSetup, mut link: L) -> Result<Self, LiveError> {
-        let mut session = HostSession::new(setup.params, setup.memory.segments.clone());
-        session.open(&mut link, 0).map_err(LiveError::Link)?;
+    pub fn new(world: &'a World, setup: &'a RunSetup, link: L) -> Result<Self, LiveError> {
         let sc = &world.scenario;
+        let latency_us = (sc.rates.processing_latency_ms * 1e3).round() as u64;
+        let ctl = ControllerLink::open(
+            setup.params,
+            setup.session_segments(),
+            link,
+            latency_us,
+            setup.limit_us,
+        )?;
         Ok(Self {
             world,
             setup,
-            link,
-            session,
-            started: Instant::now(),
+            ctl,
             plant: setup.plant(world),
             plant_t_us: 0,
             wheels_radps: (0.0, 0.0),
             frame_rng: setup.frame_rng(),
-            latency_us: (sc.rates.processing_latency_ms * 1e3).round() as u64,
             next_frame_k: 1,
-            pending: VecDeque::new(),
             recorder: Recorder::new(
                 &world.path,
                 &setup.memory.keys,
                 &setup.memory.segments,
                 sc.start.s_m,
             ),
-            log: None,
-            last_tick: None,
             last_target: None,
-            telemetry_frames: 0,
-            inliers: 0,
-            stopping: None,
-            handshake_timeout_us: HANDSHAKE_TIMEOUT_US,
+            pixel_camera: world
+                .pixels
+                .as_ref()
+                .zip(setup.pixels.as_ref())
+                .map(|(w, p)| PixelCamera::new(w, p, world.camera, setup.camera_height_m)),
         })
     }
 
-    /// Writes every telemetry frame to `out` as CSV ([`TelemetryCsv`]).
+    /// Writes every telemetry frame to `out` as CSV.
     pub fn log_telemetry(&mut self, out: Box<dyn Write + 'a>) -> Result<(), LiveError> {
-        self.log = Some(TelemetryCsv::new(out).map_err(LiveError::Log)?);
-        Ok(())
+        self.ctl.log_telemetry(out)
     }
 
     /// Changes how long the session set-up may take ([`HANDSHAKE_TIMEOUT_US`] by default).
     pub fn set_handshake_timeout_us(&mut self, timeout_us: u64) {
-        self.handshake_timeout_us = timeout_us;
+        self.ctl.set_handshake_timeout_us(timeout_us);
     }
 
     /// Time since the session opened [us].
     pub fn now_us(&self) -> u64 {
-        u64::try_from(self.started.elapsed().as_micros()).unwrap_or(u64::MAX)
+        self.ctl.now_us()
     }
 
-    /// Asks for a stop: `Stop` goes out on the next step (and again every [`RETRY_US`]) until
-    /// the telemetry shows a standstill.
+    /// Asks for a stop: `Stop` goes out until the telemetry shows a standstill.
     pub fn request_stop(&mut self) {
-        if self.stopping.is_none() {
-            self.stopping = Some(Stopping {
-                first_sent_us: u64::MAX,
-                last_sent_us: 0,
-            });
-        }
+        self.ctl.request_stop();
     }
 
     /// One pass of the loop at the current time; `Some` when the run has ended.
     pub fn step(&mut self) -> Result<Option<LiveEnd>, LiveError> {
-        let now_us = self.now_us();
+        let now_us = self.ctl.now_us();
         self.plant_until(now_us);
-        self.session
-            .poll(&mut self.link, now_us)
-            .map_err(LiveError::Link)?;
-        let fresh = self.take_telemetry(now_us)?;
-        if let Some(stop) = self.stopping {
-            return self.stop_step(now_us, stop, fresh);
+        let fresh = self.ctl.poll(now_us)?;
+        if let Some(t) = fresh {
+            self.take_telemetry(now_us, &t);
         }
-        match self.session.controller_state() {
-            Some(ControllerState::Finished) => return Ok(Some(LiveEnd::Finished)),
-            Some(ControllerState::Stopped) if self.recorder.started() => {
-                return Ok(Some(LiveEnd::StoppedByController))
-            }
-            _ => {}
-        }
-        let phase = self.session.phase();
-        if phase != Phase::Started && now_us > self.handshake_timeout_us {
-            return Err(LiveError::NoAnswer {
-                phase,
-                waited_s: now_us as f64 * 1e-6,
-            });
-        }
-        if now_us > self.setup.limit_us {
-            return Ok(Some(LiveEnd::TimeUp));
+        if let Some(end) = self.ctl.end(now_us, fresh)? {
+            return Ok(Some(end));
         }
         self.camera_frame(now_us);
-        self.send_due_measurements(now_us)?;
-        Ok(None)
-    }
-
-    /// While stopping: repeat `Stop` until a telemetry frame received after it shows a
-    /// standstill, or give up after [`STOP_WAIT_US`].
-    fn stop_step(
-        &mut self,
-        now_us: u64,
-        mut stop: Stopping,
-        fresh: Option<Telemetry>,
-    ) -> Result<Option<LiveEnd>, LiveError> {
-        if stop.first_sent_us != u64::MAX {
-            if fresh.is_some_and(|t| is_standstill(&t)) {
-                return Ok(Some(LiveEnd::StoppedOnRequest));
-            }
-            let waited_us = now_us.saturating_sub(stop.first_sent_us);
-            if waited_us > STOP_WAIT_US {
-                return Err(LiveError::NoStandstill {
-                    waited_s: waited_us as f64 * 1e-6,
-                });
-            }
+        let valid = self.ctl.send_due(now_us)?;
+        for _ in 0..valid {
+            self.recorder.frames.sent_valid();
         }
-        if stop.first_sent_us == u64::MAX || now_us.saturating_sub(stop.last_sent_us) >= RETRY_US {
-            self.session.stop(&mut self.link).map_err(LiveError::Link)?;
-            stop.first_sent_us = stop.first_sent_us.min(now_us);
-            stop.last_sent_us = now_us;
-        }
-        self.stopping = Some(stop);
         Ok(None)
     }
 
@@ -276,22 +208,9 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
     pub fn run(
         &mut self,
         stop_requested: &std::sync::atomic::AtomicBool,
-        mut on_progress: impl FnMut(&LiveProgress),
+        on_progress: impl FnMut(&super::LiveProgress),
     ) -> Result<LiveEnd, LiveError> {
-        let mut seen = self.telemetry_frames;
-        loop {
-            if stop_requested.load(std::sync::atomic::Ordering::Relaxed) {
-                self.request_stop();
-            }
-            if let Some(end) = self.step()? {
-                on_progress(&self.progress());
-                return Ok(end);
-            }
-            if self.telemetry_frames != seen {
-                seen = self.telemetry_frames;
-                on_progress(&self.progress());
-            }
-        }
+        super::controller_link::run_until_end(self, stop_requested, on_progress)
     }
 
     /// The plant moves with the wheel command of the latest telemetry (the real board's wheels
@@ -307,19 +226,8 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
         }
     }
 
-    /// A telemetry frame not seen before: logged, recorded, its wheel command into the plant.
-    fn take_telemetry(&mut self, now_us: u64) -> Result<Option<Telemetry>, LiveError> {
-        let Some(t) = self.session.telemetry().copied() else {
-            return Ok(None);
-        };
-        if self.last_tick == Some(t.tick) {
-            return Ok(None);
-        }
-        self.last_tick = Some(t.tick);
-        self.telemetry_frames += 1;
-        if let Some(log) = self.log.as_mut() {
-            log.row(now_us as f64 * 1e-6, &t).map_err(LiveError::Log)?;
-        }
+    /// A telemetry frame not seen before: recorded, its wheel command into the plant.
+    fn take_telemetry(&mut self, now_us: u64, t: &Telemetry) {
         self.wheels_radps = (
             f64::from(t.wheel_left_radps),
             f64::from(t.wheel_right_radps),
@@ -363,7 +271,6 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
             },
         };
         self.recorder.tick(now_us, self.plant.pose(), &tick);
-        Ok(Some(t))
     }
 
     /// The end of the route was already recorded as a switch from the last key image.
@@ -385,64 +292,45 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
             return;
         }
         self.next_frame_k = (now_us as f64 * hz / 1e6).floor() as u64 + 1;
-        let target = self.session.target_index();
         let keys = &self.setup.memory.keys;
-        if self.session.phase() != Phase::Started || target < 1 || usize::from(target) >= keys.len()
-        {
+        let Some(target) = self.ctl.measuring_target(keys.len()) else {
             return;
-        }
-        let w = self.world;
-        let frame = render(
-            &w.camera,
-            &w.scene,
-            &self.plant.pose(),
-            self.setup.camera_height_m,
-            self.setup.pixel_sigma_px,
-            &mut self.frame_rng,
-        );
-        let m = measure(&self.setup.estimator, keys, target, &frame);
+        };
+        let pose = self.plant.pose();
+        let (m, next) = match self.pixel_camera.as_mut() {
+            Some(camera) => {
+                let f = camera.frame(&pose, target);
+                (f.replay.measurement, f.replay.next)
+            }
+            None => {
+                let w = self.world;
+                let frame = render(
+                    &w.camera,
+                    &w.scene,
+                    &pose,
+                    self.setup.camera_height_m,
+                    self.setup.pixel_sigma_px,
+                    &mut self.frame_rng,
+                );
+                (measure(&self.setup.estimator, keys, target, &frame), None)
+            }
+        };
         self.recorder.frame(&m);
-        self.pending.push_back((now_us, m));
-    }
-
-    /// Measurements whose latency has passed go out, aged by the time since their frame.
-    fn send_due_measurements(&mut self, now_us: u64) -> Result<(), LiveError> {
-        while let Some(&(taken_us, mut m)) = self.pending.front() {
-            if now_us < taken_us + self.latency_us {
-                break;
-            }
-            self.pending.pop_front();
-            m.age_us = u32::try_from(now_us - taken_us).unwrap_or(u32::MAX);
-            self.inliers = m.inliers;
-            self.session
-                .send_measurement(&mut self.link, m)
-                .map_err(LiveError::Link)?;
-            if m.flags.is_valid() {
-                self.recorder.frames.sent_valid();
-            }
+        self.ctl.queue(now_us, m);
+        if let Some(n) = next {
+            self.recorder.frame(&n);
+            self.ctl.queue(now_us, n);
         }
-        Ok(())
     }
 
     /// What the loop shows now.
-    pub fn progress(&self) -> LiveProgress {
-        let t = self.session.telemetry();
-        LiveProgress {
-            t_s: self.now_us() as f64 * 1e-6,
-            state: t.map(|t| t.state),
-            target_index: self.session.target_index(),
-            last_key: u16::try_from(self.setup.memory.keys.len().saturating_sub(1))
-                .unwrap_or(u16::MAX),
-            v_mps: t.map_or(0.0, |t| t.v_mps),
-            omega_radps: t.map_or(0.0, |t| t.omega_radps),
-            inliers: self.inliers,
-            faults: t.map_or(0, |t| t.faults),
-        }
+    pub fn progress(&self) -> super::LiveProgress {
+        self.ctl.progress(self.setup.memory.keys.len())
     }
 
     /// The session (phase, faults, counters).
-    pub fn session(&self) -> &HostSession {
-        &self.session
+    pub fn session(&self) -> &crate::session::HostSession {
+        self.ctl.session()
     }
 
     /// The simulated robot.
@@ -451,10 +339,8 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
     }
 
     /// The run's summary and records; flushes the telemetry log.
-    pub fn finish(self, end: LiveEnd) -> Result<LiveOutput, LiveError> {
-        if let Some(log) = self.log {
-            log.finish().map_err(LiveError::Log)?;
-        }
+    pub fn finish(mut self, end: LiveEnd) -> Result<LiveOutput, LiveError> {
+        self.ctl.finish_log()?;
         let records = self.recorder.records;
         let errors: Vec<f64> = records.iter().map(|r| r.position_error_m).collect();
         let mean = if errors.is_empty() {
@@ -478,33 +364,33 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
             max_position_error_m: errors.iter().copied().fold(f64::NAN, f64::max),
             final_distance_to_last_key_m: reach.distance_to_last_m(&final_pose),
             distance_m: self.plant.distance_m(),
-            telemetry_frames: self.telemetry_frames,
-            frames_dropped: self.session.frames_dropped(),
-            frames_sent: self.session.frames_sent(),
-            bytes_sent: self.session.bytes_sent(),
+            telemetry_frames: self.ctl.telemetry_frames(),
+            frames_dropped: self.ctl.session().frames_dropped(),
+            frames_sent: self.ctl.session().frames_sent(),
+            bytes_sent: self.ctl.session().bytes_sent(),
             camera_frames: self.recorder.frames.frames,
-            faults: self
-                .session
-                .faults()
-                .iter()
-                .map(|f| format!("{:?} at {:.3} s", f.code, f.t_us as f64 * 1e-6))
-                .collect(),
+            faults: self.ctl.faults_text(),
         };
         Ok(LiveOutput {
             summary,
             records,
             switches: self.recorder.switches,
-            last_telemetry: self.session.telemetry().copied(),
+            last_telemetry: self.ctl.session().telemetry().copied(),
         })
     }
 }
 
-/// The telemetry shows the robot standing still: not moving in its state machine, both wheel
-/// commands zero.
-pub fn is_standstill(t: &Telemetry) -> bool {
-    !matches!(
-        t.state,
-        ControllerState::Running | ControllerState::Stopping
-    ) && t.wheel_left_radps.abs() < STANDSTILL_RADPS
-        && t.wheel_right_radps.abs() < STANDSTILL_RADPS
+impl<L: ByteLink> LiveRun for LiveLoop<'_, L> {
+    fn step(&mut self) -> Result<Option<LiveEnd>, LiveError> {
+        LiveLoop::step(self)
+    }
+    fn request_stop(&mut self) {
+        LiveLoop::request_stop(self);
+    }
+    fn progress(&self) -> super::LiveProgress {
+        LiveLoop::progress(self)
+    }
+    fn telemetry_frames(&self) -> u64 {
+        self.ctl.telemetry_frames()
+    }
 }

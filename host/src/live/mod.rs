@@ -8,7 +8,10 @@
 //! drive the simulated plant (held between two telemetry frames). A stop request sends `Stop`
 //! and waits for telemetry showing the robot at a standstill.
 //!
-//! * [`live_loop`]: the loop ([`LiveLoop`]) and its result.
+//! * [`controller_link`]: the controller's side of a live run, shared by both loops.
+//! * [`live_loop`]: the loop in the simulated world ([`LiveLoop`]) and its result.
+//! * [`image_loop`], [`image_setup`]: the loop from a visual memory and an image sequence
+//!   ([`ImageLoop`]) and its set-up.
 //! * [`telemetry_csv`]: every telemetry frame as a CSV line.
 //!
 //! [`HostSession`]: crate::session::HostSession
@@ -16,9 +19,14 @@
 use std::fmt;
 use std::io;
 
+pub mod controller_link;
+pub mod image_loop;
+pub mod image_setup;
 pub mod live_loop;
 pub mod telemetry_csv;
 
+pub use controller_link::{ControllerLink, LiveRun};
+pub use image_loop::{ImageLoop, ImageRunSetup, ImageSummary};
 pub use live_loop::{LiveEnd, LiveLoop, LiveOutput, LiveProgress, LiveSummary};
 pub use telemetry_csv::TelemetryCsv;
 

@@ -5,6 +5,7 @@
 
 mod error;
 mod load;
+pub mod plan;
 pub mod replay;
 pub mod teach;
 #[cfg(test)]

@@ -4,6 +4,7 @@
 //! * [`pyramid`], [`corners`], [`lk`]: image pyramids, Shi-Tomasi corners, pyramidal Lucas-Kanade
 //!   tracking with a forward-backward check.
 //! * [`track`]: the correspondences of a segment followed into the live images.
+//! * [`image_files`]: image sequences and frames on disk.
 //! * [`frontend`], [`measure`]: the per-frame estimator front end (method.md §3).
 //! * [`texture`], [`synthetic`]: a procedural texture and a small textured room for tests and benches.
 //!
@@ -11,6 +12,7 @@
 
 pub mod corners;
 pub mod frontend;
+pub mod image_files;
 pub mod lk;
 pub mod measure;
 pub mod pyramid;

@@ -38,7 +38,7 @@ use super::motor::MotorSection;
 use super::teach::Memory;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
-use vpf_protocol::ControlParams;
+use vpf_protocol::{ControlParams, Segment};
 
 /// A whole scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -233,9 +233,21 @@ impl Scenario {
     /// `controller.k_m`, k_m = -2 d_min / s_mean, s_mean the mean taught key spacing (teach
     /// odometry, [`paper_k_m`]).
     pub fn control_params(&self, memory: &Memory) -> Result<ControlParams, SimError> {
+        self.control_params_for(&memory.segments)
+    }
+
+    /// The controller parameters for the plan `segments` (a taught route's or a visual
+    /// memory's): k_m by method.md §3.3's rule from the mean of the known taught spacings.
+    pub fn control_params_for(&self, segments: &[Segment]) -> Result<ControlParams, SimError> {
         let mut params = self.base_control_params()?;
         if self.controller.k_m_by_rule() {
-            let Some(mean_m) = memory.mean_taught_spacing_m() else {
+            let known: Vec<f64> = segments
+                .iter()
+                .map(|s| f64::from(s.taught_distance_m))
+                .filter(|d| *d > 0.0)
+                .collect();
+            let mean = (!known.is_empty()).then(|| known.iter().sum::<f64>() / known.len() as f64);
+            let Some(mean_m) = mean else {
                 return Err(SimError::Plan {
                     segment: 0,
                     problem: "k_m by method.md §3.3's rule needs at least one taught spacing"
