@@ -198,11 +198,7 @@ mod tests {
             .collect();
         assert_eq!(
             names,
-            [
-                "paper-6.4-pixels",
-                "paper-6.2-pixels",
-                "vpf-6.5-fisheye-pixels"
-            ]
+            ["paper-6.4-pixels", "paper-6.2-pixels", "vpf-6.5-fisheye-pixels"]
         );
         for name in names {
             let s = Scenario::builtin(name).unwrap().unwrap();
@@ -212,9 +208,7 @@ mod tests {
             assert!(pw.scene.rects.len() >= 3, "{name}");
             assert!(w.camera.width_px() >= 640, "{name}");
         }
-        let fisheye = Scenario::builtin("vpf-6.5-fisheye-pixels")
-            .unwrap()
-            .unwrap();
+        let fisheye = Scenario::builtin("vpf-6.5-fisheye-pixels").unwrap().unwrap();
         assert_eq!(fisheye.controller.measurement, MeasurementKind::Eg);
         assert_eq!(fisheye.controller.v_min_mps, Some(0.1));
         assert_eq!(fisheye.controller.d_min_m, Some(0.6));
