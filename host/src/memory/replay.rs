@@ -42,7 +42,7 @@ impl Default for ReplayOptions {
     fn default() -> Self {
         ReplayOptions {
             tracker: SegmentTrackerOptions::default(),
-            next_target_f2: -0.25,
+            next_target_f2: -0.4,
             next_target_image_error_fraction: 0.3,
             min_tracks: 20,
         }

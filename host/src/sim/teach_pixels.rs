@@ -117,6 +117,22 @@ pub fn frame_arc_lengths(length_m: f64, step_m: f64) -> Vec<f64> {
     s
 }
 
+/// Teach ends the route with a key at its last frame, however close to the key before: a last
+/// segment shorter than half the median one (too little baseline for a measurement) is dropped,
+/// and the route ends at the key before.
+fn drop_short_last_segment(visual: &mut VisualMemory) {
+    let mut frames: Vec<usize> = visual.segments.iter().map(|s| s.spacing_frames).collect();
+    let Some(&last) = frames.last() else {
+        return;
+    };
+    frames.sort_unstable();
+    let median = frames[frames.len() / 2];
+    if visual.segments.len() >= 2 && 2 * last < median {
+        visual.keys.pop();
+        visual.segments.pop();
+    }
+}
+
 /// Renders the teach drive, teaches the memory from it and builds the plan. `odometry_noise` is
 /// the odometry's own stream.
 pub fn teach_from_pixels<O: Rng>(
@@ -143,6 +159,7 @@ pub fn teach_from_pixels<O: Rng>(
     });
     let mut visual = teach(drive.world.calibration, frames, &drive.options, |_| {})
         .map_err(|e| plan_err(0, format!("teach from the rendered drive: {e}")))?;
+    drop_short_last_segment(&mut visual);
     if let Some(max) = drive.max_keys {
         let keep = max.max(2).min(visual.keys.len());
         visual.keys.truncate(keep);

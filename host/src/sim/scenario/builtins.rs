@@ -209,7 +209,7 @@ mod tests {
             assert!(w.camera.width_px() >= 640, "{name}");
         }
         let fisheye = Scenario::builtin("vpf-6.5-fisheye-pixels").unwrap().unwrap();
-        assert_eq!(fisheye.controller.measurement, MeasurementKind::Eg);
+        assert_eq!(fisheye.controller.measurement, MeasurementKind::Tt);
         assert_eq!(fisheye.controller.v_min_mps, Some(0.1));
         assert_eq!(fisheye.controller.d_min_m, Some(0.6));
     }
