@@ -12,10 +12,11 @@
 //! an MCU reset.
 
 use heapless::Deque;
-use vpf_protocol::frame::{encode, MCU_TO_HOST_MAX_FRAME};
+use vpf_protocol::frame::{decode_body, encode, MCU_TO_HOST_MAX_FRAME};
+use vpf_protocol::measurement_wire::{decode_measurement, EMPTY_MEASUREMENT};
 use vpf_protocol::{
     params_digest, DecodeStats, FaultCode, HelloAck, HostToMcu, HostToMcuDecoder, McuToHost,
-    Telemetry, PROTOCOL_VERSION,
+    Measurement, Telemetry, PROTOCOL_VERSION,
 };
 
 use crate::controller::{Controller, MeasurementUse, WheelCommand};
@@ -161,17 +162,58 @@ impl Node {
     }
 
     /// Bytes received at `now_us`, in any chunking; every complete valid frame is handled.
-    pub fn receive(&mut self, bytes: &[u8], now_us: u64) {
-        for &byte in bytes {
-            if let Some(msg) = self.decoder.push(byte) {
-                self.handle(msg, now_us);
+    pub fn receive(&mut self, mut bytes: &[u8], now_us: u64) {
+        while !bytes.is_empty() {
+            bytes = self.receive_frame(bytes, now_us);
+        }
+    }
+
+    /// Bytes received at `now_us`, up to the end of the first valid frame among them: that
+    /// frame is handled and the bytes after it are returned (empty when none was complete;
+    /// a partial frame is kept for the next call). A board that calls this in its main loop
+    /// and checks its tick between calls delays a due tick by one frame's handling at most.
+    ///
+    /// A measurement (the frequent frame) is read straight into a local
+    /// ([`vpf_protocol::measurement_wire`]) and handled by reference; any other message is
+    /// decoded as a `HostToMcu` (docs/method.md §9).
+    pub fn receive_frame<'b>(&mut self, mut bytes: &'b [u8], now_us: u64) -> &'b [u8] {
+        loop {
+            let Some(rest) = self.decoder.take_frame(bytes) else {
+                return &[];
+            };
+            bytes = rest;
+            let message = self.decoder.message();
+            let mut m = EMPTY_MEASUREMENT;
+            if let Some(result) = decode_measurement(message, &mut m) {
+                self.decoder.count_message(result.is_ok());
+                if result.is_ok() {
+                    self.handle_measurement(&m, now_us);
+                    return rest;
+                }
+            } else {
+                let result = decode_body::<HostToMcu>(message);
+                self.decoder.count_message(result.is_ok());
+                if let Ok(msg) = result {
+                    self.handle(msg, now_us);
+                    return rest;
+                }
             }
         }
+    }
+
+    /// One decoded measurement (what [`Node::handle`] does with a `Measurement`).
+    pub fn handle_measurement(&mut self, m: &Measurement, now_us: u64) {
+        self.controller.link_activity(now_us);
+        let used = self.controller.measurement(m, now_us);
+        self.measurements.count(used);
     }
 
     /// One decoded message (what [`Node::receive`] does per frame; the simulator may call it
     /// directly). Every message refreshes the link timer.
     pub fn handle(&mut self, msg: HostToMcu, now_us: u64) {
+        if let HostToMcu::Measurement(m) = msg {
+            return self.handle_measurement(&m, now_us);
+        }
         self.controller.link_activity(now_us);
         match msg {
             HostToMcu::Hello {
@@ -207,10 +249,8 @@ impl Node {
                 };
                 self.segments.count(result);
             }
-            HostToMcu::Measurement(m) => {
-                let used = self.controller.measurement(&m, now_us);
-                self.measurements.count(used);
-            }
+            // Handled above.
+            HostToMcu::Measurement(_) => {}
             HostToMcu::Start => {
                 let _ = self.controller.start(now_us);
             }

@@ -58,6 +58,9 @@ pub struct Decoder<T, const N: usize> {
     zero_pending: bool,
     /// The current frame outgrew `buf`: skip to the next delimiter.
     discarding: bool,
+    /// Length of the message (CRC removed) of the last frame that passed its CRC, at the
+    /// start of `buf`.
+    msg_len: usize,
     stats: DecodeStats,
     _msg: PhantomData<fn() -> T>,
 }
@@ -81,6 +84,7 @@ impl<T: DeserializeOwned + Serialize, const N: usize> Decoder<T, N> {
             block_left: 0,
             zero_pending: false,
             discarding: false,
+            msg_len: 0,
             stats: DecodeStats {
                 frames_ok: 0,
                 crc_errors: 0,
@@ -92,6 +96,145 @@ impl<T: DeserializeOwned + Serialize, const N: usize> Decoder<T, N> {
         }
     }
 
+    /// Takes bytes up to the end of the first valid frame among them: returns its message and
+    /// the bytes after its delimiter, or `None` when `bytes` held no complete valid frame (all
+    /// of them taken; a partial frame at the end is kept for the next call). Frames that are
+    /// dropped on the way are counted as [`Decoder::push`] counts them.
+    ///
+    /// The same decoding as feeding the bytes one at a time through [`Decoder::push`], but a
+    /// frame that lies whole in `bytes` is taken as a slice ([`Decoder::take_frame`]).
+    #[inline]
+    pub fn take<'b>(&mut self, mut bytes: &'b [u8]) -> Option<(T, &'b [u8])> {
+        loop {
+            let rest = self.take_frame(bytes)?;
+            if let Some(msg) = self.decode_taken() {
+                return Some((msg, rest));
+            }
+            bytes = rest;
+        }
+    }
+
+    /// Takes bytes up to the end of the first frame among them that passes COBS and its CRC
+    /// and returns the bytes after its delimiter (`None`: no such frame was complete, all bytes
+    /// taken, a partial frame kept). The frame's message bytes are then [`Decoder::message`];
+    /// the caller decodes them and reports the outcome with [`Decoder::count_message`] (which
+    /// counts the frame as decoded or as an unknown message). Frames dropped for their COBS,
+    /// CRC or size are counted here.
+    ///
+    /// A frame that lies whole in `bytes` is taken as a slice: its delimiter found by one scan,
+    /// its COBS blocks copied into the buffer (the scan leaves no `0x00` inside them), its CRC
+    /// computed over the decoded bytes (docs/method.md §9). The end of a frame begun in an
+    /// earlier call goes byte by byte, as [`Decoder::push`] takes it.
+    #[inline]
+    pub fn take_frame<'b>(&mut self, mut bytes: &'b [u8]) -> Option<&'b [u8]> {
+        loop {
+            let Some(end) = bytes.iter().position(|&b| b == DELIMITER) else {
+                // No delimiter: the start (or more) of a frame, kept byte by byte.
+                self.push_body(bytes);
+                return None;
+            };
+            let (body, rest) = bytes.split_at(end);
+            bytes = rest.get(1..).unwrap_or(&[]);
+            let checked = if self.raw_len != 0 || self.discarding {
+                self.push_body(body);
+                self.close_frame()
+            } else if body.is_empty() {
+                false
+            } else if body.len() > Self::BODY_CAPACITY {
+                self.stats.oversize = self.stats.oversize.saturating_add(1);
+                false
+            } else {
+                let result = self.unstuff(body).and_then(|len| self.check(len));
+                self.count_frame(result)
+            };
+            if checked {
+                return Some(bytes);
+            }
+        }
+    }
+
+    /// The message bytes (CRC checked, CRC removed) of the frame [`Decoder::take_frame`]
+    /// returned last (empty before the first).
+    pub fn message(&self) -> &[u8] {
+        self.buf.get(..self.msg_len).unwrap_or(&[])
+    }
+
+    /// Counts the frame [`Decoder::take_frame`] returned: decoded into a message (`true`) or
+    /// not a message of the expected type (`false`).
+    pub fn count_message(&mut self, decoded: bool) {
+        let counter = if decoded {
+            &mut self.stats.frames_ok
+        } else {
+            &mut self.stats.unknown_message
+        };
+        *counter = counter.saturating_add(1);
+    }
+
+    /// Decodes and counts the frame taken last.
+    #[inline(always)]
+    fn decode_taken(&mut self) -> Option<T> {
+        let result = frame::decode_body::<T>(self.message());
+        self.count_message(result.is_ok());
+        result.ok()
+    }
+
+    /// Bytes of a frame's body, not the delimiter, byte by byte.
+    fn push_body(&mut self, body: &[u8]) {
+        for &byte in body {
+            if !self.discarding {
+                self.push_encoded(byte);
+            }
+        }
+    }
+
+    /// COBS-decodes a whole frame body (no `0x00` in it, at most `N - 1` bytes) into `buf` and
+    /// returns the decoded length; a block that points past the end is [`FrameError::Cobs`].
+    fn unstuff(&mut self, body: &[u8]) -> Result<usize, FrameError> {
+        let mut read = 0usize;
+        let mut write = 0usize;
+        while let Some(&code) = body.get(read) {
+            let start = read + 1;
+            read += usize::from(code);
+            let data = body.get(start..read).ok_or(FrameError::Cobs)?;
+            let dst = self
+                .buf
+                .get_mut(write..write + data.len())
+                .ok_or(FrameError::Cobs)?;
+            // A byte loop: the blocks are a few bytes long, shorter than a call to memcpy.
+            for (d, &b) in dst.iter_mut().zip(data) {
+                *d = b;
+            }
+            write += data.len();
+            if code != 0xFF && read < body.len() {
+                *self.buf.get_mut(write).ok_or(FrameError::Cobs)? = 0;
+                write += 1;
+            }
+        }
+        Ok(write)
+    }
+
+    /// Checks the CRC of the `len` decoded bytes in `buf` and keeps the message's length.
+    fn check(&mut self, len: usize) -> Result<(), FrameError> {
+        let decoded = self.buf.get(..len).ok_or(FrameError::Cobs)?;
+        self.msg_len = frame::check_crc(decoded)?.len();
+        Ok(())
+    }
+
+    /// Counts a frame that failed COBS or its CRC; true when it passed both (counted later,
+    /// with its message).
+    fn count_frame(&mut self, result: Result<(), FrameError>) -> bool {
+        let counter = match result {
+            Ok(()) => return true,
+            Err(FrameError::Crc) => &mut self.stats.crc_errors,
+            Err(FrameError::Message) => &mut self.stats.unknown_message,
+            Err(FrameError::Cobs | FrameError::BufferTooSmall | FrameError::Serialize) => {
+                &mut self.stats.cobs_errors
+            }
+        };
+        *counter = counter.saturating_add(1);
+        false
+    }
+
     /// Takes one byte; returns the message when this byte is the delimiter closing a valid frame.
     pub fn push(&mut self, byte: u8) -> Option<T> {
         if byte != DELIMITER {
@@ -100,29 +243,30 @@ impl<T: DeserializeOwned + Serialize, const N: usize> Decoder<T, N> {
             }
             return None;
         }
+        if self.close_frame() {
+            self.decode_taken()
+        } else {
+            None
+        }
+    }
+
+    /// The delimiter after a frame taken byte by byte: true when the frame passed COBS and its
+    /// CRC. Resets the frame state either way.
+    fn close_frame(&mut self) -> bool {
         let len = core::mem::take(&mut self.len);
         let raw_len = core::mem::take(&mut self.raw_len);
         let block_left = core::mem::take(&mut self.block_left);
         self.zero_pending = false;
         if core::mem::take(&mut self.discarding) || raw_len == 0 {
-            return None;
+            return false;
         }
-        let result = match self.buf.get(..len) {
+        let result = if block_left != 0 {
             // A block that points past the end of the frame.
-            _ if block_left != 0 => Err(FrameError::Cobs),
-            Some(decoded) => frame::decode_message::<T>(decoded),
-            None => Err(FrameError::Cobs),
+            Err(FrameError::Cobs)
+        } else {
+            self.check(len)
         };
-        let counter = match result {
-            Ok(_) => &mut self.stats.frames_ok,
-            Err(FrameError::Crc) => &mut self.stats.crc_errors,
-            Err(FrameError::Message) => &mut self.stats.unknown_message,
-            Err(FrameError::Cobs | FrameError::BufferTooSmall | FrameError::Serialize) => {
-                &mut self.stats.cobs_errors
-            }
-        };
-        *counter = counter.saturating_add(1);
-        result.ok()
+        self.count_frame(result)
     }
 
     /// One byte of a frame's COBS body (not the delimiter): a code byte opens a block, a data

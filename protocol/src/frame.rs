@@ -141,6 +141,13 @@ pub fn decode<T: DeserializeOwned + Serialize>(frame: &mut [u8]) -> Result<T, Fr
 /// of a call (on the MCU: 4 to 8 instructions less per measurement frame, 64 bytes of flash).
 #[inline(always)]
 pub fn decode_message<T: DeserializeOwned + Serialize>(decoded: &[u8]) -> Result<T, FrameError> {
+    decode_body(check_crc(decoded)?)
+}
+
+/// The message bytes of a COBS-decoded frame (message and CRC) whose CRC matches: the first
+/// half of [`decode_message`]. Too short to carry a message and a CRC is [`FrameError::Crc`].
+#[inline(always)]
+pub fn check_crc(decoded: &[u8]) -> Result<&[u8], FrameError> {
     let split = decoded.len().checked_sub(CRC_LEN).ok_or(FrameError::Crc)?;
     let (message, crc_bytes) = decoded.split_at(split);
     if message.is_empty() {
@@ -151,6 +158,13 @@ pub fn decode_message<T: DeserializeOwned + Serialize>(decoded: &[u8]) -> Result
     if CRC32.checksum(message) != u32::from_le_bytes(crc_le) {
         return Err(FrameError::Crc);
     }
+    Ok(message)
+}
+
+/// Deserializes exactly one `T` from `message` (CRC already checked), which must be its
+/// canonical postcard encoding: the second half of [`decode_message`].
+#[inline(always)]
+pub fn decode_body<T: DeserializeOwned + Serialize>(message: &[u8]) -> Result<T, FrameError> {
     let msg = match postcard::take_from_bytes::<T>(message) {
         Ok((msg, [])) => msg,
         _ => return Err(FrameError::Message),

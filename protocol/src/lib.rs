@@ -5,8 +5,10 @@
 //!
 //! * [`messages`]: the serde message types, versioned by [`PROTOCOL_VERSION`].
 //! * [`frame`]: encoding one message into one frame: postcard, CRC-32 appended, COBS, `0x00` delimiter.
-//! * [`digest`]: a digest of a configuration, to resume a session.
+//!* [`digest`]: a digest of a configuration, to resume a session.
 //! * [`plant_port`]: the plant port of a hardware-in-the-loop rig (wheel commands out, encoder counts in).
+//! * [`measurement_wire`]: a `Measurement` frame read straight into a caller's slot (the MCU's
+//!   fast path).
 //! * [`decoder`]: a streaming decoder that takes arbitrary chunks, yields whole valid messages and
 //!   drops and counts bad frames.
 //!
@@ -20,6 +22,7 @@
 pub mod decoder;
 pub mod digest;
 pub mod frame;
+pub mod measurement_wire;
 pub mod messages;
 pub mod plant_port;
 

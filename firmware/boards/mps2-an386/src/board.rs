@@ -5,6 +5,7 @@
 use cortex_m::peripheral::NVIC;
 use cortex_m_rt::entry;
 use vpf_firmware::Node;
+use vpf_protocol::frame::DELIMITER;
 use vpf_protocol::plant_port::{
     state_code, BoardPacket, FaultPath, PlantPacket, RxAckReport, TickProbe, TickReport,
 };
@@ -16,8 +17,8 @@ use crate::plant::PlantPort;
 use crate::uart::{RX_QUEUE_LEN, UART0, UART1};
 use crate::wheels::{Wheels, LEFT, RIGHT};
 
-/// Bytes handed to the node per call.
-const HOST_CHUNK: usize = RX_QUEUE_LEN;
+/// Host bytes staged until their frame is complete: a queue's worth.
+const HOST_STAGING: usize = RX_QUEUE_LEN;
 /// Room for the node's frames after one tick (its whole TX queue).
 const HOST_TX_BUF: usize = MCU_TO_HOST_MAX_FRAME * vpf_firmware::node::TX_QUEUE_LEN;
 /// Tick rate before the host's `Configure` [Hz] (the protocol's default).
@@ -36,6 +37,9 @@ struct Board {
     tick_times: TickTimes,
     /// Time of the latest tick: the stamp of the bytes received after it [us].
     now_us: u64,
+    /// Host bytes drained from UART0 whose frame is not complete yet (from the front).
+    staging: [u8; HOST_STAGING],
+    staged: usize,
     host_rx_total: u32,
     host_tx_total: u32,
     /// Clocks spent on received bytes since the last acknowledgement.
@@ -71,6 +75,8 @@ fn main() -> ! {
         tick_hz: DEFAULT_TICK_HZ,
         tick_times: TickTimes::new(DEFAULT_TICK_HZ),
         now_us: 0,
+        staging: [0u8; HOST_STAGING],
+        staged: 0,
         host_rx_total: 0,
         host_tx_total: 0,
         rx_counts: 0,
@@ -129,24 +135,39 @@ impl Board {
         }
     }
 
-    /// Hands queued host bytes to the node once all the rig announced are in (or the queue is
-    /// full), so the node sees the rig's writes whole and their cost does not depend on how
-    /// the bytes trickled in; true when there were any.
+    /// Moves queued host bytes into the staging buffer once all the rig announced are in (or
+    /// the queue is full), and hands the node every complete frame staged, as one contiguous
+    /// run up to the last delimiter (the rest waits for its delimiter; a full buffer without
+    /// one is handed over whole, for the decoder to drop as oversize). The node then takes
+    /// each frame as a slice, whatever pieces the line delivered it in. True when there were
+    /// bytes.
     fn host_rx(&mut self) -> bool {
         if !self.host_rx_ready() {
             return false;
         }
-        let mut buf = [0u8; HOST_CHUNK];
-        let n = UART0.drain(&mut buf);
+        let staged = self.staged;
+        let n = UART0.drain(self.staging.get_mut(staged..).unwrap_or(&mut []));
         if n == 0 {
             return false;
         }
-        let (node, now_us) = (&mut self.node, self.now_us);
-        let ((), counts) = self
-            .clock
-            .measure(|| node.receive(buf.get(..n).unwrap_or(&[]), now_us));
-        self.rx_counts = self.rx_counts.saturating_add(counts);
         self.host_rx_total = self.host_rx_total.wrapping_add(n as u32);
+        let (node, now_us) = (&mut self.node, self.now_us);
+        let (staging, total) = (&mut self.staging, staged + n);
+        let (left, counts) = self.clock.measure(|| {
+            let run = match staging
+                .get(staged..total)
+                .and_then(|new| new.iter().rposition(|&b| b == DELIMITER))
+            {
+                Some(last) => staged + last + 1,
+                None if total >= HOST_STAGING => total,
+                None => return total,
+            };
+            node.receive(staging.get(..run).unwrap_or(&[]), now_us);
+            staging.copy_within(run..total, 0);
+            total - run
+        });
+        self.staged = left;
+        self.rx_counts = self.rx_counts.saturating_add(counts);
         true
     }
 
