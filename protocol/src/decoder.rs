@@ -128,7 +128,7 @@ impl<T: DeserializeOwned + Serialize, const N: usize> Decoder<T, N> {
     #[inline]
     pub fn take_frame<'b>(&mut self, mut bytes: &'b [u8]) -> Option<&'b [u8]> {
         loop {
-            let Some(end) = bytes.iter().position(|&b| b == DELIMITER) else {
+            let Some(end) = find_delimiter(bytes) else {
                 // No delimiter: the start (or more) of a frame, kept byte by byte.
                 self.push_body(bytes);
                 return None;
@@ -332,6 +332,28 @@ impl<T: DeserializeOwned + Serialize, const N: usize> Decoder<T, N> {
     }
 }
 
+/// The index of the first `0x00` in `bytes`: four bytes at a time (a word has a zero byte
+/// exactly when `(w - 0x01010101) & !w & 0x80808080` is not 0), then byte by byte in the word
+/// that has it and in the tail.
+#[inline(always)]
+fn find_delimiter(bytes: &[u8]) -> Option<usize> {
+    const _: () = assert!(DELIMITER == 0);
+    let mut start = 0usize;
+    let mut words = bytes.chunks_exact(4);
+    for word in &mut words {
+        let w = match word.first_chunk::<4>() {
+            Some(w) => u32::from_le_bytes(*w),
+            None => break,
+        };
+        if w.wrapping_sub(0x0101_0101) & !w & 0x8080_8080 != 0 {
+            break;
+        }
+        start += 4;
+    }
+    let rest = bytes.get(start..)?;
+    rest.iter().position(|&b| b == DELIMITER).map(|i| start + i)
+}
+
 impl<T: DeserializeOwned + Serialize, const N: usize> Default for Decoder<T, N> {
     fn default() -> Self {
         Self::new()
@@ -343,6 +365,37 @@ impl<T: DeserializeOwned + Serialize, const N: usize> Default for Decoder<T, N> 
 mod tests {
     use super::*;
     use crate::frame::encode;
+
+    #[test]
+    fn find_delimiter_finds_the_first_zero_anywhere() {
+        for len in 0..20usize {
+            assert_eq!(find_delimiter(&vec_of(len, None)), None);
+            for at in 0..len {
+                let bytes = vec_of(len, Some(at));
+                assert_eq!(find_delimiter(&bytes), Some(at), "len {len} at {at}");
+                // A second zero later changes nothing.
+                let mut two = bytes.clone();
+                two[len - 1] = 0;
+                assert_eq!(find_delimiter(&two), Some(at));
+            }
+        }
+        // Bytes that make the word test's borrow pass through (0x01 next to 0x80).
+        assert_eq!(find_delimiter(&[0x01, 0x80, 0x01, 0x80, 0x00]), Some(4));
+        assert_eq!(find_delimiter(&[0x80, 0x00, 0x01, 0x01]), Some(1));
+    }
+
+    /// `len` non-zero bytes (varied), with a zero at `zero`.
+    fn vec_of(len: usize, zero: Option<usize>) -> heapless::Vec<u8, 32> {
+        (0..len)
+            .map(|i| {
+                if Some(i) == zero {
+                    0
+                } else {
+                    (i * 37 % 255 + 1) as u8
+                }
+            })
+            .collect()
+    }
 
     #[test]
     fn counters_saturate() {

@@ -136,34 +136,37 @@ impl Board {
     }
 
     /// Moves queued host bytes into the staging buffer once all the rig announced are in (or
-    /// the queue is full), and hands the node every complete frame staged, as one contiguous
-    /// run up to the last delimiter (the rest waits for its delimiter; a full buffer without
-    /// one is handed over whole, for the decoder to drop as oversize). The node then takes
-    /// each frame as a slice, whatever pieces the line delivered it in. True when there were
+    /// the queue is full), and, when a frame delimiter came with them, hands the node every
+    /// complete frame staged as one contiguous run up to the last delimiter (the rest waits
+    /// for its delimiter; a full buffer without one is handed over whole, for the decoder to
+    /// drop as oversize). The node then takes each frame as a slice, whatever pieces the line
+    /// delivered it in; pieces without a delimiter cost the node nothing. True when there were
     /// bytes.
     fn host_rx(&mut self) -> bool {
         if !self.host_rx_ready() {
             return false;
         }
         let staged = self.staged;
-        let n = UART0.drain(self.staging.get_mut(staged..).unwrap_or(&mut []));
+        let (n, delimiters) = UART0.drain(self.staging.get_mut(staged..).unwrap_or(&mut []));
         if n == 0 {
             return false;
         }
         self.host_rx_total = self.host_rx_total.wrapping_add(n as u32);
-        let (node, now_us) = (&mut self.node, self.now_us);
-        let (staging, total) = (&mut self.staging, staged + n);
+        let total = staged + n;
+        self.staged = total;
+        if delimiters == 0 && total < HOST_STAGING {
+            return true;
+        }
+        let (node, now_us, staging) = (&mut self.node, self.now_us, &mut self.staging);
         let (left, counts) = self.clock.measure(|| {
-            let run = match staging
-                .get(staged..total)
-                .and_then(|new| new.iter().rposition(|&b| b == DELIMITER))
-            {
-                Some(last) => staged + last + 1,
-                None if total >= HOST_STAGING => total,
-                None => return total,
-            };
+            let run = staging
+                .get(..total)
+                .and_then(|s| s.iter().rposition(|&b| b == DELIMITER))
+                .map_or(total, |last| last + 1);
             node.receive(staging.get(..run).unwrap_or(&[]), now_us);
-            staging.copy_within(run..total, 0);
+            if run < total {
+                staging.copy_within(run..total, 0);
+            }
             total - run
         });
         self.staged = left;

@@ -47,7 +47,7 @@ impl PlantPort {
             let Some(dst) = self.buf.get_mut(self.len..need) else {
                 return Err(PlantPortError::Short);
             };
-            let n = UART1.drain(dst);
+            let (n, _) = UART1.drain(dst);
             if n == 0 {
                 return Ok(None);
             }

@@ -70,8 +70,10 @@ impl<const BASE: usize> Uart<BASE> {
         self.port().on_rx_interrupt();
     }
 
-    /// Moves queued bytes into `out`; returns how many. Unmasks the receive interrupt.
-    pub fn drain(&self, out: &mut [u8]) -> usize {
+    /// Moves queued bytes into `out`; returns how many, and how many of them are frame
+    /// delimiters (`0x00`: the ends of frames, counted as the bytes are copied, so the board
+    /// hands its node a run only when a frame is complete). Unmasks the receive interrupt.
+    pub fn drain(&self, out: &mut [u8]) -> (usize, usize) {
         self.port().drain(out)
     }
 
@@ -131,24 +133,25 @@ impl Port<'_> {
         });
     }
 
-    fn drain(self, out: &mut [u8]) -> usize {
-        let n = interrupt::free(|cs| {
+    fn drain(self, out: &mut [u8]) -> (usize, usize) {
+        let drained = interrupt::free(|cs| {
             let mut q = self.rx.borrow(cs).borrow_mut();
-            let mut n = 0;
+            let (mut n, mut delimiters) = (0, 0);
             for slot in out.iter_mut() {
                 match q.pop_front() {
                     Some(b) => *slot = b,
                     None => break,
                 }
+                delimiters += usize::from(*slot == 0);
                 n += 1;
             }
-            n
+            (n, delimiters)
         });
         self.write(CTRL, CTRL_TX_EN | CTRL_RX_EN | CTRL_RX_IE);
         // A byte that arrived while the interrupt was masked raised none: fetch it now.
         if self.read(STATE) & STATE_RX_FULL != 0 {
             self.on_rx_interrupt();
         }
-        n
+        drained
     }
 }
