@@ -39,6 +39,13 @@ const CONDITION_FAULTS: u16 = FaultCode::LinkTimeout.bit()
     | FaultCode::MeasurementLost.bit()
     | FaultCode::ClockBackwards.bit();
 
+/// Any message but a measurement, decoded as a `HostToMcu`: the rarer frames, kept out of
+/// line (its serde decoder is large).
+#[inline(never)]
+fn decode_host_message(message: &[u8]) -> Result<HostToMcu, vpf_protocol::FrameError> {
+    decode_body::<HostToMcu>(message)
+}
+
 /// What became of the measurements the node decoded, by [`MeasurementUse`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct MeasurementStats {
@@ -191,7 +198,7 @@ impl Node {
                     return rest;
                 }
             } else {
-                let result = decode_body::<HostToMcu>(message);
+                let result = decode_host_message(message);
                 self.decoder.count_message(result.is_ok());
                 if let Ok(msg) = result {
                     self.handle(msg, now_us);

@@ -200,9 +200,9 @@ impl<T: DeserializeOwned + Serialize, const N: usize> Decoder<T, N> {
                 .buf
                 .get_mut(write..write + data.len())
                 .ok_or(FrameError::Cobs)?;
-            // A byte loop: the blocks are a few bytes long, shorter than a call to memcpy.
-            for (d, &b) in dst.iter_mut().zip(data) {
-                *d = b;
+            // Empty blocks (a run of zeros, such as a float 0.0) need no copy call.
+            if !data.is_empty() {
+                dst.copy_from_slice(data);
             }
             write += data.len();
             if code != 0xFF && read < body.len() {

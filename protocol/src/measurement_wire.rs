@@ -89,7 +89,15 @@ impl Reader<'_> {
 
     /// A canonical varint of at most `max_bytes` bytes whose last byte is at most `max_last`
     /// when it is the `max_bytes`-th (postcard's bound of the type).
+    #[inline(always)]
     fn varint(&mut self, max_bytes: u32, max_last: u8) -> Result<u32, FrameError> {
+        // The one-byte form (values below 128) first: no loop.
+        if let Some((&b, rest)) = self.bytes.split_first() {
+            if b < 0x80 {
+                self.bytes = rest;
+                return Ok(u32::from(b));
+            }
+        }
         let mut value = 0u32;
         for i in 0..max_bytes {
             let b = self.byte()?;

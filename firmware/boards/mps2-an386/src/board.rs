@@ -5,7 +5,6 @@
 use cortex_m::peripheral::NVIC;
 use cortex_m_rt::entry;
 use vpf_firmware::Node;
-use vpf_protocol::frame::DELIMITER;
 use vpf_protocol::plant_port::{
     state_code, BoardPacket, FaultPath, PlantPacket, RxAckReport, TickProbe, TickReport,
 };
@@ -37,7 +36,7 @@ struct Board {
     tick_times: TickTimes,
     /// Time of the latest tick: the stamp of the bytes received after it [us].
     now_us: u64,
-    /// Host bytes drained from UART0 whose frame is not complete yet (from the front).
+    /// Host bytes drained from UART0 while no delimiter came with them (from the front).
     staging: [u8; HOST_STAGING],
     staged: usize,
     host_rx_total: u32,
@@ -136,11 +135,10 @@ impl Board {
     }
 
     /// Moves queued host bytes into the staging buffer once all the rig announced are in (or
-    /// the queue is full), and, when a frame delimiter came with them, hands the node every
-    /// complete frame staged as one contiguous run up to the last delimiter (the rest waits
-    /// for its delimiter; a full buffer without one is handed over whole, for the decoder to
-    /// drop as oversize). The node then takes each frame as a slice, whatever pieces the line
-    /// delivered it in; pieces without a delimiter cost the node nothing. True when there were
+    /// the queue is full), and, when a frame delimiter came with them (or the buffer is full),
+    /// hands the node everything staged as one contiguous run: the node takes each whole frame
+    /// in it as a slice, whatever pieces the line delivered it in, and keeps a partial frame at
+    /// the end itself. Pieces without a delimiter cost the node nothing. True when there were
     /// bytes.
     fn host_rx(&mut self) -> bool {
         if !self.host_rx_ready() {
@@ -153,23 +151,14 @@ impl Board {
         }
         self.host_rx_total = self.host_rx_total.wrapping_add(n as u32);
         let total = staged + n;
-        self.staged = total;
         if delimiters == 0 && total < HOST_STAGING {
+            self.staged = total;
             return true;
         }
-        let (node, now_us, staging) = (&mut self.node, self.now_us, &mut self.staging);
-        let (left, counts) = self.clock.measure(|| {
-            let run = staging
-                .get(..total)
-                .and_then(|s| s.iter().rposition(|&b| b == DELIMITER))
-                .map_or(total, |last| last + 1);
-            node.receive(staging.get(..run).unwrap_or(&[]), now_us);
-            if run < total {
-                staging.copy_within(run..total, 0);
-            }
-            total - run
-        });
-        self.staged = left;
+        self.staged = 0;
+        let (node, now_us) = (&mut self.node, self.now_us);
+        let run = self.staging.get(..total).unwrap_or(&[]);
+        let ((), counts) = self.clock.measure(|| node.receive(run, now_us));
         self.rx_counts = self.rx_counts.saturating_add(counts);
         true
     }
