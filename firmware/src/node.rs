@@ -130,6 +130,8 @@ pub struct Node {
     boot_id: u32,
     /// The current host session (0: none yet).
     session_id: u32,
+    /// Signed duties the board's motor drivers held over the last period (left, right).
+    wheel_duties: (f32, f32),
     sessions: u32,
 }
 
@@ -165,6 +167,7 @@ impl Node {
             boot_id,
             session_id: 0,
             sessions: 0,
+            wheel_duties: (0.0, 0.0),
         }
     }
 
@@ -368,6 +371,9 @@ impl Node {
             m_d: s.m_d,
             wheel_left_radps: s.wheels.left_radps,
             wheel_right_radps: s.wheels.right_radps,
+            odometry_m: s.odometry_m,
+            left_duty: self.wheel_duties.0,
+            right_duty: self.wheel_duties.1,
             faults: self.faults(),
             boot_id: self.boot_id,
         }
@@ -393,6 +399,13 @@ impl Node {
             next_segment_index: c.plan().next_index().unwrap_or(0),
             last_segment_received: c.plan().last_received(),
         }
+    }
+
+    /// The signed duties (forward positive, in [-1, 1]) the board's motor drivers hold from now
+    /// on: reported in the next `Telemetry`. A board with a wheel speed loop calls it after
+    /// each update of the loop; without it the telemetry reports 0.
+    pub fn set_wheel_duties(&mut self, left: f32, right: f32) {
+        self.wheel_duties = (left, right);
     }
 
     /// The boot id this node reports.

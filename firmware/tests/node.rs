@@ -362,3 +362,42 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn telemetry_carries_the_odometry_and_the_wheel_duties_through_frames() {
+    use vpf_firmware::odometry::WheelTravel;
+    let mut node = Node::new();
+    let mut host = McuToHostDecoder::new();
+    node.receive(&frame(&HostToMcu::Configure(ControlParams::default())), 0);
+    drain(&mut node, &mut host);
+    // Not running: the controller still counts what the encoders report. 0.5 rad on each
+    // wheel per 10 ms tick, 10 ticks (one telemetry period at 100 Hz).
+    let travel = WheelTravel {
+        left_rad: 0.5,
+        right_rad: 0.5,
+    };
+    node.set_wheel_duties(0.25, -0.5);
+    let mut telemetry = Vec::new();
+    for k in 1..=10u64 {
+        node.tick_with_odometry(k * 10_000, travel);
+        telemetry.extend(
+            drain(&mut node, &mut host)
+                .into_iter()
+                .filter_map(|m| match m {
+                    McuToHost::Telemetry(t) => Some(t),
+                    _ => None,
+                }),
+        );
+    }
+    let t = telemetry.last().expect("a telemetry frame in one period");
+    assert_eq!((t.left_duty, t.right_duty), (0.25, -0.5));
+    let status_odometry_m = node.controller().status().odometry_m;
+    assert_eq!(t.odometry_m, status_odometry_m);
+    // The frame carries the encoders' distance, not 0: 0.5 rad x r = 0.04125 m per tick.
+    let expected_m = 0.5 * ControlParams::default().drive.wheel_radius_m * 10.0;
+    assert!(
+        (t.odometry_m - expected_m).abs() < 1e-4,
+        "odometry {} m, expected {expected_m} m",
+        t.odometry_m
+    );
+}

@@ -3,7 +3,7 @@
 
 use postcard::experimental::max_size::MaxSize;
 
-use crate::frame::CRC32;
+use crate::crc32;
 use crate::messages::ControlParams;
 
 /// CRC-32/ISO-HDLC (the frame CRC) of the postcard encoding of `params`; never 0, which
@@ -11,7 +11,7 @@ use crate::messages::ControlParams;
 pub fn params_digest(params: &ControlParams) -> u32 {
     let mut buf = [0u8; ControlParams::POSTCARD_MAX_SIZE];
     let digest = match postcard::to_slice(params, &mut buf) {
-        Ok(bytes) => CRC32.checksum(bytes),
+        Ok(bytes) => crc32::checksum(bytes),
         // Cannot happen: the buffer holds the largest encoding. Still a usable, stable value.
         Err(_) => u32::MAX,
     };

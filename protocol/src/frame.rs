@@ -8,22 +8,19 @@
 //!
 //! COBS removes every `0x00` from the body, so `0x00` only ever appears as the frame delimiter and
 //! a receiver can resynchronise at the next one after any corruption. The CRC is the one of
-//! Ethernet/zlib (`CRC_32_ISO_HDLC` of the `crc` crate), appended by postcard's crc32 flavor.
+//! Ethernet/zlib (`CRC_32_ISO_HDLC` of the `crc` crate; computed by [`crate::crc32`]).
 //!
-//! Encoding nests postcard flavors as CRC( COBS( slice ) ): the CRC flavor sees the plain message
+//! Encoding nests postcard flavors as CRC( COBS( slice ) ): the CRC flavor (`crc32::CrcAppend`) sees the plain message
 //! bytes and appends its 4 bytes, which then go through the COBS encoder. postcard's COBS flavor
 //! writes the trailing `0x00` delimiter itself, so [`encode`] output is a complete frame.
 
-use crc::{Crc, CRC_32_ISO_HDLC};
 use postcard::experimental::max_size::MaxSize;
-use postcard::ser_flavors::{crc::CrcModifier, Cobs, Slice};
+use postcard::ser_flavors::{Cobs, Slice};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
+use crate::crc32::{self, CrcAppend};
 use crate::messages::{HostToMcu, McuToHost};
-
-/// The CRC-32 used on every frame (reflected 0x04C11DB7, init and xorout 0xFFFFFFFF).
-pub(crate) static CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
 
 /// Bytes of the CRC appended to each message.
 pub const CRC_LEN: usize = 4;
@@ -51,7 +48,7 @@ pub const HOST_TO_MCU_MAX_FRAME: usize = max_frame_len(HostToMcu::POSTCARD_MAX_S
 pub const MCU_TO_HOST_MAX_FRAME: usize = max_frame_len(McuToHost::POSTCARD_MAX_SIZE);
 
 // Frames must fit small fixed UART buffers on the MCU and stay below one COBS run (254 bytes),
-// so a frame has a single run of overhead. Today: 114 and 60 bytes (see tests/frame.rs).
+// so a frame has a single run of overhead. Today: 114 and 72 bytes (see tests/frame.rs).
 const _: () = assert!(HOST_TO_MCU_MAX_FRAME <= 256);
 const _: () = assert!(MCU_TO_HOST_MAX_FRAME <= 256);
 const _: () = assert!(HostToMcu::POSTCARD_MAX_SIZE + CRC_LEN < 254);
@@ -95,7 +92,7 @@ impl core::fmt::Display for FrameError {
 /// of `out` is unspecified.
 pub fn encode<T: Serialize>(msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
     let cobs = Cobs::try_new(Slice::new(out)).map_err(ser_error)?;
-    let flavor = CrcModifier::new(cobs, CRC32.digest());
+    let flavor = CrcAppend::new(cobs);
     let frame =
         postcard::serialize_with_flavor::<T, _, &mut [u8]>(msg, flavor).map_err(ser_error)?;
     Ok(frame.len())
@@ -155,7 +152,7 @@ pub fn check_crc(decoded: &[u8]) -> Result<&[u8], FrameError> {
     }
     let mut crc_le = [0u8; CRC_LEN];
     crc_le.copy_from_slice(crc_bytes);
-    if CRC32.checksum(message) != u32::from_le_bytes(crc_le) {
+    if crc32::checksum(message) != u32::from_le_bytes(crc_le) {
         return Err(FrameError::Crc);
     }
     Ok(message)
@@ -303,7 +300,7 @@ mod tests {
         plain[0] = 0xF8;
         plain[1] = 0x01;
         plain[2..].copy_from_slice(&data);
-        assert!(!CRC32.checksum(&plain).to_le_bytes().contains(&0));
+        assert!(!crc32::checksum(&plain).to_le_bytes().contains(&0));
         assert_eq!(n, max_frame_len(250));
         let back: heapless::Vec<u8, 256> = decode(&mut out[..n]).unwrap();
         assert_eq!(&back[..], &data[..]);
@@ -319,7 +316,7 @@ mod tests {
         assert_eq!(postcard::from_bytes::<u32>(&body), Ok(4));
         let mut plain = [0u8; 6];
         plain[..2].copy_from_slice(&body);
-        plain[2..].copy_from_slice(&CRC32.checksum(&body).to_le_bytes());
+        plain[2..].copy_from_slice(&crc32::checksum(&body).to_le_bytes());
         // COBS by hand: one zero inside (`00` of the varint), none in this CRC (checked).
         assert!(!plain[2..].contains(&0));
         let mut frame = [
@@ -367,7 +364,7 @@ mod tests {
         long.extend_from_slice(&[0x85, 0x00]).unwrap();
         long.extend_from_slice(&body[2..]).unwrap();
         assert_eq!(postcard::from_bytes::<HostToMcu>(&long), Ok(msg));
-        let crc = CRC32.checksum(&long).to_le_bytes();
+        let crc = crc32::checksum(&long).to_le_bytes();
         long.extend_from_slice(&crc).unwrap();
         let mut frame = cobs(&long);
         let mut dec = HostToMcuDecoder::new();

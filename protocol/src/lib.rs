@@ -13,12 +13,13 @@
 //!   drops and counts bad frames.
 //!
 //! Largest frames, delimiter included: [`HOST_TO_MCU_MAX_FRAME`] = 114 bytes (a `Configure`),
-//! [`MCU_TO_HOST_MAX_FRAME`] = 60 bytes (a `Telemetry`); checked at compile time to fit 256.
+//! [`MCU_TO_HOST_MAX_FRAME`] = 72 bytes (a `Telemetry`); checked at compile time to fit 256.
 //!
 //! `no_std`, allocation-free, never panics on any input.
 #![no_std]
 #![deny(missing_docs)]
 
+pub mod crc32;
 pub mod decoder;
 pub mod digest;
 pub mod frame;

@@ -98,6 +98,12 @@ impl Reader<'_> {
                 return Ok(u32::from(b));
             }
         }
+        self.long_varint(max_bytes, max_last)
+    }
+
+    /// [`Reader::varint`] of two bytes or more (one copy of the loop for both types).
+    #[inline(never)]
+    fn long_varint(&mut self, max_bytes: u32, max_last: u8) -> Result<u32, FrameError> {
         let mut value = 0u32;
         for i in 0..max_bytes {
             let b = self.byte()?;

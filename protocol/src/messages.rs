@@ -8,7 +8,7 @@ use postcard::experimental::max_size::MaxSize;
 use serde::{Deserialize, Serialize};
 
 /// Version of this protocol. A peer that answers `Hello` with another version must not be driven.
-pub const PROTOCOL_VERSION: u16 = 4;
+pub const PROTOCOL_VERSION: u16 = 5;
 
 /// Which control law runs (method.md §4, paper (14) and (15)).
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
@@ -432,6 +432,14 @@ pub struct Telemetry {
     pub wheel_left_radps: f32,
     /// Right wheel speed command [rad/s].
     pub wheel_right_radps: f32,
+    /// Distance driven since the last `Configure`, from the wheel encoders (the controller's
+    /// odometry; from its own wheel command on a board without encoders) [m].
+    pub odometry_m: f32,
+    /// Duty the left motor driver held over the last control period, signed (forward
+    /// positive), in [-1, 1] (0 on a board that reports none) [-].
+    pub left_duty: f32,
+    /// Duty the right motor driver held over the last control period [-].
+    pub right_duty: f32,
     /// Active fault bits ([`FaultCode::bit`]).
     pub faults: u16,
     /// The MCU's boot id (as in [`HelloAck::boot_id`]): another value means the MCU restarted.

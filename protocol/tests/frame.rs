@@ -24,9 +24,9 @@ impl Serialize for Raw<'_> {
 #[test]
 fn max_frame_sizes_are_the_documented_numbers() {
     assert_eq!(HostToMcu::POSTCARD_MAX_SIZE, 108);
-    assert_eq!(McuToHost::POSTCARD_MAX_SIZE, 54);
+    assert_eq!(McuToHost::POSTCARD_MAX_SIZE, 66);
     assert_eq!(HOST_TO_MCU_MAX_FRAME, 114);
-    assert_eq!(MCU_TO_HOST_MAX_FRAME, 60);
+    assert_eq!(MCU_TO_HOST_MAX_FRAME, 72);
 }
 
 #[test]
@@ -56,6 +56,9 @@ fn the_largest_messages_fill_the_max_frame_exactly() {
         m_d: 1.0,
         wheel_left_radps: 1.0,
         wheel_right_radps: 1.0,
+        odometry_m: 1.0,
+        left_duty: 1.0,
+        right_duty: 1.0,
         faults: u16::MAX,
         boot_id: u32::MAX,
     };

@@ -131,11 +131,12 @@ fn table(cases: &[Case]) -> String {
             cell(&f.measurement_frame_decode)
         );
     }
-    let worst = cases
-        .iter()
-        .map(|c| c.figures.any_tick_with_decoding.max)
-        .max()
-        .unwrap_or(0);
+    let worst_of = |f: &dyn Fn(&FirmwareFigures) -> u32| {
+        cases.iter().map(|c| f(&c.figures)).max().unwrap_or(0)
+    };
+    let worst = worst_of(&|f| f.any_tick.max);
+    let worst_period = worst_of(&|f| f.any_tick_with_decoding.max);
+    let worst_measurement = worst_of(&|f| f.measurement_frame_decode.max);
     let worst_frame = cases
         .iter()
         .map(|c| c.figures.frame_decode.max)
@@ -143,10 +144,13 @@ fn table(cases: &[Case]) -> String {
         .unwrap_or(0);
     let verdict = |ok: bool| if ok { "met" } else { "not met" };
     t += &format!(
-        "\nworst tick of any mode, decoding included: {worst} (goal <= {GOAL_TICK_INSTRUCTIONS}: {})\n\
-         worst frame decode, any message: {worst_frame} (goal <= {GOAL_FRAME_INSTRUCTIONS}: {})\n",
+        "\nworst tick of any mode (the timer's tick; frames are decoded in the main loop): {worst} \
+         (goal <= {GOAL_TICK_INSTRUCTIONS}: {})\n\
+         worst measurement frame decode: {worst_measurement} (goal <= {GOAL_FRAME_INSTRUCTIONS}: {})\n\
+         worst frame decode, any message (a Configure, validated in the main loop): {worst_frame}\n\
+         worst main-loop work in one control period (tick and the frames before it): {worst_period}\n",
         verdict(worst <= GOAL_TICK_INSTRUCTIONS),
-        verdict(worst_frame <= GOAL_FRAME_INSTRUCTIONS)
+        verdict(worst_measurement <= GOAL_FRAME_INSTRUCTIONS)
     );
     if let Some(c) = cases.first() {
         let tail: String = c

@@ -118,6 +118,9 @@ pub(crate) mod fixtures {
             m_d: 0.25,
             wheel_left_radps: 3.2,
             wheel_right_radps: 3.9,
+            odometry_m: 1.5,
+            left_duty: 0.2,
+            right_duty: 0.25,
             faults: 0,
             boot_id: 7,
         })

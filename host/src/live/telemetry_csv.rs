@@ -7,7 +7,8 @@ use vpf_protocol::{ControllerState, Telemetry};
 
 /// The CSV header (the columns of [`TelemetryCsv::row`]).
 pub const HEADER: &str = "host_t_s,tick,state,target_index,t_segment_s,v_mps,omega_radps,\
-v_law_mps,omega_law_radps,omega_t_radps,m_d,wheel_left_radps,wheel_right_radps,faults";
+v_law_mps,omega_law_radps,omega_t_radps,m_d,wheel_left_radps,wheel_right_radps,odometry_m,\
+left_duty,right_duty,faults";
 
 /// The controller state as written in the CSV.
 pub fn state_name(state: ControllerState) -> &'static str {
@@ -39,7 +40,7 @@ impl<W: Write> TelemetryCsv<W> {
         self.rows += 1;
         writeln!(
             self.out,
-            "{host_t_s:.4},{},{},{},{:.4},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{}",
+            "{host_t_s:.4},{},{},{},{:.4},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4},{:.4},{:.4},{}",
             t.tick,
             state_name(t.state),
             t.target_index,
@@ -52,6 +53,9 @@ impl<W: Write> TelemetryCsv<W> {
             t.m_d,
             t.wheel_left_radps,
             t.wheel_right_radps,
+            t.odometry_m,
+            t.left_duty,
+            t.right_duty,
             t.faults
         )
     }
@@ -88,6 +92,9 @@ mod tests {
             m_d: 0.5,
             wheel_left_radps: 4.0,
             wheel_right_radps: 3.5,
+            odometry_m: 2.5,
+            left_duty: 0.25,
+            right_duty: -0.125,
             faults: 4,
             boot_id: 1,
         };
@@ -97,10 +104,13 @@ mod tests {
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 2);
         let columns = lines[0].split(',').count();
-        assert_eq!(columns, 14);
+        assert_eq!(columns, 17);
         let fields: Vec<&str> = lines[1].split(',').collect();
         assert_eq!(fields.len(), columns);
         assert_eq!((fields[1], fields[2], fields[3]), ("7", "stopping", "3"));
-        assert_eq!(fields[13], "4");
+        assert_eq!(
+            (fields[13], fields[14], fields[15], fields[16]),
+            ("2.5000", "0.2500", "-0.1250", "4")
+        );
     }
 }

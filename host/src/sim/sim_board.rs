@@ -190,6 +190,8 @@ impl Mcu for SimBoard {
         let _ = self.right.servo.update(tick.right_radps as f32, dt_s);
         tick.left_duty = self.left.pins.signed_duty();
         tick.right_duty = self.right.pins.signed_duty();
+        self.node
+            .set_wheel_duties(tick.left_duty as f32, tick.right_duty as f32);
         tick
     }
 

@@ -131,6 +131,9 @@ pub fn mcu_samples() -> Vec<McuToHost> {
             m_d: 0.0123,
             wheel_left_radps: 4.1,
             wheel_right_radps: 3.4,
+            odometry_m: 12.75,
+            left_duty: 0.31,
+            right_duty: -0.27,
             faults: FaultCode::MeasurementTimeout.bit() | FaultCode::BadFrames.bit(),
             boot_id: u32::MAX,
         }),
@@ -156,6 +159,9 @@ pub fn mcu_samples() -> Vec<McuToHost> {
             m_d: -1.0,
             wheel_left_radps: 2.5,
             wheel_right_radps: 2.5,
+            odometry_m: 0.0,
+            left_duty: 0.0,
+            right_duty: 1.0,
             faults: 0,
             boot_id: 3,
         }));
@@ -336,8 +342,9 @@ pub fn any_mcu_msg() -> impl Strategy<Value = McuToHost> {
             prop::array::uniform7(any_f32()),
             any::<u16>(),
             any::<u32>(),
+            prop::array::uniform3(any_f32()),
         )
-            .prop_map(|(tick, state, target_index, f, faults, boot_id)| {
+            .prop_map(|(tick, state, target_index, f, faults, boot_id, g)| {
                 McuToHost::Telemetry(Telemetry {
                     tick,
                     state,
@@ -351,6 +358,9 @@ pub fn any_mcu_msg() -> impl Strategy<Value = McuToHost> {
                     m_d: f[4],
                     wheel_left_radps: f[5],
                     wheel_right_radps: f[6],
+                    odometry_m: g[0],
+                    left_duty: g[1],
+                    right_duty: g[2],
                     faults,
                     boot_id,
                 })

@@ -221,6 +221,8 @@ impl Board {
         let period_s = 1.0 / f32::from(self.tick_hz.max(1));
         self.wheels
             .update(cmd.left_radps, cmd.right_radps, period_s);
+        self.node
+            .set_wheel_duties(LEFT.signed_duty(), RIGHT.signed_duty());
 
         let mut out = [0u8; HOST_TX_BUF];
         let n = self.node.poll_tx(&mut out);

@@ -153,7 +153,9 @@ fn main() -> ! {
                 let n = stage.get_mut(..room).map_or(0, |s| node.poll_tx(s));
                 uart::send(stage.get(..n).unwrap_or_default());
             }
-            wheels.update(command.left_radps, command.right_radps, BASE_TICK_S);
+            let (left_duty, right_duty) =
+                wheels.update(command.left_radps, command.right_radps, BASE_TICK_S);
+            node.set_wheel_duties(left_duty, right_duty);
             since_log += 1;
             if since_log >= LOG_EVERY_TICKS {
                 since_log = 0;

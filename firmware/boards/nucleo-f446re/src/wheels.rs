@@ -100,10 +100,13 @@ impl Wheels {
     }
 
     /// One step of both speed loops toward the commanded wheel speeds [rad/s], `dt_s` after
-    /// the last. The HAL's PWM and pins cannot fail (their error type is `Infallible`).
-    pub fn update(&mut self, left_radps: f32, right_radps: f32, dt_s: f32) {
-        let _ = self.left.update(left_radps, dt_s);
-        let _ = self.right.update(right_radps, dt_s);
+    /// the last; returns the signed duties applied (left, right). The HAL's PWM and pins cannot
+    /// fail (their error type is `Infallible`).
+    pub fn update(&mut self, left_radps: f32, right_radps: f32, dt_s: f32) -> (f32, f32) {
+        (
+            self.left.update(left_radps, dt_s).unwrap_or(0.0),
+            self.right.update(right_radps, dt_s).unwrap_or(0.0),
+        )
     }
 
     /// The measured wheel speeds [rad/s].
