@@ -15,6 +15,7 @@
 //! * [`status`]: what the controller reports (wheel command, status, measurement use).
 //! * [`switching`]: the switching rule and the image-error rise count.
 //! * [`failsafe`]: the link and measurement timeouts.
+//! * `gain_memo`: the measurement filter's gain remembered by measurement interval.
 //! * `omega_bar`: the feedforward omega_bar of FF+RT on every tick.
 //! * [`float`]: f32 min/max and u64 <-> f32 conversions without library calls.
 //! * [`trig`]: f32-only sine and cosine for (13), with a stated error bound.
@@ -36,6 +37,7 @@ pub mod encoder;
 pub mod failsafe;
 pub mod feedforward;
 pub mod float;
+mod gain_memo;
 pub mod law;
 pub mod motor;
 pub mod node;

@@ -22,6 +22,7 @@ use vpf_protocol::{ControlParams, Measurement, MeasurementKind, Segment};
 use crate::drive::BodySpeeds;
 use crate::failsafe::ms_to_us;
 use crate::float::{f32_to_u64, max_f32, min_f32, u64_to_f32};
+use crate::gain_memo::GainMemo;
 use crate::law::{self, SegmentPlan};
 use crate::smooth::{rt_fade_in_weight, rt_fade_weight, singularity_guard_weight, us_to_seconds};
 use crate::switching::{segment_end_cause, ImageErrorRises, SwitchCause};
@@ -107,6 +108,8 @@ pub(crate) struct SegmentRuntime {
     image_error_rises: ImageErrorRises,
     /// Segment time runs by distance (a stop, then the ramp back to the segment's speed).
     distance_clock: DistanceClock,
+    /// The filter's gains by measurement interval (kept across segments).
+    gains: GainMemo,
 }
 
 impl SegmentRuntime {
@@ -122,6 +125,7 @@ impl SegmentRuntime {
             driven_m: 0.0,
             image_error_rises: ImageErrorRises::new(),
             distance_clock: DistanceClock::Off,
+            gains: GainMemo::new(),
         }
     }
 
@@ -264,8 +268,8 @@ impl SegmentRuntime {
             Some(previous) => {
                 // The estimate at the same instant as the new measurement, then the correction.
                 let estimate_m = self.predicted_to(params, previous, now_us, driven).m;
-                let dt_s = us_to_seconds(now_us.saturating_sub(previous.received_us));
-                let g = law::filter_gain(dt_s, params.measurement_filter_s);
+                let dt_us = now_us.saturating_sub(previous.received_us);
+                let g = self.gains.gain(dt_us, params.measurement_filter_s);
                 estimate_m + g * (m_now - estimate_m)
             }
             None => m_now,

@@ -62,18 +62,21 @@ pub fn run(args: &HilArgs) -> anyhow::Result<()> {
     files.push(firmware_json);
     let ticks_csv = out_dir.join("firmware_ticks.csv");
     let mut csv = String::from(
-        "t_us,state,target_index,switched,left_radps,right_radps,tick_instructions,rx_instructions,frames,measurement_frames\n",
+        "t_us,state,target_index,switched,left_radps,right_radps,left_duty,right_duty,odometry_m,tick_instructions,rx_instructions,frames,measurement_frames\n",
     );
     for t in &out.log.ticks {
         let r = &t.report;
         csv += &format!(
-            "{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{}\n",
             r.time_us,
             r.probe.state,
             r.probe.target_index,
             u8::from(r.probe.switched),
             r.left_radps,
             r.right_radps,
+            r.left_duty,
+            r.right_duty,
+            r.odometry_m,
             t.tick_instructions,
             t.rx_instructions,
             t.frames,
