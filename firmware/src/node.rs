@@ -12,10 +12,11 @@
 //! an MCU reset.
 
 use heapless::Deque;
-use vpf_protocol::frame::{encode, MCU_TO_HOST_MAX_FRAME};
+use vpf_protocol::frame::{decode_body, encode, MCU_TO_HOST_MAX_FRAME};
+use vpf_protocol::measurement_wire::{decode_measurement, EMPTY_MEASUREMENT};
 use vpf_protocol::{
     params_digest, DecodeStats, FaultCode, HelloAck, HostToMcu, HostToMcuDecoder, McuToHost,
-    Telemetry, PROTOCOL_VERSION,
+    Measurement, Telemetry, PROTOCOL_VERSION,
 };
 
 use crate::controller::{Controller, MeasurementUse, WheelCommand};
@@ -37,6 +38,13 @@ const CONDITION_FAULTS: u16 = FaultCode::LinkTimeout.bit()
     | FaultCode::InvalidOutput.bit()
     | FaultCode::MeasurementLost.bit()
     | FaultCode::ClockBackwards.bit();
+
+/// Any message but a measurement, decoded as a `HostToMcu`: the rarer frames, kept out of
+/// line (its serde decoder is large).
+#[inline(never)]
+fn decode_host_message(message: &[u8]) -> Result<HostToMcu, vpf_protocol::FrameError> {
+    decode_body::<HostToMcu>(message)
+}
 
 /// What became of the measurements the node decoded, by [`MeasurementUse`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -122,6 +130,8 @@ pub struct Node {
     boot_id: u32,
     /// The current host session (0: none yet).
     session_id: u32,
+    /// Signed duties the board's motor drivers held over the last period (left, right).
+    wheel_duties: (f32, f32),
     sessions: u32,
 }
 
@@ -157,21 +167,63 @@ impl Node {
             boot_id,
             session_id: 0,
             sessions: 0,
+            wheel_duties: (0.0, 0.0),
         }
     }
 
     /// Bytes received at `now_us`, in any chunking; every complete valid frame is handled.
-    pub fn receive(&mut self, bytes: &[u8], now_us: u64) {
-        for &byte in bytes {
-            if let Some(msg) = self.decoder.push(byte) {
-                self.handle(msg, now_us);
+    pub fn receive(&mut self, mut bytes: &[u8], now_us: u64) {
+        while !bytes.is_empty() {
+            bytes = self.receive_frame(bytes, now_us);
+        }
+    }
+
+    /// Bytes received at `now_us`, up to the end of the first valid frame among them: that
+    /// frame is handled and the bytes after it are returned (empty when none was complete;
+    /// a partial frame is kept for the next call). A board that calls this in its main loop
+    /// and checks its tick between calls delays a due tick by one frame's handling at most.
+    ///
+    /// A measurement (the frequent frame) is read straight into a local
+    /// ([`vpf_protocol::measurement_wire`]) and handled by reference; any other message is
+    /// decoded as a `HostToMcu` (docs/method.md §9).
+    pub fn receive_frame<'b>(&mut self, mut bytes: &'b [u8], now_us: u64) -> &'b [u8] {
+        loop {
+            let Some(rest) = self.decoder.take_frame(bytes) else {
+                return &[];
+            };
+            bytes = rest;
+            let message = self.decoder.message();
+            let mut m = EMPTY_MEASUREMENT;
+            if let Some(result) = decode_measurement(message, &mut m) {
+                self.decoder.count_message(result.is_ok());
+                if result.is_ok() {
+                    self.handle_measurement(&m, now_us);
+                    return rest;
+                }
+            } else {
+                let result = decode_host_message(message);
+                self.decoder.count_message(result.is_ok());
+                if let Ok(msg) = result {
+                    self.handle(msg, now_us);
+                    return rest;
+                }
             }
         }
+    }
+
+    /// One decoded measurement (what [`Node::handle`] does with a `Measurement`).
+    pub fn handle_measurement(&mut self, m: &Measurement, now_us: u64) {
+        self.controller.link_activity(now_us);
+        let used = self.controller.measurement(m, now_us);
+        self.measurements.count(used);
     }
 
     /// One decoded message (what [`Node::receive`] does per frame; the simulator may call it
     /// directly). Every message refreshes the link timer.
     pub fn handle(&mut self, msg: HostToMcu, now_us: u64) {
+        if let HostToMcu::Measurement(m) = msg {
+            return self.handle_measurement(&m, now_us);
+        }
         self.controller.link_activity(now_us);
         match msg {
             HostToMcu::Hello {
@@ -207,10 +259,8 @@ impl Node {
                 };
                 self.segments.count(result);
             }
-            HostToMcu::Measurement(m) => {
-                let used = self.controller.measurement(&m, now_us);
-                self.measurements.count(used);
-            }
+            // Handled above.
+            HostToMcu::Measurement(_) => {}
             HostToMcu::Start => {
                 let _ = self.controller.start(now_us);
             }
@@ -321,6 +371,9 @@ impl Node {
             m_d: s.m_d,
             wheel_left_radps: s.wheels.left_radps,
             wheel_right_radps: s.wheels.right_radps,
+            odometry_m: s.odometry_m,
+            left_duty: self.wheel_duties.0,
+            right_duty: self.wheel_duties.1,
             faults: self.faults(),
             boot_id: self.boot_id,
         }
@@ -346,6 +399,13 @@ impl Node {
             next_segment_index: c.plan().next_index().unwrap_or(0),
             last_segment_received: c.plan().last_received(),
         }
+    }
+
+    /// The signed duties (forward positive, in [-1, 1]) the board's motor drivers hold from now
+    /// on: reported in the next `Telemetry`. A board with a wheel speed loop calls it after
+    /// each update of the loop; without it the telemetry reports 0.
+    pub fn set_wheel_duties(&mut self, left: f32, right: f32) {
+        self.wheel_duties = (left, right);
     }
 
     /// The boot id this node reports.

@@ -16,8 +16,8 @@ use crate::plant::PlantPort;
 use crate::uart::{RX_QUEUE_LEN, UART0, UART1};
 use crate::wheels::{Wheels, LEFT, RIGHT};
 
-/// Bytes handed to the node per call.
-const HOST_CHUNK: usize = RX_QUEUE_LEN;
+/// Host bytes staged until their frame is complete: a queue's worth.
+const HOST_STAGING: usize = RX_QUEUE_LEN;
 /// Room for the node's frames after one tick (its whole TX queue).
 const HOST_TX_BUF: usize = MCU_TO_HOST_MAX_FRAME * vpf_firmware::node::TX_QUEUE_LEN;
 /// Tick rate before the host's `Configure` [Hz] (the protocol's default).
@@ -36,6 +36,9 @@ struct Board {
     tick_times: TickTimes,
     /// Time of the latest tick: the stamp of the bytes received after it [us].
     now_us: u64,
+    /// Host bytes drained from UART0 while no delimiter came with them (from the front).
+    staging: [u8; HOST_STAGING],
+    staged: usize,
     host_rx_total: u32,
     host_tx_total: u32,
     /// Clocks spent on received bytes since the last acknowledgement.
@@ -71,6 +74,8 @@ fn main() -> ! {
         tick_hz: DEFAULT_TICK_HZ,
         tick_times: TickTimes::new(DEFAULT_TICK_HZ),
         now_us: 0,
+        staging: [0u8; HOST_STAGING],
+        staged: 0,
         host_rx_total: 0,
         host_tx_total: 0,
         rx_counts: 0,
@@ -129,24 +134,32 @@ impl Board {
         }
     }
 
-    /// Hands queued host bytes to the node once all the rig announced are in (or the queue is
-    /// full), so the node sees the rig's writes whole and their cost does not depend on how
-    /// the bytes trickled in; true when there were any.
+    /// Moves queued host bytes into the staging buffer once all the rig announced are in (or
+    /// the queue is full), and, when a frame delimiter came with them (or the buffer is full),
+    /// hands the node everything staged as one contiguous run: the node takes each whole frame
+    /// in it as a slice, whatever pieces the line delivered it in, and keeps a partial frame at
+    /// the end itself. Pieces without a delimiter cost the node nothing. True when there were
+    /// bytes.
     fn host_rx(&mut self) -> bool {
         if !self.host_rx_ready() {
             return false;
         }
-        let mut buf = [0u8; HOST_CHUNK];
-        let n = UART0.drain(&mut buf);
+        let staged = self.staged;
+        let (n, delimiters) = UART0.drain(self.staging.get_mut(staged..).unwrap_or(&mut []));
         if n == 0 {
             return false;
         }
-        let (node, now_us) = (&mut self.node, self.now_us);
-        let ((), counts) = self
-            .clock
-            .measure(|| node.receive(buf.get(..n).unwrap_or(&[]), now_us));
-        self.rx_counts = self.rx_counts.saturating_add(counts);
         self.host_rx_total = self.host_rx_total.wrapping_add(n as u32);
+        let total = staged + n;
+        if delimiters == 0 && total < HOST_STAGING {
+            self.staged = total;
+            return true;
+        }
+        self.staged = 0;
+        let (node, now_us) = (&mut self.node, self.now_us);
+        let run = self.staging.get(..total).unwrap_or(&[]);
+        let ((), counts) = self.clock.measure(|| node.receive(run, now_us));
+        self.rx_counts = self.rx_counts.saturating_add(counts);
         true
     }
 
@@ -208,6 +221,8 @@ impl Board {
         let period_s = 1.0 / f32::from(self.tick_hz.max(1));
         self.wheels
             .update(cmd.left_radps, cmd.right_radps, period_s);
+        self.node
+            .set_wheel_duties(LEFT.signed_duty(), RIGHT.signed_duty());
 
         let mut out = [0u8; HOST_TX_BUF];
         let n = self.node.poll_tx(&mut out);
