@@ -24,7 +24,7 @@ use crate::failsafe::ms_to_us;
 use crate::float::{f32_to_u64, max_f32, min_f32, u64_to_f32};
 use crate::law::{self, SegmentPlan};
 use crate::smooth::{rt_fade_in_weight, rt_fade_weight, singularity_guard_weight, us_to_seconds};
-use crate::switching::{segment_end_cause, ImageErrorRises, SwitchCause};
+use crate::switching::{final_stop_due, segment_end_cause, ImageErrorRises, SwitchCause};
 
 /// The distance clock ends once the driven speed is back to this fraction of the segment's.
 const DISTANCE_CLOCK_END: f32 = 0.99;
@@ -104,6 +104,8 @@ pub(crate) struct SegmentRuntime {
     held: Option<HeldMeasurement>,
     /// Distance driven since the switch, from the driven v [m].
     driven_m: f32,
+    /// The driven v of the latest step [m/s].
+    driven_v_mps: f32,
     image_error_rises: ImageErrorRises,
     /// Segment time runs by distance (a stop, then the ramp back to the segment's speed).
     distance_clock: DistanceClock,
@@ -120,6 +122,7 @@ impl SegmentRuntime {
             reference: None,
             held: None,
             driven_m: 0.0,
+            driven_v_mps: 0.0,
             image_error_rises: ImageErrorRises::new(),
             distance_clock: DistanceClock::Off,
         }
@@ -135,6 +138,7 @@ impl SegmentRuntime {
         self.reference = None;
         self.held = None;
         self.driven_m = 0.0;
+        self.driven_v_mps = 0.0;
         self.image_error_rises = ImageErrorRises::new();
         self.distance_clock = DistanceClock::Off;
     }
@@ -210,13 +214,25 @@ impl SegmentRuntime {
         }
         let ds_m = driven.v_mps * dt_s;
         self.driven_m += ds_m;
+        self.driven_v_mps = driven.v_mps;
         ds_m
     }
 
     /// Algorithm 1's exit of the segment loop ([`segment_end_cause`]): why the segment ends on
     /// this tick, `None` while it lasts: the rule that ended it, or
-    /// `RouteEnd` when it is the route's last segment.
+    /// `RouteEnd` when it is the route's last segment, which also ends where braking from now
+    /// on stops the robot at its taught spacing ([`final_stop_due`]).
     pub fn end_cause(&self, params: &ControlParams) -> Option<SwitchCause> {
+        let decel_mps2 = params.drive.max_wheel_accel_radps2 * params.drive.wheel_radius_m;
+        let stop_here = final_stop_due(
+            self.plan.taught_distance_m,
+            self.driven_m,
+            self.driven_v_mps,
+            decel_mps2,
+        );
+        if self.is_last && stop_here {
+            return Some(SwitchCause::RouteEnd);
+        }
         let cause = segment_end_cause(
             params,
             &self.plan,
