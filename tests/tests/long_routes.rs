@@ -79,3 +79,69 @@ fn on_a_long_straight_the_vpf_form_does_not_oscillate_and_the_paper_form_does() 
         0.075,
     );
 }
+
+/// The whole 1 km route of `name`, seeds 1-5, on the two cores.
+fn whole_route(name: &str) -> Vec<Metrics> {
+    let world = builtin_world(name);
+    let keys = world.scenario.keys.count;
+    let (low, high) = std::thread::scope(|scope| {
+        let low = scope.spawn(|| {
+            (1..=3)
+                .map(|seed| run_world(&world, keys, seed).metrics)
+                .collect::<Vec<_>>()
+        });
+        let high: Vec<Metrics> = (4..=5)
+            .map(|seed| run_world(&world, keys, seed).metrics)
+            .collect();
+        (low.join().expect("seeds 1-3"), high)
+    });
+    low.into_iter().chain(high).collect()
+}
+
+#[test]
+fn the_whole_kilometre_in_the_vpf_form_meets_the_goals_and_ends_at_the_last_key_image() {
+    let ours = whole_route("long-vpf-1km-rt");
+    for m in &ours {
+        eprintln!(
+            "{} seed {}: completed {}, final distance {:.3} m, mean {:.4} m, max {:.4} m, heading \
+             max {:.4} rad, flip gain {:.3}",
+            m.scenario,
+            m.seed,
+            m.completed,
+            m.final_distance_to_last_key_m,
+            m.mean_position_error_m,
+            m.max_position_error_m,
+            m.max_angular_error_rad,
+            gain(m)
+        );
+        // The final stop brakes to rest at the last key's taught spacing (method.md §7.16):
+        // every seed completes (seed 4 stopped 0.321 m past the last key image before it).
+        assert_completed(m);
+    }
+    // Stopped 0.012-0.115 m from the last key image (bound 0.15 m, 30% over the worst).
+    assert_at_most(
+        "final distance to the last key image",
+        worst(&ours, |m| m.final_distance_to_last_key_m),
+        0.15,
+    );
+    // The goals: max 0.10 m (measured 0.041-0.063 m), mean 1.5 cm (0.59-0.62 cm), heading
+    // 0.15 rad (0.105-0.148 rad: the goal is the bound, with under 2% margin, on the 5 m U-turn,
+    // method.md §7.15).
+    assert_at_most(
+        "vpf max position error",
+        worst(&ours, |m| m.max_position_error_m),
+        0.10,
+    );
+    assert_at_most(
+        "vpf mean position error",
+        worst(&ours, |m| m.mean_position_error_m),
+        0.015,
+    );
+    assert_at_most(
+        "vpf max heading error",
+        worst(&ours, |m| m.max_angular_error_rad),
+        0.15,
+    );
+    // No oscillation over the whole route: flip gain -0.10 to -0.20 (bound: at least -0.40).
+    assert_at_least("vpf flip gain", best(&ours, gain), -0.40);
+}

@@ -6,7 +6,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use vpf_host::sim::metrics::to_json;
 use vpf_host::sim::montecarlo::{jobs, run_jobs, summarise_runs, FailedStage};
 use vpf_host::sim::output::{write_monte_carlo, write_run};
-use vpf_host::sim::run::{run as run_once, RunOptions, World};
+use vpf_host::sim::run::{run_streaming, RunOptions, World};
 use vpf_host::sim::SimError;
 
 /// Runs `vpf sim`.
@@ -30,13 +30,14 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
 }
 
 fn single(world: &World, args: &SimArgs, out_dir: &std::path::Path) -> anyhow::Result<()> {
-    let out = run_once(
+    let out = run_streaming(
         world,
         &RunOptions {
             seed: None,
             max_keys: args.route.keys,
             pixel_sigma_px: None,
         },
+        out_dir,
     )
     .map_err(|e| match e {
         // A scenario value refused once the teach phase is known (k_m by the rule).

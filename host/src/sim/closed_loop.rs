@@ -11,6 +11,7 @@ use super::mcu::{Mcu, McuPort};
 use super::measure::measure;
 use super::metrics::{summarise, RunSummaryInput};
 use super::plant::Plant;
+use super::record_stream::{PlotSeries, RecordStream, PLOT_POINTS};
 use super::recorder::Recorder;
 use super::render::render;
 use super::restarts::{
@@ -400,6 +401,11 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         Ok(())
     }
 
+    /// From now on the tick records are streamed to `stream` instead of kept.
+    pub fn stream_records(&mut self, stream: RecordStream) {
+        self.recorder.stream_to(stream);
+    }
+
     /// Steps until the controller finishes or stops, or the time limit.
     pub fn run_to_end(&mut self) -> Result<Flow, SimError> {
         loop {
@@ -421,7 +427,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             port,
             mcu,
             plant,
-            recorder,
+            mut recorder,
             outages,
             restarts,
             ..
@@ -489,8 +495,18 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                     .map(|e| (e.t_us, e.code)),
             ),
         };
-        let metrics = summarise(&recorder.records, &info);
+        let streamed = recorder.stream.take().map(|stream| stream.finish(&info));
+        let (metrics, plot_series, trajectory) = match streamed {
+            Some(done) => (done.metrics, done.plot_series, done.trajectory),
+            None => (
+                summarise(&recorder.records, &info),
+                PlotSeries::of(&recorder.records, PLOT_POINTS),
+                None,
+            ),
+        };
         RunOutput {
+            plot_series,
+            trajectory,
             metrics,
             key_closest_m: info.key_closest_m,
             key_s_m: setup.memory.keys.iter().map(|k| k.s_m).collect(),

@@ -1,5 +1,6 @@
 //! Ground-truth metrics of one run: the summary written to `metrics.json`, from the per-tick
-//! records (see [`super::trajectory`]) and what else the run knows.
+//! figures (gathered online by [`super::tick_stats`], or from a list of records, see
+//! [`super::trajectory`]) and what else the run knows.
 
 use super::accounting::{ControllerRejections, FrameAccounting, LinkAccounting};
 use super::error::SimError;
@@ -11,6 +12,7 @@ use super::resource_metrics::ResourceMetrics;
 use super::restarts::SessionAccounting;
 pub use super::stop_metrics::MeasurementLossMetrics;
 use super::switch_metrics::{switch_metrics, SwitchMetrics};
+use super::tick_stats::{tick_figures, MeanMax, TickFigures};
 pub use super::trajectory::{trajectory_csv, TickRecord, TRAJECTORY_HEADER};
 use serde::{Deserialize, Serialize};
 
@@ -183,97 +185,24 @@ pub struct Metrics {
     pub resources: ResourceMetrics,
 }
 
-/// Mean and max of an iterator of finite values (0, 0 when empty).
-fn mean_max(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut n, mut sum, mut max) = (0usize, 0.0, 0.0f64);
-    for v in values.filter(|v| v.is_finite()) {
-        n += 1;
-        sum += v;
-        max = max.max(v);
-    }
-    if n == 0 {
-        (0.0, 0.0)
-    } else {
-        (sum / n as f64, max)
-    }
-}
-
-/// Tick-to-tick steps of one signal: `steps[n - 1]` is the step into tick n.
-fn steps(records: &[TickRecord], signal: impl Fn(&TickRecord) -> f64) -> Vec<f64> {
-    records
-        .windows(2)
-        .map(|w| (signal(&w[1]) - signal(&w[0])).abs())
-        .collect()
-}
-
-/// Largest step within `half` ticks of a switch tick.
-fn max_step_near(steps: &[f64], switch_ticks: &[usize], half: usize) -> f64 {
-    let mut max = 0.0f64;
-    for &k in switch_ticks {
-        let lo = k.saturating_sub(half).max(1);
-        let hi = (k + half).min(steps.len());
-        for n in lo..=hi {
-            if let Some(s) = steps.get(n - 1).filter(|s| s.is_finite()) {
-                max = max.max(*s);
-            }
-        }
-    }
-    max
-}
-
-/// Per switch, the larger of the step into the switch tick and the step into the first tick
-/// after it (within `half` ticks) on which the RT term is non-zero, where the new segment's
-/// reference starts; the largest step of the window when the RT term does not start in it.
-fn max_step_at_rt_start(
-    records: &[TickRecord],
-    steps: &[f64],
-    switch_ticks: &[usize],
-    half: usize,
-) -> f64 {
-    let finite_step = |n: usize| {
-        n.checked_sub(1)
-            .and_then(|i| steps.get(i))
-            .copied()
-            .filter(|s| s.is_finite())
-            .unwrap_or(0.0)
-    };
-    let mut max = 0.0f64;
-    for &k in switch_ticks {
-        let hi = (k + half).min(records.len().saturating_sub(1));
-        let window = k.max(1)..=hi;
-        let at_rt_start = match window.clone().find(|&n| records[n].omega_t_radps != 0.0) {
-            Some(n) => finite_step(n),
-            None => window.map(finite_step).fold(0.0, f64::max),
-        };
-        max = max.max(finite_step(k)).max(at_rt_start);
-    }
-    max
-}
-
-/// Root mean square of the finite values (0 when empty).
-fn rms(values: &[f64]) -> f64 {
-    let (mean_sq, _) = mean_max(values.iter().map(|v| v * v));
-    mean_sq.sqrt()
-}
-
-/// Computes the summary from the tick records.
+/// Computes the summary from the tick records (the switches on `info.switch_ticks`).
 pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
-    let (mean_pos, max_pos) = mean_max(records.iter().map(|r| r.position_error_m));
-    let (mean_ang, max_ang) = mean_max(records.iter().map(|r| r.angular_error_rad.abs()));
-    let (mean_img, _) = mean_max(records.iter().map(|r| r.image_error_px));
-    let half = (info.switch_window_s / info.tick_period_s).round() as usize;
-    let wheel = steps(records, |r| r.omega_radps);
-    let law = steps(records, |r| r.omega_law_radps);
-    let settled = records
-        .iter()
-        .filter(|r| r.target_index >= info.settled_from_key)
-        .map(|r| r.position_error_m);
-    let (settled_mean, settled_max) = mean_max(settled);
-    let (_, max_switch_dist) = mean_max(info.switch_distances_m.iter().copied());
-    let duration_s = match (records.first(), records.last()) {
-        (Some(a), Some(b)) => b.t_s - a.t_s + info.tick_period_s,
-        _ => 0.0,
-    };
+    let figures = tick_figures(
+        records,
+        &info.switch_ticks,
+        info.tick_period_s,
+        info.switch_window_s,
+        info.settled_from_key,
+    );
+    summarise_figures(figures, info)
+}
+
+/// Computes the summary from the tick figures gathered online ([`super::tick_stats`]).
+pub fn summarise_figures(t: TickFigures, info: &RunSummaryInput) -> Metrics {
+    let mut switch_distances = MeanMax::default();
+    for &d in &info.switch_distances_m {
+        switch_distances.add(d);
+    }
     let reached = reach::reached(&info.key_closest_m, info.reach_radius_m);
     let missed: Vec<u16> = (0u16..)
         .zip(&reached)
@@ -299,24 +228,19 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         missed_key_images: missed,
         reach_radius_m: info.reach_radius_m,
         final_distance_to_last_key_m: info.final_distance_to_last_key_m,
-        duration_s,
+        duration_s: t.duration_s,
         distance_m: info.distance_m,
-        mean_position_error_m: mean_pos,
-        max_position_error_m: max_pos,
-        mean_angular_error_rad: mean_ang,
-        max_angular_error_rad: max_ang,
-        mean_image_error_px: mean_img,
-        max_law_omega_step_radps: mean_max(law.iter().copied()).1,
-        max_law_omega_step_at_switch_radps: max_step_near(&law, &info.switch_ticks, half),
-        max_law_omega_step_at_rt_start_radps: max_step_at_rt_start(
-            records,
-            &law,
-            &info.switch_ticks,
-            half,
-        ),
-        rms_law_omega_step_radps: rms(&law),
-        max_wheel_omega_step_radps: mean_max(wheel.iter().copied()).1,
-        max_wheel_omega_step_at_switch_radps: max_step_near(&wheel, &info.switch_ticks, half),
+        mean_position_error_m: t.position_error_m.mean(),
+        max_position_error_m: t.position_error_m.max(),
+        mean_angular_error_rad: t.angular_error_rad.mean(),
+        max_angular_error_rad: t.angular_error_rad.max(),
+        mean_image_error_px: t.image_error_px.mean(),
+        max_law_omega_step_radps: t.max_law_omega_step_radps,
+        max_law_omega_step_at_switch_radps: t.max_law_omega_step_at_switch_radps,
+        max_law_omega_step_at_rt_start_radps: t.max_law_omega_step_at_rt_start_radps,
+        rms_law_omega_step_radps: t.rms_law_omega_step_radps,
+        max_wheel_omega_step_radps: t.max_wheel_omega_step_radps,
+        max_wheel_omega_step_at_switch_radps: t.max_wheel_omega_step_at_switch_radps,
         frames: f.frames,
         frames_used: f.used,
         frames_dropped: f.dropped(),
@@ -328,19 +252,15 @@ pub fn summarise(records: &[TickRecord], info: &RunSummaryInput) -> Metrics {
         frames_accounting_consistent: f.consistent(),
         link: info.link,
         session: info.session,
-        ticks: records.len() as u64,
+        ticks: t.ticks,
         seed: info.seed,
         pixel_noise_px: info.pixel_noise_px,
         settled_from_key: info.settled_from_key,
-        settled_mean_position_error_m: settled_mean,
-        settled_max_position_error_m: settled_max,
-        max_switch_distance_m: max_switch_dist,
+        settled_mean_position_error_m: t.settled_position_error_m.mean(),
+        settled_max_position_error_m: t.settled_position_error_m.max(),
+        max_switch_distance_m: switch_distances.max(),
         switch_window_s: info.switch_window_s,
-        measurement_loss: super::stop_metrics::measurement_loss(
-            records,
-            info.tick_period_s,
-            info.switch_window_s,
-        ),
+        measurement_loss: t.measurement_loss,
         switches: switch_metrics(&info.switches),
         stop_time_after_link_loss_s: stop_time_after_link_loss_s(&info.link_outages),
         link_outages: info.link_outages.clone(),

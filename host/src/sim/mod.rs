@@ -9,6 +9,9 @@
 //! * [`sim_board`]: the firmware node on a board with motor drivers, encoders and the wheel speed loop.
 //! * [`metrics`]: ground-truth errors and `metrics.json`.
 //! * [`trajectory`]: the per-tick records and `trajectory.csv`.
+//! * [`tick_stats`]: the tick figures of `metrics.json`, computed online.
+//! * [`record_stream`]: the records of a streamed run: `trajectory.csv` as it goes, a decimated
+//!   series for the plots.
 //! * [`reach`]: which key images the robot reached, and the completion rule.
 //! * [`accounting`]: bytes and frames of the link per direction, the fate of every camera frame.
 //! * [`link_faults`]: what the link outages did (stop, standstill, resume) and the faults reported.
@@ -46,6 +49,7 @@ pub mod plant;
 pub mod plots;
 pub mod pose;
 pub mod reach;
+pub mod record_stream;
 pub mod recorder;
 pub mod render;
 pub mod resource_metrics;
@@ -58,6 +62,7 @@ pub mod stop_metrics;
 pub mod switch_metrics;
 pub mod switch_plot;
 pub mod teach;
+pub mod tick_stats;
 pub mod trajectory;
 pub mod vision_faults;
 pub mod world;

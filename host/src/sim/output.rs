@@ -26,18 +26,25 @@ pub fn ensure_dir(dir: &Path) -> Result<(), SimError> {
     })
 }
 
-/// Writes `metrics.json`, `trajectory.csv` and the plots of one run into `dir`; returns the files.
+/// File name of the per-tick records.
+pub const TRAJECTORY_FILE: &str = "trajectory.csv";
+
+/// Writes `metrics.json`, `trajectory.csv` (unless the run streamed it there already) and the
+/// plots (from the run's decimated series) of one run into `dir`; returns the files.
 pub fn write_run(dir: &Path, world: &World, out: &RunOutput) -> Result<Vec<PathBuf>, SimError> {
     ensure_dir(dir)?;
     let metrics = dir.join("metrics.json");
     write(&metrics, &to_json(&out.metrics)?)?;
-    let traj = dir.join("trajectory.csv");
-    write(&traj, &trajectory_csv(&out.records))?;
+    let traj = dir.join(TRAJECTORY_FILE);
+    let streamed_here = matches!(&out.trajectory, Some(Ok(path)) if *path == traj);
+    if !streamed_here {
+        write(&traj, &trajectory_csv(&out.records))?;
+    }
     let title = format!(
         "{}: taught path, replayed path ({} {}), key images",
         world.scenario.name, out.metrics.measurement, out.metrics.controller
     );
-    plot_run(dir, &title, &world.path, &out.key_poses, &out.records)?;
+    plot_run(dir, &title, &world.path, &out.key_poses, &out.plot_series)?;
     let sw = dir.join("switches.csv");
     write(&sw, &switches_csv(&out.switches))?;
     let keys = dir.join("keys.csv");

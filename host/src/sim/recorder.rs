@@ -14,6 +14,7 @@ use super::metrics::TickRecord;
 use super::path::Path;
 use super::pose::{wrap_angle, Pose};
 use super::reach::ReachTracker;
+use super::record_stream::RecordStream;
 use super::teach::KeyImage;
 use vpf_firmware::SwitchCause;
 use vpf_protocol::{ControllerState, FaultCode, Measurement, Segment};
@@ -55,8 +56,11 @@ pub struct Recorder<'a> {
     path: &'a Path,
     keys: &'a [KeyImage],
     segments: &'a [Segment],
-    /// One record per controller tick while running (and while held for lost measurements).
+    /// One record per controller tick while running (and while held for lost measurements);
+    /// empty when the records are streamed ([`Recorder::stream_to`]).
     pub records: Vec<TickRecord>,
+    /// Where the records go instead of `records`, when streamed.
+    pub stream: Option<RecordStream>,
     /// Every switch, in order.
     pub switches: Vec<SwitchEvent>,
     /// Record indices of the switches.
@@ -68,6 +72,8 @@ pub struct Recorder<'a> {
     /// What the frames told of the estimator.
     pub estimator: EstimatorLog,
     start_us: Option<u64>,
+    /// Records made so far (kept or streamed).
+    ticks: usize,
     s_hint_m: f64,
     /// The switch whose new segment has had no measurement held yet.
     awaiting_m0: Option<usize>,
@@ -91,12 +97,14 @@ impl<'a> Recorder<'a> {
             keys,
             segments,
             records: Vec::new(),
+            stream: None,
             switches: Vec::new(),
             switch_ticks: Vec::new(),
             reach: ReachTracker::new(keys.iter().map(|k| k.pose).collect()),
             frames: FrameAccounting::default(),
             estimator: EstimatorLog::default(),
             start_us: None,
+            ticks: 0,
             s_hint_m: start_s_m,
             awaiting_m0: None,
             last_image_error_px: f64::NAN,
@@ -104,6 +112,12 @@ impl<'a> Recorder<'a> {
             was_running: false,
             finished: false,
         }
+    }
+
+    /// From now on the records go to `stream` (written, summed up, decimated) instead of
+    /// `records`: host memory no longer grows with the route.
+    pub fn stream_to(&mut self, stream: RecordStream) {
+        self.stream = Some(stream);
     }
 
     /// A controller tick at `t_us` with the robot at `pose`.
@@ -147,7 +161,7 @@ impl<'a> Recorder<'a> {
                 f64::NAN
             }
         };
-        self.records.push(TickRecord {
+        let record = TickRecord {
             t_s,
             pose,
             s_m: c.s_m,
@@ -165,9 +179,14 @@ impl<'a> Recorder<'a> {
             target_index: p.target_index,
             measurement_timeout,
             measurement_lost,
-        });
+        };
+        match self.stream.as_mut() {
+            Some(stream) => stream.push(&record, p.switched),
+            None => self.records.push(record),
+        }
+        self.ticks += 1;
         if p.switched {
-            self.switch_ticks.push(self.records.len() - 1);
+            self.switch_ticks.push(self.ticks - 1);
             let key = self.keys.get(usize::from(p.target_index));
             let key_s_m = key.map_or(f64::NAN, |k| k.s_m);
             let route_end = p.switch_cause == Some(SwitchCause::RouteEnd);

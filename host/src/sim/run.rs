@@ -16,6 +16,7 @@ use super::measure::{EstimatorConfig, DEFAULT_MIN_ABS_F2};
 use super::metrics::{Metrics, TickRecord};
 use super::plant::Plant;
 use super::pose::Pose;
+use super::record_stream::{RecordStream, TrajectoryWriter};
 pub use super::recorder::SwitchEvent;
 use super::scenario::Scenario;
 use super::sim_board::SimBoard;
@@ -89,6 +90,12 @@ pub struct RunOutput {
     pub key_odometry: Vec<OdometryReading>,
     /// Every switch, in order.
     pub switches: Vec<SwitchEvent>,
+    /// The records the plots draw: at most [`super::record_stream::PLOT_POINTS`] of them, evenly spread over the run
+    /// (all of a short run).
+    pub plot_series: Vec<TickRecord>,
+    /// Where `trajectory.csv` was written as the run went ([`run_streaming`]), or why writing
+    /// it failed; `None` when the records were kept in `records` instead.
+    pub trajectory: Option<Result<std::path::PathBuf, String>>,
 }
 
 /// Everything a run fixes before the loop starts: the seed, the taught memory and plan, the
@@ -271,4 +278,43 @@ pub fn run_prepared<M: Mcu>(
 pub fn run(world: &World, opts: &RunOptions) -> Result<RunOutput, SimError> {
     let setup = prepare(world, opts)?;
     run_prepared(world, &setup, SimBoard::new(&world.scenario.motor))
+}
+
+/// Runs the scenario of `world` once like [`run`], streaming its tick records instead of keeping
+/// them: `trajectory.csv` is written into `dir` as the run goes, the tick figures of the
+/// metrics are computed online and the plots get a decimated series, so host memory does not
+/// grow with the route (`records` of the output is empty).
+pub fn run_streaming(
+    world: &World,
+    opts: &RunOptions,
+    dir: &std::path::Path,
+) -> Result<RunOutput, SimError> {
+    let setup = prepare(world, opts)?;
+    super::output::ensure_dir(dir)?;
+    let trajectory = TrajectoryWriter::create(&dir.join(super::output::TRAJECTORY_FILE))?;
+    let started = std::time::Instant::now();
+    let mut closed_loop = ClosedLoop::new(world, &setup, SimBoard::new(&world.scenario.motor))?;
+    let sc = &world.scenario;
+    closed_loop.stream_records(RecordStream::new(
+        1.0 / f64::from(sc.rates.controller_hz.max(1)),
+        sc.metrics.switch_window_s,
+        sc.metrics.settled_from_key,
+        Some(trajectory),
+    ));
+    let end = closed_loop.run_to_end()?;
+    let mut out = closed_loop.finish(end == Flow::Finished);
+    if let Some(Err(reason)) = &out.trajectory {
+        return Err(SimError::Io {
+            path: dir
+                .join(super::output::TRAJECTORY_FILE)
+                .display()
+                .to_string(),
+            source: std::io::Error::other(reason.clone()),
+        });
+    }
+    out.metrics.resources = super::resource_metrics::ResourceMetrics::measure(
+        started.elapsed(),
+        out.metrics.distance_m,
+    );
+    Ok(out)
 }

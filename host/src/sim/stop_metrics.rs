@@ -5,6 +5,7 @@
 
 use super::trajectory::TickRecord;
 use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
 
 /// The stops for lost measurements of one run and the resumes after them.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -40,41 +41,11 @@ pub struct MeasurementLossMetrics {
 /// time constants of the `[motor]` model) [s].
 pub const WHEEL_SETTLE_S: f64 = 0.1;
 
-/// One stop: the first held tick, the first at standstill, the resume tick (if any).
-struct Episode {
-    stop: usize,
-    standstill: Option<usize>,
-    resume: Option<usize>,
-}
-
-fn episodes(records: &[TickRecord]) -> Vec<Episode> {
-    let mut out: Vec<Episode> = Vec::new();
-    let mut open: Option<Episode> = None;
-    for (k, r) in records.iter().enumerate() {
-        match (&mut open, r.measurement_lost) {
-            (None, true) => {
-                open = Some(Episode {
-                    stop: k,
-                    standstill: None,
-                    resume: None,
-                })
-            }
-            (Some(e), true) => {
-                if e.standstill.is_none() && r.v_mps == 0.0 && r.omega_radps == 0.0 {
-                    e.standstill = Some(k);
-                }
-            }
-            (Some(_), false) => {
-                if let Some(mut e) = open.take() {
-                    e.resume = Some(k);
-                    out.push(e);
-                }
-            }
-            (None, false) => {}
-        }
-    }
-    out.extend(open);
-    out
+/// The stop being followed: its first held tick and time, when it first stood still.
+#[derive(Clone, Copy, Debug)]
+struct OpenStop {
+    t_stop_s: f64,
+    standstill: Option<(usize, f64)>,
 }
 
 /// The law's omega with held ticks at 0 (what a standing controller commands).
@@ -86,6 +57,142 @@ fn law_or_held(r: &TickRecord) -> f64 {
     }
 }
 
+/// The measurement-loss figures computed online, one tick record at a time.
+#[derive(Clone, Debug)]
+pub struct LossStats {
+    tick_period_s: f64,
+    half: usize,
+    settle: usize,
+    m: MeasurementLossMetrics,
+    open: Option<OpenStop>,
+    /// The previous record's pose, law omega (held ticks at 0) and law omega.
+    prev: Option<(f64, f64, f64, f64)>,
+    last_t_s: Option<f64>,
+    /// Last tick of each resume window still open.
+    resume_windows: Vec<usize>,
+    timeout_ticks: u64,
+    last_faulty: Option<usize>,
+    /// Steps clear of faults so far, waiting for the `half` ticks after them.
+    away: VecDeque<(usize, f64)>,
+}
+
+impl LossStats {
+    /// Figures of ticks of `tick_period_s`; `window_s` is the half width of the resume window
+    /// and of the margin around the faults.
+    pub fn new(tick_period_s: f64, window_s: f64) -> Self {
+        Self {
+            tick_period_s,
+            half: (window_s / tick_period_s).round() as usize,
+            settle: (WHEEL_SETTLE_S / tick_period_s).round() as usize,
+            m: MeasurementLossMetrics::default(),
+            open: None,
+            prev: None,
+            last_t_s: None,
+            resume_windows: Vec::new(),
+            timeout_ticks: 0,
+            last_faulty: None,
+            away: VecDeque::new(),
+        }
+    }
+
+    /// Record `k` (the ticks in order from 0).
+    pub fn push(&mut self, k: usize, r: &TickRecord) {
+        let prev = self
+            .prev
+            .replace((r.pose.x_m, r.pose.y_m, law_or_held(r), r.omega_law_radps));
+        self.last_t_s = Some(r.t_s);
+        match (&mut self.open, r.measurement_lost) {
+            (None, true) => {
+                self.m.stops += 1;
+                self.m.stop_times_s.push(r.t_s);
+                self.open = Some(OpenStop {
+                    t_stop_s: r.t_s,
+                    standstill: None,
+                });
+            }
+            (Some(stop), true) => {
+                if stop.standstill.is_none() && r.v_mps == 0.0 && r.omega_radps == 0.0 {
+                    stop.standstill = Some((k, r.t_s));
+                }
+                if let (Some((still, _)), Some((x0, y0, _, _))) = (stop.standstill, prev) {
+                    if k > still + self.settle {
+                        self.m.distance_while_standing_m +=
+                            (r.pose.x_m - x0).hypot(r.pose.y_m - y0);
+                    }
+                }
+            }
+            (Some(_), false) => {
+                if let Some(stop) = self.open.take() {
+                    self.close(stop, r.t_s);
+                    self.m.resumes += 1;
+                    self.m.resume_times_s.push(r.t_s);
+                    self.resume_windows.push(k + self.half);
+                }
+            }
+            (None, false) => {}
+        }
+        if let Some((_, _, held0, law0)) = prev {
+            let step = (law_or_held(r) - held0).abs();
+            if !self.resume_windows.is_empty() && step.is_finite() {
+                self.m.max_law_omega_step_at_resume_radps =
+                    self.m.max_law_omega_step_at_resume_radps.max(step);
+            }
+            self.away_step(k, (r.omega_law_radps - law0).abs(), r);
+        } else if r.measurement_timeout || r.measurement_lost {
+            self.last_faulty = Some(k);
+        }
+        self.resume_windows.retain(|&hi| k < hi);
+        if r.measurement_timeout {
+            self.timeout_ticks += 1;
+        }
+    }
+
+    /// The step into tick `k` of a run's normal steps: counted once no tick within `half` of it
+    /// (`half + 1` before) has a measurement fault.
+    fn away_step(&mut self, k: usize, step: f64, r: &TickRecord) {
+        if r.measurement_timeout || r.measurement_lost {
+            self.last_faulty = Some(k);
+            self.away.clear();
+        }
+        let lo = k.saturating_sub(self.half + 1);
+        if self.last_faulty.is_none_or(|f| f < lo) {
+            self.away.push_back((k, step));
+        }
+        while self.away.front().is_some_and(|(n, _)| n + self.half <= k) {
+            if let Some((_, s)) = self.away.pop_front() {
+                self.count_away(s);
+            }
+        }
+    }
+
+    fn count_away(&mut self, step: f64) {
+        if step.is_finite() {
+            self.m.max_law_omega_step_away_radps = self.m.max_law_omega_step_away_radps.max(step);
+        }
+    }
+
+    /// A stop ends (a resume, or the end of the run) at `t_end_s`.
+    fn close(&mut self, stop: OpenStop, t_end_s: f64) {
+        self.m.time_stopped_s += t_end_s - stop.t_stop_s;
+        let t_still = stop.standstill.map_or(t_end_s, |(_, t)| t);
+        self.m.max_time_to_standstill_s =
+            self.m.max_time_to_standstill_s.max(t_still - stop.t_stop_s);
+    }
+
+    /// The figures of the records pushed.
+    pub fn finish(mut self) -> MeasurementLossMetrics {
+        let t_end = self.last_t_s.map_or(0.0, |t| t + self.tick_period_s);
+        if let Some(stop) = self.open.take() {
+            self.close(stop, t_end);
+        }
+        while let Some((_, s)) = self.away.pop_front() {
+            self.count_away(s);
+        }
+        self.m.feedforward_only_s = self.timeout_ticks as f64 * self.tick_period_s;
+        self.m
+    }
+}
+
 /// The measurement-loss figures of `records` (ticks of `tick_period_s`); `window_s` is the
 /// half width of the resume window and of the margin around the faults.
 pub fn measurement_loss(
@@ -93,54 +200,11 @@ pub fn measurement_loss(
     tick_period_s: f64,
     window_s: f64,
 ) -> MeasurementLossMetrics {
-    let half = (window_s / tick_period_s).round() as usize;
-    let t_end = records.last().map_or(0.0, |r| r.t_s + tick_period_s);
-    let mut m = MeasurementLossMetrics::default();
-    for e in episodes(records) {
-        let t_stop = records[e.stop].t_s;
-        let t_resume = e.resume.map_or(t_end, |k| records[k].t_s);
-        m.stops += 1;
-        m.stop_times_s.push(t_stop);
-        m.time_stopped_s += t_resume - t_stop;
-        let t_still = e.standstill.map_or(t_resume, |k| records[k].t_s);
-        m.max_time_to_standstill_s = m.max_time_to_standstill_s.max(t_still - t_stop);
-        if let Some(still) = e.standstill {
-            let end = e.resume.unwrap_or(records.len());
-            let settle = (WHEEL_SETTLE_S / tick_period_s).round() as usize;
-            let from = (still + settle).min(end);
-            m.distance_while_standing_m += records[from..end]
-                .windows(2)
-                .map(|w| (w[1].pose.x_m - w[0].pose.x_m).hypot(w[1].pose.y_m - w[0].pose.y_m))
-                .sum::<f64>();
-        }
-        if let Some(k) = e.resume {
-            m.resumes += 1;
-            m.resume_times_s.push(t_resume);
-            let hi = (k + half).min(records.len() - 1);
-            for n in k..=hi {
-                let step = (law_or_held(&records[n]) - law_or_held(&records[n - 1])).abs();
-                if step.is_finite() {
-                    m.max_law_omega_step_at_resume_radps =
-                        m.max_law_omega_step_at_resume_radps.max(step);
-                }
-            }
-        }
+    let mut stats = LossStats::new(tick_period_s, window_s);
+    for (k, r) in records.iter().enumerate() {
+        stats.push(k, r);
     }
-    m.feedforward_only_s =
-        records.iter().filter(|r| r.measurement_timeout).count() as f64 * tick_period_s;
-    let faulty = |r: &TickRecord| r.measurement_timeout || r.measurement_lost;
-    for n in 1..records.len() {
-        let lo = n.saturating_sub(half + 1);
-        let hi = (n + half).min(records.len() - 1);
-        if records[lo..=hi].iter().any(faulty) {
-            continue;
-        }
-        let step = (records[n].omega_law_radps - records[n - 1].omega_law_radps).abs();
-        if step.is_finite() {
-            m.max_law_omega_step_away_radps = m.max_law_omega_step_away_radps.max(step);
-        }
-    }
-    m
+    stats.finish()
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! The per-tick records of a run and `trajectory.csv`, one line per tick.
 
 use super::pose::Pose;
-use std::fmt::Write as _;
+use std::io::Write;
 
 /// One controller tick as seen by the simulator (ground truth and controller internals).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,39 +48,49 @@ pub const TRAJECTORY_HEADER: &str = "t_s,x_m,y_m,phi_rad,s_m,position_error_m,la
 angular_error_rad,image_error_px,v_mps,omega_radps,v_law_mps,omega_law_radps,omega_t_radps,m,m_d,\
 target,measurement_timeout,measurement_lost";
 
-/// `trajectory.csv`: one line per tick.
+/// Writes the header line of `trajectory.csv`.
+pub fn write_trajectory_header(out: &mut impl Write) -> std::io::Result<()> {
+    writeln!(out, "{TRAJECTORY_HEADER}")
+}
+
+/// Writes one tick's line of `trajectory.csv`.
+pub fn write_trajectory_line(out: &mut impl Write, r: &TickRecord) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "{:.4},{:.5},{:.5},{:.6},{:.4},{:.5},{:.5},{:.6},{:.3},{:.5},{:.6},{:.5},{:.6},{:.6},\
+         {:.6},{:.6},{},{},{}",
+        r.t_s,
+        r.pose.x_m,
+        r.pose.y_m,
+        r.pose.phi_rad,
+        r.s_m,
+        r.position_error_m,
+        r.lateral_error_m,
+        r.angular_error_rad,
+        r.image_error_px,
+        r.v_mps,
+        r.omega_radps,
+        r.v_law_mps,
+        r.omega_law_radps,
+        r.omega_t_radps,
+        r.m,
+        r.m_d,
+        r.target_index,
+        u8::from(r.measurement_timeout),
+        u8::from(r.measurement_lost)
+    )
+}
+
+/// `trajectory.csv`: one line per tick (a run that streams its records writes the same lines
+/// as it goes, [`super::record_stream::TrajectoryWriter`]).
 pub fn trajectory_csv(records: &[TickRecord]) -> String {
-    let mut out = String::with_capacity(records.len() * 160);
-    out.push_str(TRAJECTORY_HEADER);
-    out.push('\n');
+    let mut out: Vec<u8> = Vec::with_capacity(records.len() * 160 + 256);
+    // Writing to a Vec cannot fail.
+    let _ = write_trajectory_header(&mut out);
     for r in records {
-        // Writing to a String cannot fail.
-        let _ = writeln!(
-            out,
-            "{:.4},{:.5},{:.5},{:.6},{:.4},{:.5},{:.5},{:.6},{:.3},{:.5},{:.6},{:.5},{:.6},{:.6},\
-             {:.6},{:.6},{},{},{}",
-            r.t_s,
-            r.pose.x_m,
-            r.pose.y_m,
-            r.pose.phi_rad,
-            r.s_m,
-            r.position_error_m,
-            r.lateral_error_m,
-            r.angular_error_rad,
-            r.image_error_px,
-            r.v_mps,
-            r.omega_radps,
-            r.v_law_mps,
-            r.omega_law_radps,
-            r.omega_t_radps,
-            r.m,
-            r.m_d,
-            r.target_index,
-            u8::from(r.measurement_timeout),
-            u8::from(r.measurement_lost)
-        );
+        let _ = write_trajectory_line(&mut out, r);
     }
-    out
+    String::from_utf8_lossy(&out).into_owned()
 }
 
 #[cfg(test)]
