@@ -159,6 +159,12 @@ pub(super) fn blur(image: &mut [f32], width: usize, height: usize, sigma_px: f32
         });
 }
 
+/// `v` rounded to the nearest grey level in 0 to 255 (halves up), without a library call.
+#[inline]
+fn to_u8(v: f32) -> u8 {
+    (v.clamp(0.0, 255.0) + 0.5) as u8
+}
+
 /// Adds sensor noise of `sigma` grey levels to row `row` of frame `frame`, then rounds to 8 bits.
 pub(super) fn quantise_row(
     values: &[f32],
@@ -172,11 +178,11 @@ pub(super) fn quantise_row(
             ChaCha8Rng::seed_from_u64(stream_seed(settings.seed, STREAM_SENSOR_NOISE, frame, row));
         for (o, v) in out.iter_mut().zip(values) {
             let n: f32 = rng.sample(StandardNormal);
-            *o = (v + settings.noise_sigma * n).round().clamp(0.0, 255.0) as u8;
+            *o = to_u8(v + settings.noise_sigma * n);
         }
     } else {
         for (o, v) in out.iter_mut().zip(values) {
-            *o = v.round().clamp(0.0, 255.0) as u8;
+            *o = to_u8(*v);
         }
     }
 }

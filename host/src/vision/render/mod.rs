@@ -74,11 +74,13 @@ impl std::fmt::Display for RenderError {
 
 impl std::error::Error for RenderError {}
 
-/// A tile's cone of rays: unit axis (canonical frame) and cosine of its half-angle.
+/// A tile's cone of rays: unit axis (canonical frame) and cosine and sine of its half-angle.
 #[derive(Clone, Copy, Debug)]
 struct TileCone {
     axis: Vector3<f64>,
     cos_half: f32,
+    /// Sine of the half-angle, `None` when it exceeds 90 degrees.
+    sin_half: Option<f32>,
 }
 
 /// Renders images of one camera: its per-pixel rays, angular pixel sizes and vignetting,
@@ -167,6 +169,7 @@ impl Renderer {
                     } else {
                         half.cos() as f32
                     },
+                    sin_half: (half < std::f64::consts::FRAC_PI_2).then(|| half.sin() as f32),
                 })
             })
             .collect();
@@ -228,10 +231,11 @@ impl Renderer {
                                 .iter()
                                 .copied()
                                 .filter(|&k| {
-                                    trace::sphere_meets_cone(
+                                    trace::rect_meets_cone(
                                         &rects[k as usize],
                                         &axis,
                                         cone.cos_half,
+                                        cone.sin_half,
                                     )
                                 })
                                 .collect()
@@ -243,6 +247,7 @@ impl Renderer {
                 for (row_in_band, row) in band.chunks_mut(self.width).enumerate() {
                     let y = ty * TILE_PX + row_in_band;
                     let mut hint = None;
+                    let mut cache = texture::SampleCache::default();
                     for (x, value) in row.iter_mut().enumerate() {
                         let i = y * self.width + x;
                         let Some(c) = self.rays[i] else {
@@ -261,6 +266,7 @@ impl Renderer {
                             self.spread_rad[i],
                             scene.background,
                             &mut hint,
+                            &mut cache,
                         );
                     }
                 }

@@ -60,11 +60,6 @@ fn unit(h: u64, k: u32) -> f32 {
     ((h >> (8 * k)) & 0xFF) as f32 / 256.0
 }
 
-/// Smooth ramp from 0 at `a` to 1 at `b`.
-fn ramp(x: f32, a: f32, b: f32) -> f32 {
-    ((x - a) / (b - a)).clamp(0.0, 1.0)
-}
-
 /// floor(x) as an integer, without a library call (the baseline x86-64 target has no rounding
 /// instruction); exact for |x| < 2^31.
 fn floor_i32(x: f32) -> i32 {
@@ -80,66 +75,148 @@ fn lattice_hash(seed: u32, i: i32, j: i32) -> u32 {
     h ^ (h >> 12)
 }
 
-/// Bilinear value noise of period-1 cells at (u, v), in [-1, 1].
-fn value_noise(seed: u64, u: f32, v: f32) -> f32 {
-    let (i, j) = (floor_i32(u), floor_i32(v));
-    let (a, b) = (u - i as f32, v - j as f32);
-    // Smoothstep weights: no visible grid of creases.
-    let (a, b) = (a * a * (3.0 - 2.0 * a), b * b * (3.0 - 2.0 * b));
-    let seed = (seed ^ (seed >> 32)) as u32;
+/// Fills a level's cell cache entry: the rectangle of cell (i, j), if it holds one, as
+/// (x0, x1, y0, y1, shade) in cell units.
+fn cell_rect(seed: u64, level: u32, i: i32, j: i32) -> Option<[f32; 5]> {
+    let h = hash(seed, level, i, j);
+    if h % 100 >= RECT_PROBABILITY {
+        return None;
+    }
+    // A rectangle inside the cell, at least a fifth of it on each side.
+    let x0 = 0.05 + 0.4 * unit(h, 1);
+    let x1 = x0 + 0.2 + (0.95 - x0 - 0.2) * unit(h, 2);
+    let y0 = 0.05 + 0.4 * unit(h, 3);
+    let y1 = y0 + 0.2 + (0.95 - y0 - 0.2) * unit(h, 4);
+    Some([x0, x1, y0, y1, unit(h, 5) * 2.0 - 1.0])
+}
+
+/// The value noise's four lattice values around cell (i, j), in [-1, 1].
+fn noise_corners(seed: u32, i: i32, j: i32) -> [f32; 4] {
     let corner =
         |di: i32, dj: i32| (lattice_hash(seed, i + di, j + dj) >> 24) as f32 * (2.0 / 255.0) - 1.0;
-    let top = corner(0, 0) + (corner(1, 0) - corner(0, 0)) * a;
-    let bottom = corner(0, 1) + (corner(1, 1) - corner(0, 1)) * a;
-    top + (bottom - top) * b
+    [corner(0, 0), corner(1, 0), corner(0, 1), corner(1, 1)]
+}
+
+/// Maximum number of rectangle levels.
+const MAX_LEVELS: usize = 8;
+
+/// The last cells a run of samples met, per level: neighbouring pixels mostly fall in the same
+/// cells, whose hashes are then not recomputed (the values are the same either way).
+#[derive(Clone, Debug, Default)]
+pub(super) struct SampleCache {
+    cells: [Option<(u64, i32, i32, Option<[f32; 5]>)>; MAX_LEVELS],
+    noise: Option<(u32, i32, i32, [f32; 4])>,
+}
+
+/// A texture ready to sample: its cell sizes and their inverses, computed once per frame.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct PreparedTexture {
+    seed: u64,
+    noise_seed: u32,
+    mean: f32,
+    contrast: f32,
+    levels: usize,
+    cell_m: [f32; MAX_LEVELS],
+    inv_cell: [f32; MAX_LEVELS],
+    noise_cell_m: f32,
+    inv_noise_cell: f32,
+}
+
+/// A level's weight: 0 below half of [`LEVEL_FULL_FOOTPRINTS`] cells per footprint, rising
+/// linearly to 1 at it.
+#[inline]
+fn level_weight(cells_per_footprint: f32) -> f32 {
+    const LOW: f32 = LEVEL_FULL_FOOTPRINTS * 0.5;
+    const INV_SPAN: f32 = 1.0 / (LEVEL_FULL_FOOTPRINTS - LEVEL_FULL_FOOTPRINTS * 0.5);
+    ((cells_per_footprint - LOW) * INV_SPAN).clamp(0.0, 1.0)
+}
+
+impl PreparedTexture {
+    /// The prepared form of `texture`.
+    pub(super) fn new(texture: &Texture) -> Self {
+        let levels = texture.levels.clamp(1, MAX_LEVELS as u32) as usize;
+        let mut cell_m = [0.0f32; MAX_LEVELS];
+        let mut inv_cell = [0.0f32; MAX_LEVELS];
+        let mut cell = texture.scale_m;
+        for k in 0..levels {
+            cell_m[k] = cell;
+            inv_cell[k] = 1.0 / cell;
+            cell *= LEVEL_RATIO;
+        }
+        let noise_cell_m = texture.scale_m * 0.5;
+        Self {
+            seed: texture.seed,
+            noise_seed: (texture.seed ^ (texture.seed >> 32)) as u32,
+            mean: texture.mean,
+            contrast: texture.contrast,
+            levels,
+            cell_m,
+            inv_cell,
+            noise_cell_m,
+            inv_noise_cell: 1.0 / noise_cell_m,
+        }
+    }
+
+    /// The grey level at (u, v) [m] seen by a pixel whose footprint on the plane is
+    /// `footprint_m` wide; `cache` holds the cells of the previous samples.
+    #[inline]
+    pub(super) fn sample(&self, u: f32, v: f32, footprint_m: f32, cache: &mut SampleCache) -> f32 {
+        let inv_footprint = 1.0 / footprint_m.max(1e-5);
+        let noise_weight = level_weight(self.noise_cell_m * inv_footprint);
+        let mut value = 0.0;
+        if noise_weight > 0.0 {
+            let (nu, nv) = (u * self.inv_noise_cell, v * self.inv_noise_cell);
+            let (i, j) = (floor_i32(nu), floor_i32(nv));
+            let corners = match cache.noise {
+                Some((s, ci, cj, c)) if s == self.noise_seed && ci == i && cj == j => c,
+                _ => {
+                    let c = noise_corners(self.noise_seed, i, j);
+                    cache.noise = Some((self.noise_seed, i, j, c));
+                    c
+                }
+            };
+            let (a, b) = (nu - i as f32, nv - j as f32);
+            // Smoothstep weights: no visible grid of creases.
+            let (a, b) = (a * a * (3.0 - 2.0 * a), b * b * (3.0 - 2.0 * b));
+            let top = corners[0] + (corners[1] - corners[0]) * a;
+            let bottom = corners[2] + (corners[3] - corners[2]) * a;
+            value = NOISE_AMPLITUDE * noise_weight * (top + (bottom - top) * b);
+        }
+        for level in 0..self.levels {
+            // Cells per footprint; also the inverse of the footprint in cell units.
+            let cells_per_footprint = self.cell_m[level] * inv_footprint;
+            let weight = level_weight(cells_per_footprint);
+            if weight <= 0.0 {
+                break;
+            }
+            let (cu, cv) = (u * self.inv_cell[level], v * self.inv_cell[level]);
+            let (ci, cj) = (floor_i32(cu), floor_i32(cv));
+            let rect = match cache.cells[level] {
+                Some((s, i, j, r)) if s == self.seed && i == ci && j == cj => r,
+                _ => {
+                    let r = cell_rect(self.seed, level as u32, ci, cj);
+                    cache.cells[level] = Some((self.seed, ci, cj, r));
+                    r
+                }
+            };
+            if let Some([x0, x1, y0, y1, shade]) = rect {
+                let (lu, lv) = (cu - ci as f32, cv - cj as f32);
+                // Coverage of the footprint by the rectangle: linear across its edges.
+                let cover_u = ((lu - x0).min(x1 - lu) * cells_per_footprint + 0.5).clamp(0.0, 1.0);
+                let cover_v = ((lv - y0).min(y1 - lv) * cells_per_footprint + 0.5).clamp(0.0, 1.0);
+                let cover = cover_u * cover_v * weight;
+                value += (shade - value) * cover;
+            }
+        }
+        (self.mean + self.contrast * value.clamp(-1.0, 1.0)).clamp(0.0, 255.0)
+    }
 }
 
 impl Texture {
     /// The grey level at (u, v) [m] of the plane, seen by a pixel whose footprint on the plane is
     /// `footprint_m` wide.
     pub fn sample(&self, u: f32, v: f32, footprint_m: f32) -> f32 {
-        let footprint_m = footprint_m.max(1e-5);
-        let noise_cell = self.scale_m * 0.5;
-        let noise_weight = ramp(
-            noise_cell / footprint_m,
-            LEVEL_FULL_FOOTPRINTS * 0.5,
-            LEVEL_FULL_FOOTPRINTS,
-        );
-        let mut value =
-            NOISE_AMPLITUDE * noise_weight * value_noise(self.seed, u / noise_cell, v / noise_cell);
-        let mut cell = self.scale_m;
-        for level in 0..self.levels.clamp(1, 8) {
-            let cells_per_footprint = cell / footprint_m;
-            let weight = ramp(
-                cells_per_footprint,
-                LEVEL_FULL_FOOTPRINTS * 0.5,
-                LEVEL_FULL_FOOTPRINTS,
-            );
-            if weight <= 0.0 {
-                break;
-            }
-            let (cu, cv) = (u / cell, v / cell);
-            let (ci, cj) = (floor_i32(cu), floor_i32(cv));
-            let (fi, fj) = (ci as f32, cj as f32);
-            let h = hash(self.seed, level, ci, cj);
-            if h % 100 < RECT_PROBABILITY {
-                // A rectangle inside the cell, at least a fifth of it on each side.
-                let x0 = 0.05 + 0.4 * unit(h, 1);
-                let x1 = x0 + 0.2 + (0.95 - x0 - 0.2) * unit(h, 2);
-                let y0 = 0.05 + 0.4 * unit(h, 3);
-                let y1 = y0 + 0.2 + (0.95 - y0 - 0.2) * unit(h, 4);
-                let (lu, lv) = (cu - fi, cv - fj);
-                // Coverage of the footprint by the rectangle: linear across its edges.
-                let half = 0.5 * footprint_m / cell;
-                let cover_u = ((lu - x0).min(x1 - lu) / (2.0 * half) + 0.5).clamp(0.0, 1.0);
-                let cover_v = ((lv - y0).min(y1 - lv) / (2.0 * half) + 0.5).clamp(0.0, 1.0);
-                let cover = cover_u * cover_v * weight;
-                let shade = unit(h, 5) * 2.0 - 1.0;
-                value += (shade - value) * cover;
-            }
-            cell *= LEVEL_RATIO;
-        }
-        (self.mean + self.contrast * value.clamp(-1.0, 1.0)).clamp(0.0, 255.0)
+        PreparedTexture::new(self).sample(u, v, footprint_m, &mut SampleCache::default())
     }
 
     /// The grey level at (u, v) [m] seen sharply (a footprint of 0.1 mm).

@@ -4,7 +4,7 @@
 
 use super::pose::CameraPose;
 use super::scene::TexturedScene;
-use super::texture::Texture;
+use super::texture::{PreparedTexture, SampleCache};
 use nalgebra::Vector3;
 
 /// Smallest |cos| of the incidence used to widen a pixel's footprint on a plane.
@@ -23,12 +23,12 @@ pub(super) struct FrameRect {
     /// u . (centre - corner), v . (centre - corner).
     centre_uv: [f32; 2],
     size: [f32; 2],
-    /// Distance from the camera to the nearest point of the bounding sphere (0 inside it) [m].
+    /// Distance from the camera to the nearest point of the rectangle [m].
     pub(super) near_m: f32,
     /// Bounding sphere: centre relative to the camera, radius.
     sphere_centre: [f32; 3],
     sphere_radius: f32,
-    texture: Texture,
+    texture: PreparedTexture,
 }
 
 fn f3(v: &Vector3<f64>) -> [f32; 3] {
@@ -55,18 +55,42 @@ pub(super) fn frame_rects(scene: &TexturedScene, centre_m: &Vector3<f64>) -> Vec
                 plane_offset: n.dot(&rel) as f32,
                 centre_uv: [-r.u_axis.dot(&rel) as f32, -r.v_axis.dot(&rel) as f32],
                 size: [r.size_m[0] as f32, r.size_m[1] as f32],
-                near_m: (mid.norm() - 0.5 * r.size_m[0].hypot(r.size_m[1])).max(0.0) as f32,
+                near_m: nearest_distance_m(r, &rel) as f32,
                 sphere_centre: f3(&mid),
                 sphere_radius: (0.5 * r.size_m[0].hypot(r.size_m[1])) as f32,
-                texture: r.texture,
+                texture: PreparedTexture::new(&r.texture),
             }
         })
         .collect()
 }
 
-/// Whether a rectangle's bounding sphere meets the cone of directions around the unit `axis`
-/// whose half-angle has cosine `cos_half`.
-pub(super) fn sphere_meets_cone(rect: &FrameRect, axis: &[f32; 3], cos_half: f32) -> bool {
+/// Distance from the camera to the nearest point of the rectangle `r` whose corner is at `rel`
+/// from the camera [m].
+fn nearest_distance_m(r: &super::scene::TexturedRect, rel: &Vector3<f64>) -> f64 {
+    // The camera in the rectangle's coordinates, clamped onto it.
+    let a = (-r.u_axis.dot(rel)).clamp(0.0, r.size_m[0]);
+    let b = (-r.v_axis.dot(rel)).clamp(0.0, r.size_m[1]);
+    (rel + r.u_axis * a + r.v_axis * b).norm()
+}
+
+/// Whether a rectangle may be seen in the cone of directions around the unit `axis` whose
+/// half-angle has cosine `cos_half` and sine `sin_half` (`None` for a half-angle of more than
+/// 90 degrees): its bounding sphere meets the cone, and the cone reaches the side of the camera
+/// where the rectangle's plane lies.
+pub(super) fn rect_meets_cone(
+    rect: &FrameRect,
+    axis: &[f32; 3],
+    cos_half: f32,
+    sin_half: Option<f32>,
+) -> bool {
+    if let Some(sin_half) = sin_half {
+        // Directions towards the plane: d . n has the sign of the plane's offset. The cone misses
+        // that half-space when its axis is more than 90 degrees + half-angle from it.
+        let towards = dot(&rect.normal, axis) * rect.plane_offset.signum();
+        if rect.plane_offset != 0.0 && towards < -sin_half {
+            return false;
+        }
+    }
     let c = &rect.sphere_centre;
     let dist = dot(c, c).sqrt();
     if dist <= rect.sphere_radius {
@@ -106,7 +130,8 @@ fn hit_rect(r: &FrameRect, d: &[f32; 3], best_t: f32) -> Option<(f32, f32, f32, 
 /// The grey level seen along the world direction `d` (unit) from the camera, through the
 /// rectangles `candidates` of `rects` (in increasing [`FrameRect::near_m`]), by a pixel of angular
 /// size `spread_rad`; `background` where nothing is hit. `hint` is the rectangle the previous
-/// pixel hit (tried first: neighbours mostly see the same one), updated to this pixel's.
+/// pixel hit (tried first: neighbours mostly see the same one), updated to this pixel's; `cache`
+/// the texture cells of the previous pixels.
 pub(super) fn shade(
     rects: &[FrameRect],
     candidates: &[u32],
@@ -114,6 +139,7 @@ pub(super) fn shade(
     spread_rad: f32,
     background: f32,
     hint: &mut Option<u32>,
+    cache: &mut SampleCache,
 ) -> f32 {
     let mut best_t = f32::INFINITY;
     let mut best: Option<(u32, f32, f32, f32)> = None;
@@ -140,7 +166,7 @@ pub(super) fn shade(
     match best {
         Some((k, a, b, cos)) => {
             let footprint = best_t * spread_rad / cos.max(MIN_INCIDENCE_COS);
-            rects[k as usize].texture.sample(a, b, footprint)
+            rects[k as usize].texture.sample(a, b, footprint, cache)
         }
         None => background,
     }
