@@ -1,5 +1,6 @@
 //! `vpf bench estimator`: the image front end's time per frame and per stage (corners, pyramid,
-//! tracking, RANSAC, total) on rendered 640x480 frames, median and p95. The frames are written as
+//! tracking, RANSAC, total) on rendered 640x480 frames, median and p95; each frame's pyramid is
+//! built once, as along a live sequence. The frames are written as
 //! PNG with the camera (`camera.json`) and our figures (`ours.json`), so `bench/opencv_compare.py`
 //! runs OpenCV's equivalent pipeline on the same files and prints the ratio.
 
@@ -13,7 +14,9 @@ use vpf_host::vision::corners::{detect_corners, CornerOptions};
 use vpf_host::vision::frontend::{measure_pixels, pixel_estimator_config, PixelTriplets};
 use vpf_host::vision::lk::{track, LkOptions};
 use vpf_host::vision::pyramid::{Pyramid, DEFAULT_LEVELS};
-use vpf_host::vision::synthetic::{Room, RoomPose};
+use vpf_host::vision::render::{
+    BoxSpec, CameraPose, ImageSettings, Renderer, Texture, TexturedScene,
+};
 use vpf_protocol::MeasurementKind;
 
 /// Arguments of `vpf bench estimator`.
@@ -62,6 +65,28 @@ fn stage(name: &'static str, mut v: Vec<f64>) -> Stage {
     }
 }
 
+/// The bench's world: a textured room 2 m around the drive with two boxes in view, and the
+/// camera's height [m].
+fn bench_world() -> (TexturedScene, f64) {
+    let boxes = [
+        BoxSpec {
+            centre_m: [0.9, 0.5],
+            size_m: [0.6, 0.6, 0.9],
+            yaw_rad: 0.4,
+        },
+        BoxSpec {
+            centre_m: [-1.0, 1.2],
+            size_m: [0.8, 0.5, 1.2],
+            yaw_rad: -0.2,
+        },
+    ];
+    let route = [[0.0, -3.5], [0.0, 1.5]];
+    (
+        TexturedScene::room(&route, 2.0, 2.5, &boxes, Texture::default()),
+        0.4,
+    )
+}
+
 /// Runs the bench.
 pub fn run(args: &EstimatorBenchArgs) -> anyhow::Result<()> {
     let dir = args.out.clone().unwrap_or_else(|| {
@@ -70,18 +95,24 @@ pub fn run(args: &EstimatorBenchArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
     let k = CameraIntrinsics::new(400.0, 400.0, 319.5, 239.5, 0.0);
     let camera = Camera::perspective_forward(k, 640, 480)?;
-    let room = Room::default();
+    let (scene, height_m) = bench_world();
+    let renderer = Renderer::new(&camera);
+    let settings = ImageSettings {
+        noise_sigma: 1.0,
+        ..ImageSettings::default()
+    };
     let n = args.frames.max(2);
     let mut frames = Vec::with_capacity(n);
     for i in 0..n {
         // A slow forward drive with a gentle weave, about 3 cm and 0.6 degrees between frames.
         let s = i as f64;
-        let pose = RoomPose {
-            x_m: 0.2 * (s * 0.08).sin(),
-            y_m: -3.0 + 0.03 * s,
-            phi_rad: 0.1 * (s * 0.05).sin(),
-        };
-        let img = room.render(&camera, &pose);
+        let pose = CameraPose::planar(
+            0.2 * (s * 0.08).sin(),
+            -3.0 + 0.03 * s,
+            0.1 * (s * 0.05).sin(),
+            height_m,
+        );
+        let img = renderer.render(&scene, &pose, &settings, i as u64);
         let path = dir.join(format!("frame_{i:04}.png"));
         img.save(&path)
             .with_context(|| format!("{}", path.display()))?;
@@ -103,16 +134,18 @@ pub fn run(args: &EstimatorBenchArgs) -> anyhow::Result<()> {
     let (mut t_corners, mut t_pyr, mut t_track, mut t_ransac, mut t_total) =
         (vec![], vec![], vec![], vec![], vec![]);
     let mut tracked = Vec::new();
-    // One warm-up pass, then the measured one.
+    // One warm-up pass, then the measured one. As along a live sequence, each frame's pyramid is
+    // built once and serves as the next pair's first.
     for pass in 0..2 {
+        let mut last: Option<Pyramid> = None;
         for pair in frames.windows(2) {
             let t0 = Instant::now();
             let corners = detect_corners(&pair[0], &corners_opts, &[]);
             let t1 = Instant::now();
-            let (a, b) = (
-                Pyramid::build(&pair[0], DEFAULT_LEVELS),
-                Pyramid::build(&pair[1], DEFAULT_LEVELS),
-            );
+            let a = last
+                .take()
+                .unwrap_or_else(|| Pyramid::build(&pair[0], DEFAULT_LEVELS));
+            let b = Pyramid::build(&pair[1], DEFAULT_LEVELS);
             let t2 = Instant::now();
             let moved = track(&a, &b, &corners, None, &lk)?;
             let t3 = Instant::now();
@@ -126,6 +159,7 @@ pub fn run(args: &EstimatorBenchArgs) -> anyhow::Result<()> {
             }
             let est = measure_pixels(&camera, &cfg, 1, &px);
             let t4 = Instant::now();
+            last = Some(b);
             if pass == 1 {
                 let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
                 t_corners.push(ms(t0, t1));

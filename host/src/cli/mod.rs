@@ -1,6 +1,7 @@
 //! Command-line parsing and the sub-commands of `vpf`.
 
 mod bench;
+mod bench_accuracy;
 mod bench_estimator;
 mod bench_firmware;
 mod demo;
@@ -121,6 +122,8 @@ enum BenchTarget {
     Firmware(bench_firmware::FirmwareBenchArgs),
     /// The image front end per stage (pyramid, tracking, RANSAC) on 640x480 frames.
     Estimator(bench_estimator::EstimatorBenchArgs),
+    /// RMS error of m from rendered frames, TT beside EG, for each camera kind.
+    Accuracy(bench_accuracy::AccuracyBenchArgs),
     /// Milliseconds per rendered 640x480 frame for each kind of camera (median, p95).
     Render {
         /// Frames timed per camera.
@@ -229,6 +232,10 @@ pub fn main() -> anyhow::Result<()> {
             target: Some(BenchTarget::Estimator(args)),
             ..
         } => bench_estimator::run(&args),
+        Command::Bench {
+            target: Some(BenchTarget::Accuracy(args)),
+            ..
+        } => bench_accuracy::run(&args),
         Command::Bench {
             target: Some(BenchTarget::Render { frames, json }),
             ..

@@ -2,8 +2,9 @@
 //! grid so every part of the view contributes points (the `optical-flow-lk` crate's detector).
 
 use image::GrayImage;
-use optical_flow_lk::{good_features_to_track_grid, Grid};
+use optical_flow_lk::{Corner, DetectorContext, Grid};
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
 
 /// Settings of the corner detector.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -33,6 +34,12 @@ impl Default for CornerOptions {
     }
 }
 
+thread_local! {
+    /// The detector's buffers (gradient and score planes, candidates), kept per thread so a
+    /// detection allocates nothing once the first image of a size has been seen.
+    static DETECTOR: RefCell<DetectorContext> = RefCell::new(DetectorContext::new());
+}
+
 /// Corners of `image` (pixel centres, x right, y down), strongest first, at most
 /// `options.max_corners`, none within `min_distance_px` of each other or of `existing`.
 pub fn detect_corners(
@@ -57,13 +64,17 @@ pub fn detect_corners(
         .map(|p| (p[0] as f32, p[1] as f32))
         .collect();
     let b = options.border_px;
-    let mut corners = good_features_to_track_grid(
-        image,
-        grid,
-        options.quality_level,
-        options.min_distance_px,
-        &existing,
-    );
+    let mut corners: Vec<Corner> = DETECTOR.with(|d| {
+        d.borrow_mut()
+            .detect_grid(
+                image,
+                grid,
+                options.quality_level,
+                options.min_distance_px,
+                &existing,
+            )
+            .to_vec()
+    });
     corners.retain(|c| c.x >= b && c.y >= b && c.x < w - b && c.y < h - b);
     corners.sort_by(|a, b| b.score.total_cmp(&a.score));
     corners.truncate(options.max_corners);

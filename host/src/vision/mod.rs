@@ -1,5 +1,6 @@
 //! From pixels: synthetic images of textured worlds and the image processing on them.
 //!
+//! * [`accuracy`]: m measured from rendered frames against the true m, TT beside EG.
 //! * [`render`]: textured planar worlds ray-cast through any camera of the unified model.
 //! * [`pyramid`], [`corners`], [`lk`]: image pyramids, Shi-Tomasi corners, pyramidal Lucas-Kanade
 //!   tracking with a forward-backward check.
@@ -9,6 +10,7 @@
 //!
 //! Images are the `image` crate's [`image::GrayImage`] (8-bit grayscale).
 
+pub mod accuracy;
 pub mod corners;
 pub mod frontend;
 pub mod lk;

@@ -33,9 +33,20 @@ pub fn normalise_contrast(image: &GrayImage) -> GrayImage {
     if raw.is_empty() {
         return image.clone();
     }
+    // Four partial histograms: consecutive equal pixels do not wait on one counter.
+    let mut partial = [[0u32; 256]; 4];
+    let mut chunks = raw.chunks_exact(4);
+    for q in &mut chunks {
+        for (h, &p) in partial.iter_mut().zip(q) {
+            h[usize::from(p)] += 1;
+        }
+    }
+    for &p in chunks.remainder() {
+        partial[0][usize::from(p)] += 1;
+    }
     let mut hist = [0u64; 256];
-    for &p in raw {
-        hist[usize::from(p)] += 1;
+    for (g, total) in hist.iter_mut().enumerate() {
+        *total = partial.iter().map(|h| u64::from(h[g])).sum();
     }
     let n = raw.len() as f64;
     let mean = hist
@@ -62,11 +73,15 @@ pub fn normalise_contrast(image: &GrayImage) -> GrayImage {
                 .clamp(0.0, 255.0) as u8
         })
         .collect();
-    let mut out = image.clone();
-    for p in out.iter_mut() {
-        *p = lut[usize::from(*p)];
-    }
-    out
+    let mapped: Vec<u8> = raw.iter().map(|&p| lut[usize::from(p)]).collect();
+    GrayImage::from_raw(image.width(), image.height(), mapped).unwrap_or_else(|| image.clone())
+}
+
+/// The 5-tap binomial sum a + 4b + 6c + 4d + e: of 8-bit values at most 4080, of those sums at
+/// most 65280, so both passes (and the rounding's + 128) fit 16 bits.
+#[inline(always)]
+fn binomial(a: u16, b: u16, c: u16, d: u16, e: u16) -> u16 {
+    a + 4 * b + 6 * c + 4 * d + e
 }
 
 /// `image` smoothed by [1 4 6 4 1]/16 in both directions (borders replicated) and halved.
@@ -74,30 +89,40 @@ fn pyr_down(image: &GrayImage) -> GrayImage {
     let (w, h) = (image.width() as usize, image.height() as usize);
     let (nw, nh) = (w / 2, h / 2);
     let src = image.as_raw();
-    // Horizontal pass at the even columns only, kept as u16 (sum of weights 16).
-    let mut rows = vec![0u16; nw * h];
     let clamp = |i: isize, n: usize| i.clamp(0, n as isize - 1) as usize;
-    for y in 0..h {
-        let line = &src[y * w..(y + 1) * w];
-        for x in 0..nw {
+    // Horizontal pass at the even columns only, kept as u16 (sum of weights 16). Columns whose
+    // taps all lie inside the row take the direct path; the few at the borders clamp.
+    let interior = 1..nw.min((w - 1) / 2);
+    let mut rows = vec![0u16; nw * h];
+    for (line, out) in src.chunks_exact(w).zip(rows.chunks_exact_mut(nw)) {
+        let px = |i: isize| u16::from(line[clamp(i, w)]);
+        for x in (0..nw).filter(|x| !interior.contains(x)) {
             let c = 2 * x as isize;
-            let px = |d: isize| u16::from(line[clamp(c + d, w)]);
-            rows[y * nw + x] = px(-2) + 4 * px(-1) + 6 * px(0) + 4 * px(1) + px(2);
+            out[x] = binomial(px(c - 2), px(c - 1), px(c), px(c + 1), px(c + 2));
+        }
+        for x in interior.clone() {
+            let t = &line[2 * x - 2..2 * x + 3];
+            out[x] = binomial(
+                u16::from(t[0]),
+                u16::from(t[1]),
+                u16::from(t[2]),
+                u16::from(t[3]),
+                u16::from(t[4]),
+            );
         }
     }
+    // Vertical pass at the even rows.
     let mut out = GrayImage::new(nw as u32, nh as u32);
     let dst: &mut [u8] = &mut out;
-    for y in 0..nh {
+    for (y, line) in dst.chunks_exact_mut(nw).enumerate() {
         let c = 2 * y as isize;
-        let r = |d: isize| &rows[clamp(c + d, h) * nw..clamp(c + d, h) * nw + nw];
+        let r = |d: isize| {
+            let k = clamp(c + d, h);
+            &rows[k * nw..k * nw + nw]
+        };
         let (a, b, m, d, e) = (r(-2), r(-1), r(0), r(1), r(2));
         for x in 0..nw {
-            let s = u32::from(a[x])
-                + 4 * u32::from(b[x])
-                + 6 * u32::from(m[x])
-                + 4 * u32::from(d[x])
-                + u32::from(e[x]);
-            dst[y * nw + x] = ((s + 128) / 256) as u8;
+            line[x] = ((binomial(a[x], b[x], m[x], d[x], e[x]) + 128) >> 8) as u8;
         }
     }
     out
