@@ -238,6 +238,9 @@ pub fn run_bench(scenario_name: &str, runs: usize, json: bool) -> anyhow::Result
     Ok(())
 }
 
+/// The render time goal: median milliseconds per 640x480 frame.
+const RENDER_GOAL_MS: f64 = 20.0;
+
 /// One camera kind's render figure.
 #[derive(Serialize)]
 struct RenderFigure {
@@ -363,12 +366,19 @@ pub fn run_render_bench(frames: usize, json: bool) -> anyhow::Result<()> {
         rayon::current_num_threads()
     );
     println!(
-        "  {:<30} {:>6} {:>10} {:>8} {:>12} {:>12} {:>9}",
-        "camera (world)", "rects", "median ms", "p95 ms", "+effects ms", "cpu ms/frame", "setup ms"
+        "  {:<30} {:>6} {:>10} {:>8} {:>12} {:>12} {:>9} {:>5}",
+        "camera (world)",
+        "rects",
+        "median ms",
+        "p95 ms",
+        "+effects ms",
+        "cpu ms/frame",
+        "setup ms",
+        "goal"
     );
     for f in &out {
         println!(
-            "  {:<30} {:>6} {:>10.2} {:>8.2} {:>12.2} {:>12} {:>9.1}",
+            "  {:<30} {:>6} {:>10.2} {:>8.2} {:>12.2} {:>12} {:>9.1} {:>5}",
             f.camera,
             f.scene_rects,
             f.median_ms,
@@ -376,8 +386,16 @@ pub fn run_render_bench(frames: usize, json: bool) -> anyhow::Result<()> {
             f.with_effects_median_ms,
             f.cpu_ms_per_frame
                 .map_or_else(|| "-".into(), |c| format!("{c:.2}")),
-            f.setup_ms
+            f.setup_ms,
+            if f.median_ms <= RENDER_GOAL_MS {
+                "met"
+            } else {
+                "not"
+            }
         );
     }
+    println!(
+        "  goal: a median of at most {RENDER_GOAL_MS} ms per 640x480 frame for each camera kind"
+    );
     Ok(())
 }

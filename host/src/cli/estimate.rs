@@ -196,7 +196,10 @@ pub fn run(args: &EstimateArgs) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use vpf_host::vision::synthetic::{true_tt_m_f2, Room, RoomPose};
+    use vpf_host::sim::estimator_figures::true_m;
+    use vpf_host::sim::pose::Pose;
+    use vpf_host::vision::render::BoxRoom;
+    use vpf_protocol::MeasurementKind;
 
     const CALIB: &str = "width_px = 320\nheight_px = 240\nmounting = \"forward\"\n\
         [intrinsics]\nalpha_x = 200.0\nalpha_y = 200.0\nu0 = 159.5\nv0 = 119.5\nxi = 0.0\n";
@@ -209,28 +212,27 @@ mod tests {
         std::fs::write(&calib, CALIB).unwrap();
         let (camera, _) = load_camera(&calib).unwrap();
         let poses = [
-            RoomPose {
+            Pose {
                 x_m: 0.0,
                 y_m: 0.0,
                 phi_rad: 0.0,
             },
-            RoomPose {
+            Pose {
                 x_m: 0.0,
                 y_m: -0.3,
                 phi_rad: 0.0,
             },
-            RoomPose {
+            Pose {
                 x_m: 0.08,
                 y_m: -0.15,
                 phi_rad: 0.03,
             },
         ];
         let names = ["target.png", "previous.png", "current.png"];
+        let room = BoxRoom::default();
+        let view = room.view(&camera);
         for (p, n) in poses.iter().zip(names) {
-            Room::default()
-                .render(&camera, p)
-                .save(dir.join(n))
-                .unwrap();
+            view.render(p).save(dir.join(n)).unwrap();
         }
         let mut args = EstimateArgs {
             calib: calib.clone(),
@@ -242,7 +244,7 @@ mod tests {
             json: true,
         };
         let r = estimate(&args).unwrap();
-        let (m_true, _) = true_tt_m_f2(&poses[0], &poses[1], &poses[2]);
+        let m_true = true_m(MeasurementKind::Tt, &poses[1], &poses[0], &poses[2]).unwrap();
         assert!(r.valid, "{r:?}");
         assert!(
             (f64::from(r.m) - m_true).abs() < 0.02,

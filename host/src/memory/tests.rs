@@ -4,7 +4,8 @@
 use super::teach::{teach, TeachFrame, TeachOptions};
 use super::*;
 use crate::camera::{CameraIntrinsics, Mounting};
-use crate::vision::synthetic::{Room, RoomPose};
+use crate::sim::pose::Pose;
+use crate::vision::render::BoxRoom;
 use std::path::PathBuf;
 
 fn calibration() -> CameraConfig {
@@ -19,20 +20,18 @@ fn calibration() -> CameraConfig {
 /// A straight drive along +y, `n` frames `step_m` apart, odometry exact.
 fn drive(n: usize, step_m: f64) -> Vec<Result<TeachFrame, String>> {
     let cam = Camera::from_config(&calibration()).unwrap();
-    let room = Room::default();
+    let room = BoxRoom::default();
+    let view = room.view(&cam);
     (0..n)
         .map(|i| {
             let y = -4.0 + step_m * i as f64;
             Ok(TeachFrame {
                 name: format!("frame_{i:03}.png"),
-                image: room.render(
-                    &cam,
-                    &RoomPose {
-                        x_m: 0.1,
-                        y_m: y,
-                        phi_rad: 0.0,
-                    },
-                ),
+                image: view.render(&Pose {
+                    x_m: 0.1,
+                    y_m: y,
+                    phi_rad: 0.0,
+                }),
                 odometry_m: Some(step_m * i as f64),
             })
         })

@@ -87,11 +87,11 @@ pub fn detect_corners(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vision::texture::{Texture, DEFAULT_GAIN, DEFAULT_OFFSET};
+    use crate::vision::tests_tracking::draw;
 
     #[test]
     fn corners_cover_a_textured_image_and_respect_the_settings() {
-        let img = Texture::new(1, 24.0).draw(320, 240, DEFAULT_GAIN, DEFAULT_OFFSET, |u, v| (u, v));
+        let img = draw(1, 320, 240, 1.0, 0.0, |u, v| (u, v));
         let o = CornerOptions {
             max_corners: 120,
             ..CornerOptions::default()

@@ -159,7 +159,9 @@ pub fn measure_pixels(
 mod tests {
     use super::*;
     use crate::camera::CameraIntrinsics;
-    use crate::vision::synthetic::{true_tt_m_f2, Room, RoomPose};
+    use crate::sim::estimator_figures::true_m;
+    use crate::sim::pose::Pose;
+    use crate::vision::render::BoxRoom;
 
     fn camera() -> Camera {
         let k = CameraIntrinsics::new(400.0, 400.0, 319.5, 239.5, 0.0);
@@ -169,29 +171,31 @@ mod tests {
     #[test]
     fn a_rendered_triplet_gives_m_and_f2_near_the_truth_with_tt_and_eg() {
         let cam = camera();
-        let room = Room::default();
-        let target = RoomPose {
+        let room = BoxRoom::default();
+        let view = room.view(&cam);
+        let target = Pose {
             x_m: 0.0,
             y_m: 0.0,
             phi_rad: 0.0,
         };
-        let previous = RoomPose {
+        let previous = Pose {
             x_m: 0.05,
             y_m: -0.4,
             phi_rad: 0.03,
         };
-        let current = RoomPose {
+        let current = Pose {
             x_m: 0.12,
             y_m: -0.22,
             phi_rad: -0.04,
         };
         let imgs: Vec<GrayImage> = [target, previous, current]
             .iter()
-            .map(|p| room.render(&cam, p))
+            .map(|p| view.render(p))
             .collect();
         let px = match_three(&imgs[0], &imgs[1], &imgs[2], &FrontEndOptions::default()).unwrap();
         assert!(px.len() >= 80, "{} triplets", px.len());
-        let (m_true, f2_true) = true_tt_m_f2(&target, &previous, &current);
+        let m_true = true_m(MeasurementKind::Tt, &previous, &target, &current).unwrap();
+        let f2_true = current.local_of(&target).1 / -previous.local_of(&target).1;
         let tt = measure_pixels(
             &cam,
             &pixel_estimator_config(&cam, MeasurementKind::Tt, EstimatorKind::Planar),

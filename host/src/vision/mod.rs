@@ -6,7 +6,6 @@
 //!   tracking with a forward-backward check.
 //! * [`track`]: the correspondences of a segment followed into the live images.
 //! * [`frontend`], [`measure`]: the per-frame estimator front end (method.md §3).
-//! * [`texture`], [`synthetic`]: a procedural texture and a small textured room for tests and benches.
 //!
 //! Images are the `image` crate's [`image::GrayImage`] (8-bit grayscale).
 
@@ -17,9 +16,7 @@ pub mod lk;
 pub mod measure;
 pub mod pyramid;
 pub mod render;
-pub mod synthetic;
-pub mod texture;
 pub mod track;
 
 #[cfg(test)]
-mod tests_tracking;
+pub(crate) mod tests_tracking;

@@ -168,8 +168,10 @@ mod tests {
     use crate::camera::{Camera, CameraConfig, CameraIntrinsics, Mounting};
     use crate::geometry::EstimatorKind;
     use crate::memory::teach::{teach, TeachFrame, TeachOptions};
+    use crate::sim::estimator_figures::true_m;
+    use crate::sim::pose::Pose;
     use crate::vision::frontend::{measure_pixels, pixel_estimator_config};
-    use crate::vision::synthetic::{true_tt_m_f2, Room, RoomPose};
+    use crate::vision::render::BoxRoom;
     use vpf_protocol::MeasurementKind;
 
     #[test]
@@ -181,8 +183,9 @@ mod tests {
             mounting: Mounting::Forward,
         };
         let cam = Camera::from_config(&calib).unwrap();
-        let room = Room::default();
-        let taught = |i: usize| RoomPose {
+        let room = BoxRoom::default();
+        let view = room.view(&cam);
+        let taught = |i: usize| Pose {
             x_m: 0.0,
             y_m: -4.0 + 0.05 * i as f64,
             phi_rad: 0.0,
@@ -190,7 +193,7 @@ mod tests {
         let frames = (0..13).map(|i| {
             Ok::<_, String>(TeachFrame {
                 name: format!("{i}"),
-                image: room.render(&cam, &taught(i)),
+                image: view.render(&taught(i)),
                 odometry_m: None,
             })
         });
@@ -217,12 +220,12 @@ mod tests {
         // Replay 6 cm to the right of the taught path, turned slightly, from key 1 towards key 2.
         let mut worst: f64 = 0.0;
         for k in 0..12 {
-            let pose = RoomPose {
+            let pose = Pose {
                 x_m: 0.06,
                 y_m: previous.y_m + 0.02 + 0.02 * k as f64,
                 phi_rad: 0.02,
             };
-            let px = tracker.advance(&room.render(&cam, &pose)).unwrap();
+            let px = tracker.advance(&view.render(&pose)).unwrap();
             assert!(
                 px.len() * 10 >= tracker.features() * 6,
                 "frame {k}: {} of {}",
@@ -231,7 +234,7 @@ mod tests {
             );
             let est = measure_pixels(&cam, &cfg, 2, &px);
             assert!(est.measurement.flags.is_valid(), "frame {k}: {est:?}");
-            let (m_true, _) = true_tt_m_f2(&target, &previous, &pose);
+            let m_true = true_m(MeasurementKind::Tt, &previous, &target, &pose).unwrap();
             worst = worst.max((f64::from(est.measurement.m) - m_true).abs());
         }
         eprintln!(

@@ -10,6 +10,7 @@
 
 mod effects;
 mod pose;
+mod room;
 mod scene;
 #[cfg(test)]
 mod tests;
@@ -18,6 +19,7 @@ mod trace;
 
 pub use effects::{ImageSettings, STREAM_LIGHTING, STREAM_SENSOR_NOISE};
 pub use pose::CameraPose;
+pub use room::{BoxRoom, RoomView};
 pub use scene::{BoxSpec, TexturedRect, TexturedScene};
 pub use texture::Texture;
 pub use trace::{trace, Hit};
