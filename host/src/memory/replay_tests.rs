@@ -6,7 +6,9 @@ use crate::camera::{CameraConfig, CameraIntrinsics, Mounting};
 use crate::geometry::EstimatorKind;
 use crate::memory::teach::{teach, TeachFrame, TeachOptions};
 use crate::vision::frontend::pixel_estimator_config;
-use crate::vision::synthetic::{true_tt_m_f2, Room, RoomPose};
+use crate::sim::estimator_figures::true_m;
+use crate::sim::pose::Pose;
+use crate::vision::render::BoxRoom;
 
 fn calibration() -> CameraConfig {
     CameraConfig {
@@ -17,8 +19,8 @@ fn calibration() -> CameraConfig {
     }
 }
 
-fn taught(i: usize) -> RoomPose {
-    RoomPose {
+fn taught(i: usize) -> Pose {
+    Pose {
         x_m: 0.0,
         y_m: -4.0 + 0.05 * i as f64,
         phi_rad: 0.0,
@@ -26,12 +28,13 @@ fn taught(i: usize) -> RoomPose {
 }
 
 /// Keys at frames 0, 6, 12, 18 of a straight drive (0.3 m apart).
-fn memory(room: &Room) -> VisualMemory {
+fn memory(room: &BoxRoom) -> VisualMemory {
     let cam = Camera::from_config(&calibration()).unwrap();
+    let view = room.view(&cam);
     let frames = (0..19).map(|i| {
         Ok::<_, String>(TeachFrame {
             name: format!("{i}"),
-            image: room.render(&cam, &taught(i)),
+            image: view.render(&taught(i)),
             odometry_m: Some(0.05 * i as f64),
         })
     });
@@ -45,19 +48,20 @@ fn memory(room: &Room) -> VisualMemory {
 
 #[test]
 fn localisation_picks_the_key_image_nearest_the_live_frame() {
-    let room = Room::default();
+    let room = BoxRoom::default();
     let memory = memory(&room);
     assert_eq!(memory.keys.len(), 4);
     let cam = memory.camera().unwrap();
+    let view = room.view(&cam);
     for (key, frame) in [(0usize, 1usize), (1, 6), (2, 11), (3, 18)] {
         // 4 cm to the side, slightly turned, near the key's frame.
         let p = taught(frame);
-        let live = RoomPose {
+        let live = Pose {
             x_m: 0.04,
             phi_rad: 0.02,
             ..p
         };
-        let got = localise(&memory, &room.render(&cam, &live));
+        let got = localise(&memory, &view.render(&live));
         assert_eq!(got, Some(key), "live frame near taught frame {frame}");
     }
     assert!(similarity(&thumbnail(&memory.keys[1].image), &thumbnail(&memory.keys[1].image)) > 0.999);
@@ -65,9 +69,10 @@ fn localisation_picks_the_key_image_nearest_the_live_frame() {
 
 #[test]
 fn the_front_end_measures_m_near_the_truth_and_the_next_target_near_the_end() {
-    let room = Room::default();
+    let room = BoxRoom::default();
     let memory = memory(&room);
     let cam = memory.camera().unwrap();
+    let view = room.view(&cam);
     let cfg = pixel_estimator_config(&cam, MeasurementKind::Tt, EstimatorKind::Planar);
     let mut front = ReplayFrontEnd::new(&memory, cam, cfg, ReplayOptions::default());
     let (previous, target) = (taught(6), taught(12));
@@ -75,15 +80,16 @@ fn the_front_end_measures_m_near_the_truth_and_the_next_target_near_the_end() {
     let mut next_seen = 0;
     let mut first_next = None;
     for k in 0..14 {
-        let pose = RoomPose {
+        let pose = Pose {
             x_m: 0.05,
             y_m: previous.y_m + 0.02 + 0.02 * k as f64,
             phi_rad: 0.02,
         };
-        let f = front.frame(2, &room.render(&cam, &pose));
+        let f = front.frame(2, &view.render(&pose));
         assert!(f.measurement.flags.is_valid(), "frame {k}: {f:?}");
         assert_eq!(f.measurement.target_index, 2);
-        let (m_true, f2_true) = true_tt_m_f2(&target, &previous, &pose);
+        let m_true = true_m(MeasurementKind::Tt, &previous, &target, &pose).unwrap();
+        let f2_true = pose.local_of(&target).1 / -previous.local_of(&target).1;
         worst = worst.max((f64::from(f.measurement.m) - m_true).abs());
         if let Some(n) = f.next {
             assert_eq!(n.target_index, 3);
@@ -97,12 +103,12 @@ fn the_front_end_measures_m_near_the_truth_and_the_next_target_near_the_end() {
     // f2 rises above -0.25 about 4 frames before the target (0.08 m of 0.3 m).
     assert!(next_seen >= 2, "{next_seen}");
     // The switch hands the next target's tracker over: its measurement stays valid.
-    let pose = RoomPose {
+    let pose = Pose {
         x_m: 0.05,
         y_m: target.y_m + 0.02,
         phi_rad: 0.02,
     };
-    let f = front.frame(3, &room.render(&cam, &pose));
+    let f = front.frame(3, &view.render(&pose));
     assert!(f.measurement.flags.is_valid(), "{f:?}");
     assert_eq!(f.measurement.target_index, 3);
     let t = front.figures();
@@ -110,6 +116,6 @@ fn the_front_end_measures_m_near_the_truth_and_the_next_target_near_the_end() {
     assert_eq!(t.next_target_frames as usize, next_seen);
     assert!(t.reanchors >= 1, "{t:?}");
     // Outside the route: nothing to measure.
-    let f = front.frame(4, &room.render(&cam, &pose));
+    let f = front.frame(4, &view.render(&pose));
     assert!(!f.measurement.flags.is_valid());
 }
