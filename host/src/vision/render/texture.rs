@@ -100,11 +100,14 @@ fn noise_corners(seed: u32, i: i32, j: i32) -> [f32; 4] {
 /// Maximum number of rectangle levels.
 const MAX_LEVELS: usize = 8;
 
+/// A cached cell: (seed, i, j) and its rectangle (see [`cell_rect`]).
+type CachedCell = (u64, i32, i32, Option<[f32; 5]>);
+
 /// The last cells a run of samples met, per level: neighbouring pixels mostly fall in the same
 /// cells, whose hashes are then not recomputed (the values are the same either way).
 #[derive(Clone, Debug, Default)]
 pub(super) struct SampleCache {
-    cells: [Option<(u64, i32, i32, Option<[f32; 5]>)>; MAX_LEVELS],
+    cells: [Option<CachedCell>; MAX_LEVELS],
     noise: Option<(u32, i32, i32, [f32; 4])>,
 }
 
