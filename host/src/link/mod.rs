@@ -243,9 +243,9 @@ mod tests {
             "{lost} {:?}",
             host_dec.stats()
         );
-        // ~48 vulnerable bytes a frame (the lead 0x00 is not): P(hit) = 1 - exp(-48 * 9e-4) =
-        // 4.2%, ~1270 of 30000 (sd 35).
-        assert!((1_100..1_450).contains(&lost), "lost {lost} of {tel_sent}");
+        // ~60 vulnerable bytes a frame (the lead 0x00 is not): P(hit) = 1 - exp(-60 * 9e-4) =
+        // 5.3%, ~1580 of 30000 (sd 39).
+        assert!((1_430..1_730).contains(&lost), "lost {lost} of {tel_sent}");
         eprintln!(
             "5 min sim: {tel_sent} telemetry ({lost} lost, {:?}), {meas_sent} measurements \
              ({} lost), {:?}",
