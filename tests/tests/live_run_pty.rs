@@ -97,6 +97,12 @@ fn a_short_route_completes_over_a_pty_pair() {
         (mcu.distance_m - s.distance_m).abs() < 0.1 * route_m,
         "{mcu:?} {s:?}"
     );
+    // The controller's odometry, in its telemetry, is the distance its wheels drove.
+    let last = out.last_telemetry.unwrap();
+    assert!(
+        (f64::from(last.odometry_m) - mcu.distance_m).abs() < 0.05 * route_m,
+        "{last:?} {mcu:?}"
+    );
     // Wall-clock time: ticks at the controller's rate, telemetry at 10 Hz.
     assert!(mcu.ticks as f64 >= 0.9 * 100.0 * s.duration_s, "{mcu:?}");
     assert!(

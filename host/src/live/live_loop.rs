@@ -251,9 +251,8 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
         let tick = McuTick {
             left_radps: self.wheels_radps.0,
             right_radps: self.wheels_radps.1,
-            // Telemetry carries no duties.
-            left_duty: 0.0,
-            right_duty: 0.0,
+            left_duty: f64::from(t.left_duty),
+            right_duty: f64::from(t.right_duty),
             probe: ControllerProbe {
                 state: t.state,
                 target_index: left_index,
@@ -267,7 +266,7 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
                 faults: t.faults,
                 // Telemetry does not say why a segment ended.
                 switch_cause: None,
-                odometry_m: None,
+                odometry_m: Some(f64::from(t.odometry_m)),
             },
         };
         self.recorder.tick(now_us, self.plant.pose(), &tick);
