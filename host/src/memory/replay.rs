@@ -36,6 +36,8 @@ pub struct ReplayOptions {
     pub next_target_image_error_fraction: f64,
     /// A frame whose tracker keeps fewer triplets than this counts as a frame with too few tracks.
     pub min_tracks: usize,
+    /// Measure against the next target near the end of a segment.
+    pub next_target: bool,
 }
 
 impl Default for ReplayOptions {
@@ -45,6 +47,7 @@ impl Default for ReplayOptions {
             next_target_f2: -0.4,
             next_target_image_error_fraction: 0.3,
             min_tracks: 20,
+            next_target: true,
         }
     }
 }
@@ -179,7 +182,7 @@ impl<'a> ReplayFrontEnd<'a> {
         if tracked < self.options.min_tracks {
             self.figures.frames_few_tracks += 1;
         }
-        let near_end = self.near_end(&cur, &measurement);
+        let near_end = self.options.next_target && self.near_end(&cur, &measurement);
         self.current = Some(cur);
         let next = if near_end || self.next.is_some() {
             self.measure_next(t + 1, image)

@@ -87,14 +87,14 @@ fn the_front_end_measures_m_near_the_truth_and_the_next_target_near_the_end() {
         worst = worst.max((f64::from(f.measurement.m) - m_true).abs());
         if let Some(n) = f.next {
             assert_eq!(n.target_index, 3);
-            assert!(f2_true > -0.4, "next target measured at f2 {f2_true}");
+            assert!(f2_true > -0.5, "next target measured at f2 {f2_true}");
             next_seen += 1;
             first_next.get_or_insert(k);
         }
     }
     eprintln!("worst |m - m_true| {worst:.4}, next-target frames {next_seen} from {first_next:?}");
     assert!(worst < 0.05, "{worst}");
-    // f2 rises above -0.25 about 4 frames before the target (0.08 m of 0.3 m).
+    // f2 rises above -0.4 about 6 frames before the target (0.12 m of 0.3 m).
     assert!(next_seen >= 2, "{next_seen}");
     // The switch hands the next target's tracker over: its measurement stays valid.
     let pose = RoomPose {

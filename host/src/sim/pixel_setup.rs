@@ -78,6 +78,7 @@ pub fn prepare(
         .min(keys.saturating_sub(2));
     let replay = ReplayOptions {
         min_tracks: sc.vision.min_tracks,
+        next_target: sc.vision.next_target,
         ..ReplayOptions::default()
     };
     let memory = teach.memory.clone();

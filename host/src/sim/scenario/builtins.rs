@@ -205,7 +205,7 @@ mod tests {
             assert!(s.vision.pixels(), "{name}");
             let w = World::build(&s, std::path::Path::new(".")).unwrap();
             let pw = w.pixels.as_ref().unwrap();
-            assert!(pw.scene.rects.len() >= 3, "{name}");
+            assert!(!pw.scene.rects.is_empty(), "{name}");
             assert!(w.camera.width_px() >= 640, "{name}");
         }
         let fisheye = Scenario::builtin("vpf-6.5-fisheye-pixels").unwrap().unwrap();

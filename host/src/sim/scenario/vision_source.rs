@@ -29,6 +29,9 @@ pub struct VisionSection {
     pub min_tracked_fraction: f64,
     /// Pixels: a frame whose tracks are fewer counts as a frame with too few tracks (metrics).
     pub min_tracks: usize,
+    /// Pixels: near the end of a segment also measure against the next target and send it
+    /// (method.md §11).
+    pub next_target: bool,
 }
 
 impl Default for VisionSection {
@@ -37,6 +40,7 @@ impl Default for VisionSection {
             source: VisionSource::Points,
             min_tracked_fraction: 0.6,
             min_tracks: 20,
+            next_target: true,
         }
     }
 }
