@@ -45,7 +45,11 @@ fn a_short_route_from_pixels_completes_close_to_the_path() {
     );
     assert!(m.key_images_total >= 8, "{} keys", m.key_images_total);
     assert!(m.completed, "{m:?}");
-    assert!(m.mean_position_error_m <= 0.05, "{}", m.mean_position_error_m);
+    assert!(
+        m.mean_position_error_m <= 0.05,
+        "{}",
+        m.mean_position_error_m
+    );
     assert!(m.max_position_error_m <= 0.12, "{}", m.max_position_error_m);
     assert!(e.mean_inliers >= 60.0, "{}", e.mean_inliers);
     assert!(e.min_inliers >= 30, "{}", e.min_inliers);

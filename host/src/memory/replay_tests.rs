@@ -60,7 +60,12 @@ fn localisation_picks_the_key_image_nearest_the_live_frame() {
         let got = localise(&memory, &room.render(&cam, &live));
         assert_eq!(got, Some(key), "live frame near taught frame {frame}");
     }
-    assert!(similarity(&thumbnail(&memory.keys[1].image), &thumbnail(&memory.keys[1].image)) > 0.999);
+    assert!(
+        similarity(
+            &thumbnail(&memory.keys[1].image),
+            &thumbnail(&memory.keys[1].image)
+        ) > 0.999
+    );
 }
 
 #[test]

@@ -14,13 +14,13 @@ use super::error::SimError;
 use super::mcu::Mcu;
 use super::measure::{EstimatorConfig, DEFAULT_MIN_ABS_F2};
 use super::metrics::{Metrics, TickRecord};
+use super::pixels::PixelSetup;
 use super::plant::Plant;
 use super::pose::Pose;
 pub use super::recorder::SwitchEvent;
 use super::scenario::Scenario;
 use super::sim_board::SimBoard;
 use super::teach::{teach, Memory, OdometryReading, TeachDrive};
-use super::pixels::PixelSetup;
 use super::vision_faults::VisionFaults;
 pub use super::world::World;
 use crate::geometry::{EstimatorKind, MeasurementOptions};
@@ -211,7 +211,10 @@ pub fn prepare(world: &World, opts: &RunOptions) -> Result<RunSetup, SimError> {
         let (memory, pixels) = super::pixel_setup::prepare(world, seed, opts.max_keys, &eg)?;
         (memory, Some(pixels))
     } else {
-        (teach_points(world, seed, count, key_sigma_px, camera_height_m, &tt, &eg)?, None)
+        (
+            teach_points(world, seed, count, key_sigma_px, camera_height_m, &tt, &eg)?,
+            None,
+        )
     };
     let params = world.control_params(&memory)?;
     let nominal_s = nominal_duration_s(&params, &memory);

@@ -12,9 +12,9 @@ use super::render::Frame;
 use super::scenario::Scenario;
 use super::teach::{integrate_odometry, KeyImage, Memory, OdometryModel};
 use crate::camera::{Camera, CameraConfig, Mounting};
-use crate::geometry::Ray;
 use crate::geometry::measurement::key_rotation_rad;
 use crate::geometry::MeasurementOptions;
+use crate::geometry::Ray;
 use crate::memory::teach::{teach, TeachFrame, TeachOptions};
 use crate::memory::VisualMemory;
 use crate::vision::render::{CameraPose, ImageSettings, Renderer, TexturedScene};
@@ -183,7 +183,8 @@ pub fn teach_from_pixels<O: Rng>(
     for (n, info) in visual.segments.iter().enumerate() {
         let i = n + 1;
         let (t_px, p_px) = visual.segment_matches(i);
-        let lift = |px: &[[f64; 2]]| -> Vec<Option<Ray>> { px.iter().map(|p| camera.lift(*p)).collect() };
+        let lift =
+            |px: &[[f64; 2]]| -> Vec<Option<Ray>> { px.iter().map(|p| camera.lift(*p)).collect() };
         let (t_rays, p_rays): (Vec<Ray>, Vec<Ray>) = lift(&t_px)
             .into_iter()
             .zip(lift(&p_px))

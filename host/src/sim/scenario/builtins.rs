@@ -198,7 +198,11 @@ mod tests {
             .collect();
         assert_eq!(
             names,
-            ["paper-6.4-pixels", "paper-6.2-pixels", "vpf-6.5-fisheye-pixels"]
+            [
+                "paper-6.4-pixels",
+                "paper-6.2-pixels",
+                "vpf-6.5-fisheye-pixels"
+            ]
         );
         for name in names {
             let s = Scenario::builtin(name).unwrap().unwrap();
@@ -208,7 +212,9 @@ mod tests {
             assert!(!pw.scene.rects.is_empty(), "{name}");
             assert!(w.camera.width_px() >= 640, "{name}");
         }
-        let fisheye = Scenario::builtin("vpf-6.5-fisheye-pixels").unwrap().unwrap();
+        let fisheye = Scenario::builtin("vpf-6.5-fisheye-pixels")
+            .unwrap()
+            .unwrap();
         assert_eq!(fisheye.controller.measurement, MeasurementKind::Tt);
         assert_eq!(fisheye.controller.v_min_mps, Some(0.1));
         assert_eq!(fisheye.controller.d_min_m, Some(0.6));

@@ -53,7 +53,11 @@ impl VisionSection {
 
     /// Checks the values; errors name the file (`origin`) and the field.
     pub fn check(&self, origin: &str) -> Result<(), SimError> {
-        positive(origin, "vision.min_tracked_fraction", self.min_tracked_fraction)?;
+        positive(
+            origin,
+            "vision.min_tracked_fraction",
+            self.min_tracked_fraction,
+        )?;
         if self.min_tracked_fraction >= 1.0 {
             return Err(SimError::field(
                 origin,
