@@ -11,9 +11,9 @@ const DEMO_SCENARIO: &str = "vpf-6.2-ffrtw";
 
 /// Why the demo is not the replay from pixels (`paper-6.2-pixels`): measured, release build.
 const WHY_NOT_PIXELS: &str = "the replay from rendered images (paper-6.2-pixels) takes more than \
-    two minutes here (about 2.5-4 minutes per run, release, 2 cores shared: each 640x480 frame is \
-    rendered in 70-160 ms and tracked in 20-30 ms, ~1,500 frames for teach and replay), so the demo \
-    keeps the points simulator; run it with `vpf sim --scenario paper-6.2-pixels`";
+    two minutes here (255-420 s wall per run, release, 2 cores shared with other jobs: each 640x480 \
+    frame is rendered in 60-260 ms and tracked in 30-250 ms) and does not complete its route yet, \
+    so the demo keeps the points simulator; run it with `vpf sim --scenario paper-6.2-pixels`";
 
 /// Runs the demo into `out`.
 pub fn run(out: &std::path::Path) -> anyhow::Result<()> {
