@@ -29,6 +29,9 @@ pub struct VisionSection {
     pub min_tracked_fraction: f64,
     /// Pixels: a frame whose tracks are fewer counts as a frame with too few tracks (metrics).
     pub min_tracks: usize,
+    /// Pixels: near the end of a segment also measure against the next target and send it
+    /// (method.md §11).
+    pub next_target: bool,
 }
 
 impl Default for VisionSection {
@@ -37,6 +40,7 @@ impl Default for VisionSection {
             source: VisionSource::Points,
             min_tracked_fraction: 0.6,
             min_tracks: 20,
+            next_target: true,
         }
     }
 }
@@ -49,7 +53,11 @@ impl VisionSection {
 
     /// Checks the values; errors name the file (`origin`) and the field.
     pub fn check(&self, origin: &str) -> Result<(), SimError> {
-        positive(origin, "vision.min_tracked_fraction", self.min_tracked_fraction)?;
+        positive(
+            origin,
+            "vision.min_tracked_fraction",
+            self.min_tracked_fraction,
+        )?;
         if self.min_tracked_fraction >= 1.0 {
             return Err(SimError::field(
                 origin,
