@@ -24,7 +24,7 @@ use crate::failsafe::ms_to_us;
 use crate::float::{f32_to_u64, max_f32, min_f32, u64_to_f32};
 use crate::law::{self, SegmentPlan};
 use crate::smooth::{rt_fade_in_weight, rt_fade_weight, singularity_guard_weight, us_to_seconds};
-use crate::switching::{final_stop_due, segment_end_cause, ImageErrorRises, SwitchCause};
+use crate::switching::{final_approach_due, segment_end_cause, ImageErrorRises, SwitchCause};
 
 /// The distance clock ends once the driven speed is back to this fraction of the segment's.
 const DISTANCE_CLOCK_END: f32 = 0.99;
@@ -106,6 +106,8 @@ pub(crate) struct SegmentRuntime {
     driven_m: f32,
     /// The driven v of the latest step [m/s].
     driven_v_mps: f32,
+    /// The route's last segment has begun its final approach at v_min.
+    final_approach: bool,
     image_error_rises: ImageErrorRises,
     /// Segment time runs by distance (a stop, then the ramp back to the segment's speed).
     distance_clock: DistanceClock,
@@ -123,6 +125,7 @@ impl SegmentRuntime {
             held: None,
             driven_m: 0.0,
             driven_v_mps: 0.0,
+            final_approach: false,
             image_error_rises: ImageErrorRises::new(),
             distance_clock: DistanceClock::Off,
         }
@@ -139,6 +142,7 @@ impl SegmentRuntime {
         self.held = None;
         self.driven_m = 0.0;
         self.driven_v_mps = 0.0;
+        self.final_approach = false;
         self.image_error_rises = ImageErrorRises::new();
         self.distance_clock = DistanceClock::Off;
     }
@@ -218,21 +222,33 @@ impl SegmentRuntime {
         ds_m
     }
 
-    /// Algorithm 1's exit of the segment loop ([`segment_end_cause`]): why the segment ends on
-    /// this tick, `None` while it lasts: the rule that ended it, or
-    /// `RouteEnd` when it is the route's last segment, which also ends where braking from now
-    /// on stops the robot at its taught spacing ([`final_stop_due`]).
-    pub fn end_cause(&self, params: &ControlParams) -> Option<SwitchCause> {
+    /// True on the tick the route's last segment begins its final approach (method.md §7.16,
+    /// [`final_approach_due`]): the robot is to slow to v_min, and segment time runs by distance
+    /// from then on, so the switching timeout still falls where it would at the segment's speed.
+    pub fn begin_final_approach(&mut self, params: &ControlParams) -> bool {
+        if !self.is_last || self.final_approach {
+            return false;
+        }
         let decel_mps2 = params.drive.max_wheel_accel_radps2 * params.drive.wheel_radius_m;
-        let stop_here = final_stop_due(
+        let due = final_approach_due(
             self.plan.taught_distance_m,
             self.driven_m,
             self.driven_v_mps,
+            min_f32(params.v_min_mps, self.plan.v_mps),
+            params.v_transition_s,
             decel_mps2,
         );
-        if self.is_last && stop_here {
-            return Some(SwitchCause::RouteEnd);
+        if due {
+            self.final_approach = true;
+            self.distance_clock = DistanceClock::Stopping;
         }
+        due
+    }
+
+    /// Algorithm 1's exit of the segment loop ([`segment_end_cause`]): why the segment ends on
+    /// this tick, `None` while it lasts: the rule that ended it, or
+    /// `RouteEnd` when it is the route's last segment.
+    pub fn end_cause(&self, params: &ControlParams) -> Option<SwitchCause> {
         let cause = segment_end_cause(
             params,
             &self.plan,

@@ -6,8 +6,8 @@
 //! t > switch_timeout_factor tau (`SwitchTiming::Paper`), or a distance driven since the switch
 //! above switch_timeout_factor s_i (`SwitchTiming::TaughtDistance`, where s_i is known). Never at
 //! t <= tau ([`segment_ended`]). [`segment_end_cause`] tells which rule ended it
-//! ([`SwitchCause`]). The route's last segment also ends where the robot, braking from then on,
-//! comes to rest at its taught spacing ([`final_stop_due`]).
+//! ([`SwitchCause`]). On the route's last segment the robot slows to v_min before its taught
+//! spacing ([`final_approach_due`]), so the route's end by this rule comes at the lower speed.
 
 use vpf_protocol::{ControlParams, SwitchTiming};
 
@@ -129,18 +129,31 @@ pub fn segment_end_cause(
     }
 }
 
-/// The route's final stop (method.md §7.16): true once the robot, `driven_m` into the last
-/// segment at `v_mps`, would come to rest at the segment's taught distance `taught_distance_m`
-/// if it began to brake now at `decel_mps2`: driven_m + v^2 / (2 a) >= s_i. Algorithm 1's rule
-/// ends a segment only past its key image (the image error must rise, or 1.1 tau pass), and on
-/// the last segment the stop's braking distance came on top of that. False when the spacing is
-/// unknown (0) or the deceleration is not positive: the route then ends by Algorithm 1's rule.
-pub fn final_stop_due(taught_distance_m: f32, driven_m: f32, v_mps: f32, decel_mps2: f32) -> bool {
+/// The route's final approach (method.md §7.16): true once the robot, `driven_m` into the last
+/// segment at `v_mps`, is within the distance it needs to slow to `v_final_mps` of the
+/// segment's taught distance `taught_distance_m`: the larger of the braking distance at
+/// `decel_mps2`, (v^2 - v_final^2) / (2 a), and the distance of a blend over `blend_s`,
+/// (v + v_final) / 2 * blend_s. False when the spacing is unknown (0) or the deceleration is not
+/// positive.
+pub fn final_approach_due(
+    taught_distance_m: f32,
+    driven_m: f32,
+    v_mps: f32,
+    v_final_mps: f32,
+    blend_s: f32,
+    decel_mps2: f32,
+) -> bool {
     if !(taught_distance_m > 0.0 && decel_mps2 > 0.0) {
         return false;
     }
-    let braking_m = v_mps * v_mps / (2.0 * decel_mps2);
-    driven_m + braking_m >= taught_distance_m
+    let braking_m = (v_mps * v_mps - v_final_mps * v_final_mps) / (2.0 * decel_mps2);
+    let blend_m = 0.5 * (v_mps + v_final_mps) * blend_s;
+    let approach_m = if braking_m > blend_m {
+        braking_m
+    } else {
+        blend_m
+    };
+    driven_m + approach_m >= taught_distance_m
 }
 
 #[cfg(test)]
@@ -268,16 +281,16 @@ mod tests {
     }
 
     #[test]
-    fn the_final_stop_begins_a_braking_distance_before_the_taught_spacing() {
-        // 0.4 m/s braking at 0.8 m/s^2 takes 0.1 m.
-        assert!(!final_stop_due(1.5, 1.39, 0.4, 0.8));
-        assert!(final_stop_due(1.5, 1.41, 0.4, 0.8));
-        // Slower, the brake begins later.
-        assert!(!final_stop_due(1.5, 1.45, 0.2, 0.8));
-        assert!(final_stop_due(1.5, 1.48, 0.2, 0.8));
-        // Unknown spacing or no deceleration: never (Algorithm 1's rule ends the route).
-        assert!(!final_stop_due(0.0, 5.0, 0.4, 0.8));
-        assert!(!final_stop_due(1.5, 5.0, 0.4, 0.0));
-        assert!(!final_stop_due(f32::NAN, 5.0, 0.4, 0.8));
+    fn the_final_approach_begins_where_the_robot_needs_the_rest_of_the_span_to_slow_down() {
+        // 0.4 to 0.2 m/s: braking at 0.8 m/s^2 takes 0.075 m, a blend over 1 s 0.3 m.
+        assert!(!final_approach_due(1.5, 1.19, 0.4, 0.2, 1.0, 0.8));
+        assert!(final_approach_due(1.5, 1.21, 0.4, 0.2, 1.0, 0.8));
+        // Without a blend the braking distance counts.
+        assert!(!final_approach_due(1.5, 1.42, 0.4, 0.2, 0.0, 0.8));
+        assert!(final_approach_due(1.5, 1.43, 0.4, 0.2, 0.0, 0.8));
+        // Unknown spacing or no deceleration: never.
+        assert!(!final_approach_due(0.0, 5.0, 0.4, 0.2, 1.0, 0.8));
+        assert!(!final_approach_due(1.5, 5.0, 0.4, 0.2, 1.0, 0.0));
+        assert!(!final_approach_due(f32::NAN, 5.0, 0.4, 0.2, 1.0, 0.8));
     }
 }

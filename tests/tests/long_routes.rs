@@ -5,7 +5,8 @@
 //! to the next one with the sign turned (a flip gain near -1, method.md §7.15), and on the
 //! straight it swings into oscillations; the reference over half the span damps it. Every bound
 //! keeps a margin of at least 20% over the worst seed measured (or is the goal where that is
-//! looser); the measured range is stated beside it.
+//! looser); the measured range is stated beside it. The whole kilometre of the vpf form is run
+//! too, against the goals and the final stop at the last key image.
 
 use vpf_host::sim::metrics::Metrics;
 use vpf_tests::{
@@ -114,7 +115,7 @@ fn the_whole_kilometre_in_the_vpf_form_meets_the_goals_and_ends_at_the_last_key_
             m.max_angular_error_rad,
             gain(m)
         );
-        // The final stop brakes to rest at the last key's taught spacing (method.md §7.16):
+        // The final approach at v_min (method.md §7.16):
         // every seed completes (seed 4 stopped 0.321 m past the last key image before it).
         assert_completed(m);
     }
@@ -126,7 +127,7 @@ fn the_whole_kilometre_in_the_vpf_form_meets_the_goals_and_ends_at_the_last_key_
     );
     // The goals: max 0.10 m (measured 0.041-0.063 m), mean 1.5 cm (0.59-0.62 cm), heading
     // 0.15 rad (0.105-0.148 rad: the goal is the bound, with under 2% margin, on the 5 m U-turn,
-    // method.md §7.15).
+    // method.md §7.17).
     assert_at_most(
         "vpf max position error",
         worst(&ours, |m| m.max_position_error_m),

@@ -21,6 +21,12 @@ impl Controller {
         let params = &self.params;
         let ds_m = seg.advance(params, dt_us, now_us, driven);
         self.omega_bar.advance(ds_m, params, &self.plan);
+        if seg.begin_final_approach(params) {
+            // The route's end comes at v_min (method.md §7.16).
+            let v_final_mps = crate::float::min_f32(params.v_min_mps, seg.plan.v_mps);
+            let v_now_mps = self.v.value(now_us);
+            self.v = Transition::new(v_now_mps, v_final_mps, now_us, params.v_transition_s);
+        }
         let end_cause = seg.end_cause(params);
         let switched = end_cause.is_some();
         if switched {
