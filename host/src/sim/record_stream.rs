@@ -48,17 +48,17 @@ impl PlotSeries {
 
     /// The next record.
     pub fn push(&mut self, r: &TickRecord) {
-        if self.seen % self.stride == 0 {
+        if self.seen.is_multiple_of(self.stride) {
             if self.points.len() + 1 >= self.max_points {
                 // Keep every other point: the stride doubles and the kept indices stay on it.
                 let mut k = 0;
                 self.points.retain(|_| {
                     k += 1;
-                    (k - 1) % 2 == 0
+                    (k - 1usize).is_multiple_of(2)
                 });
                 self.stride *= 2;
             }
-            if self.seen % self.stride == 0 {
+            if self.seen.is_multiple_of(self.stride) {
                 self.points.push(*r);
             }
         }
@@ -68,7 +68,7 @@ impl PlotSeries {
 
     /// The kept records, the run's last record at the end.
     pub fn finish(mut self) -> Vec<TickRecord> {
-        let last_kept = (self.seen.saturating_sub(1)) % self.stride == 0;
+        let last_kept = self.seen.saturating_sub(1).is_multiple_of(self.stride);
         if let (Some(last), false) = (self.last, last_kept) {
             self.points.push(last);
         }

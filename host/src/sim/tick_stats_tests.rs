@@ -171,7 +171,7 @@ fn records(seed: u64, n: usize) -> (Vec<TickRecord>, Vec<usize>) {
         if rng.random_bool(0.02) {
             lost = !lost;
         }
-        if rng.random_bool(0.03) || k == 0 && seed % 2 == 0 {
+        if rng.random_bool(0.03) || k == 0 && seed.is_multiple_of(2) {
             switches.push(k);
         }
         let standing = lost && rng.random_bool(0.5);
