@@ -60,9 +60,10 @@ fn replay_images(world: &World, from_m: f64, max_frames: u64, tag: &str) -> Path
     let mut k = 0u64;
     while s_m <= world.path.length_m() && k < max_frames {
         let on = world.path.pose_at(s_m);
+        let [rx, ry] = on.right();
         let pose = Pose {
-            x_m: on.x_m - LATERAL_M * on.phi_rad.sin(),
-            y_m: on.y_m + LATERAL_M * on.phi_rad.cos(),
+            x_m: on.x_m + LATERAL_M * rx,
+            y_m: on.y_m + LATERAL_M * ry,
             phi_rad: on.phi_rad,
         };
         let image = pixels.image(&pose, height_m, &settings, k);

@@ -25,6 +25,7 @@ pub mod essential_planar;
 pub mod measurement;
 pub mod null_space;
 pub mod parallax;
+pub mod planar_pose;
 pub mod planar_rotation;
 pub mod ransac;
 pub mod sphere;

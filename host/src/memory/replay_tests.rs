@@ -3,11 +3,11 @@
 
 use super::*;
 use crate::camera::{CameraConfig, CameraIntrinsics, Mounting};
+use crate::geometry::planar_pose::true_m;
+use crate::geometry::planar_pose::Pose;
 use crate::geometry::EstimatorKind;
 use crate::memory::teach::{teach, TeachFrame, TeachOptions};
 use crate::vision::frontend::pixel_estimator_config;
-use crate::sim::estimator_figures::true_m;
-use crate::sim::pose::Pose;
 use crate::vision::render::BoxRoom;
 
 fn calibration() -> CameraConfig {

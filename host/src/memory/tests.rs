@@ -4,7 +4,7 @@
 use super::teach::{teach, TeachFrame, TeachOptions};
 use super::*;
 use crate::camera::{CameraIntrinsics, Mounting};
-use crate::sim::pose::Pose;
+use crate::geometry::planar_pose::Pose;
 use crate::vision::render::BoxRoom;
 use std::path::PathBuf;
 

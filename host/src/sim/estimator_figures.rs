@@ -8,33 +8,11 @@
 //! of the target's bearing. The wall times are the only figures of a run that are not
 //! deterministic for a seed ([`EstimatorFigures::without_wall_times`]).
 
-use super::pose::Pose;
 use crate::memory::replay::TrackingFigures;
 use serde::{Deserialize, Serialize};
-use vpf_protocol::{Measurement, MeasurementKind};
+use vpf_protocol::Measurement;
 
-/// Below this forward distance [m] from the current camera to the target, EG's true m (a
-/// tangent) is too steep to compare with: those frames are left out of the m error.
-const EG_MIN_FORWARD_M: f64 = 0.05;
-
-/// The true m of a frame taken at `current`, against the target key image at `target` with the
-/// previous key image at `previous`; `None` where it is not defined (coincident keys, or the EG
-/// target beside or behind the camera).
-pub fn true_m(
-    kind: MeasurementKind,
-    previous: &Pose,
-    target: &Pose,
-    current: &Pose,
-) -> Option<f64> {
-    let (tx2, ty2) = current.local_of(target);
-    match kind {
-        MeasurementKind::Tt => {
-            let (_, ty1) = previous.local_of(target);
-            (ty1.abs() > 1e-9).then(|| tx2 / -ty1)
-        }
-        MeasurementKind::Eg => (ty2 > EG_MIN_FORWARD_M).then(|| tx2 / ty2),
-    }
-}
+pub use crate::geometry::planar_pose::true_m;
 
 /// What the run's frames have told of the estimator, frame by frame.
 #[derive(Clone, Debug, Default)]
@@ -218,7 +196,8 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use vpf_protocol::MeasurementFlags;
+    use crate::sim::pose::Pose;
+    use vpf_protocol::{MeasurementFlags, MeasurementKind};
 
     fn measurement(m: f32, inliers: u16, valid: bool) -> Measurement {
         Measurement {

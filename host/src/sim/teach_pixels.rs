@@ -12,15 +12,13 @@ use super::render::Frame;
 use super::scenario::Scenario;
 use super::teach::{integrate_odometry, KeyImage, Memory, OdometryModel};
 use crate::camera::{Camera, CameraConfig, Mounting};
-use crate::geometry::measurement::key_rotation_rad;
 use crate::geometry::MeasurementOptions;
-use crate::geometry::Ray;
+use crate::memory::plan::{plan_segments, PlanError};
 use crate::memory::teach::{teach, TeachFrame, TeachOptions};
 use crate::memory::VisualMemory;
 use crate::vision::render::{CameraPose, ImageSettings, Renderer, TexturedScene};
 use image::GrayImage;
 use rand::Rng;
-use vpf_protocol::Segment;
 
 /// The rendered world of a pixels-mode scenario, built once.
 #[derive(Clone, Debug)]
@@ -178,29 +176,11 @@ pub fn teach_from_pixels<O: Rng>(
         })
         .collect();
     let odometry: Vec<_> = key_frames.iter().map(|&f| readings[f]).collect();
-    let last = keys.len() - 1;
-    let mut segments = Vec::with_capacity(last);
-    for (n, info) in visual.segments.iter().enumerate() {
-        let i = n + 1;
-        let (t_px, p_px) = visual.segment_matches(i);
-        let lift =
-            |px: &[[f64; 2]]| -> Vec<Option<Ray>> { px.iter().map(|p| camera.lift(*p)).collect() };
-        let (t_rays, p_rays): (Vec<Ray>, Vec<Ray>) = lift(&t_px)
-            .into_iter()
-            .zip(lift(&p_px))
-            .filter_map(|(t, p)| Some((t?, p?)))
-            .unzip();
-        let rotation_rad = key_rotation_rad(&p_rays, &t_rays, eg_options)
-            .map_err(|e| plan_err(i, format!("key rotation: {e}")))?;
-        let index = u16::try_from(i).map_err(|_| plan_err(i, "too many key images".into()))?;
-        segments.push(Segment {
-            index,
-            m_ki: info.m_ki as f32,
-            taught_distance_m: (odometry[i].distance_m - odometry[i - 1].distance_m) as f32,
-            rotation_rad: rotation_rad as f32,
-            last: i == last,
-        });
-    }
+    // The plan as `vpf run` builds it from a memory: the spacings are the teach odometry's.
+    let segments = plan_segments(&visual, &camera, eg_options).map_err(|e| match e {
+        PlanError::KeyRotation { target_key, .. } => plan_err(target_key, e.to_string()),
+        _ => plan_err(0, e.to_string()),
+    })?;
     Ok(PixelTeach {
         visual,
         memory: Memory {

@@ -2,14 +2,14 @@
 //! a taught segment with known poses is rendered, its frames matched against the two key images
 //! (Shi-Tomasi + LK with the forward-backward check), and the TT and the EG measurement taken on
 //! the same correspondences. Their m is compared with the true m of the poses
-//! ([`crate::sim::estimator_figures::true_m`], method.md §3.1, 3.2).
+//! ([`crate::geometry::planar_pose::true_m`], method.md §3.1, 3.2).
 
 use super::frontend::{match_three, measure_pixels, pixel_estimator_config, FrontEndOptions};
 use super::render::{CameraPose, ImageSettings, Renderer, Texture, TexturedScene};
 use crate::camera::{Camera, CameraError, CameraIntrinsics};
+use crate::geometry::planar_pose::true_m;
+use crate::geometry::planar_pose::Pose;
 use crate::geometry::EstimatorKind;
-use crate::sim::estimator_figures::true_m;
-use crate::sim::pose::Pose;
 use serde::Serialize;
 use vpf_protocol::MeasurementKind;
 

@@ -159,8 +159,8 @@ pub fn measure_pixels(
 mod tests {
     use super::*;
     use crate::camera::CameraIntrinsics;
-    use crate::sim::estimator_figures::true_m;
-    use crate::sim::pose::Pose;
+    use crate::geometry::planar_pose::true_m;
+    use crate::geometry::planar_pose::Pose;
     use crate::vision::render::BoxRoom;
 
     fn camera() -> Camera {

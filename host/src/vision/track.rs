@@ -166,10 +166,10 @@ impl SegmentTracker {
 mod tests {
     use super::*;
     use crate::camera::{Camera, CameraConfig, CameraIntrinsics, Mounting};
+    use crate::geometry::planar_pose::true_m;
+    use crate::geometry::planar_pose::Pose;
     use crate::geometry::EstimatorKind;
     use crate::memory::teach::{teach, TeachFrame, TeachOptions};
-    use crate::sim::estimator_figures::true_m;
-    use crate::sim::pose::Pose;
     use crate::vision::frontend::{measure_pixels, pixel_estimator_config};
     use crate::vision::render::BoxRoom;
     use vpf_protocol::MeasurementKind;

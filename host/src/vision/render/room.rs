@@ -3,7 +3,7 @@
 
 use super::{CameraPose, ImageSettings, Renderer, Texture, TexturedScene};
 use crate::camera::Camera;
-use crate::sim::pose::Pose;
+use crate::geometry::planar_pose::Pose;
 use image::GrayImage;
 
 /// A closed room: walls at x = +-`half_width_m` and y = +-`half_length_m`, floor and ceiling,
