@@ -237,14 +237,15 @@ impl Scenario {
     }
 
     /// The controller parameters for the plan `segments` (a taught route's or a visual
-    /// memory's): k_m by method.md §3.3's rule from the mean of the known taught spacings.
+    /// memory's): k_m by method.md §3.3's rule from the mean of the known taught spacings (0 is
+    /// "not known", a memory taught without odometry).
     pub fn control_params_for(&self, segments: &[Segment]) -> Result<ControlParams, SimError> {
         let mut params = self.base_control_params()?;
         if self.controller.k_m_by_rule() {
             let known: Vec<f64> = segments
                 .iter()
                 .map(|s| f64::from(s.taught_distance_m))
-                .filter(|d| *d > 0.0)
+                .filter(|d| *d != 0.0)
                 .collect();
             let mean = (!known.is_empty()).then(|| known.iter().sum::<f64>() / known.len() as f64);
             let Some(mean_m) = mean else {
@@ -294,7 +295,8 @@ mod k_m_rule_tests {
             rotation_rad: 0.0,
             last: index == 2,
         };
-        // Taught spacings of mean -0.5 m give k_m > 0, which the firmware refuses.
+        // A taught spacing of -1 m (the unknown 0 left out of the mean) gives k_m > 0, which
+        // the firmware refuses.
         let memory = Memory {
             keys: Vec::new(),
             segments: vec![segment(1, -1.0), segment(2, 0.0)],
@@ -302,7 +304,7 @@ mod k_m_rule_tests {
         };
         let e = s.control_params(&memory).unwrap_err().to_string();
         assert!(
-            e.contains("controller.k_m (by the rule -2 d_min / s_mean = -2 * 1.4 m / -0.5 m"),
+            e.contains("controller.k_m (by the rule -2 d_min / s_mean = -2 * 1.4 m / -1 m"),
             "{e}"
         );
         assert!(e.ends_with("must be < 0 in FF+RT"), "{e}");
