@@ -232,7 +232,7 @@ impl SegmentRuntime {
     /// Only with the switch hysteresis on (`switch_rise_px > 0`, method.md §7.12), whose
     /// last switch comes late: the paper's form ends its route as Algorithm 1 does.
     pub fn begin_final_approach(&mut self, params: &ControlParams) -> bool {
-        if !self.is_last || self.final_approach || !(params.switch_rise_px > 0.0) {
+        if !self.is_last || self.final_approach || params.switch_rise_px <= 0.0 {
             return false;
         }
         let decel_mps2 = params.drive.max_wheel_accel_radps2 * params.drive.wheel_radius_m;
