@@ -156,11 +156,7 @@ impl<'a, L: ByteLink> LiveLoop<'a, L> {
                 sc.start.s_m,
             ),
             last_target: None,
-            pixel_camera: world
-                .pixels
-                .as_ref()
-                .zip(setup.pixels.as_ref())
-                .map(|(w, p)| PixelCamera::new(w, p, world.camera, setup.camera_height_m)),
+            pixel_camera: PixelCamera::of_run(world, setup),
         })
     }
 

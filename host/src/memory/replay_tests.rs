@@ -2,22 +2,13 @@
 //! the next target's measurement near the end and the tracker's hand-over at the switch.
 
 use super::*;
-use crate::camera::{CameraConfig, CameraIntrinsics, Mounting};
 use crate::geometry::planar_pose::true_m;
 use crate::geometry::planar_pose::Pose;
 use crate::geometry::EstimatorKind;
 use crate::memory::teach::{teach, TeachFrame, TeachOptions};
+use crate::memory::tests::calibration;
 use crate::vision::frontend::pixel_estimator_config;
 use crate::vision::render::BoxRoom;
-
-fn calibration() -> CameraConfig {
-    CameraConfig {
-        intrinsics: CameraIntrinsics::new(200.0, 200.0, 159.5, 119.5, 0.0),
-        width_px: 320,
-        height_px: 240,
-        mounting: Mounting::Forward,
-    }
-}
 
 fn taught(i: usize) -> Pose {
     Pose {

@@ -8,7 +8,8 @@ use crate::geometry::planar_pose::Pose;
 use crate::vision::render::BoxRoom;
 use std::path::PathBuf;
 
-fn calibration() -> CameraConfig {
+/// The 320x240 perspective camera of the memory's tests.
+pub(super) fn calibration() -> CameraConfig {
     CameraConfig {
         intrinsics: CameraIntrinsics::new(200.0, 200.0, 159.5, 119.5, 0.0),
         width_px: 320,

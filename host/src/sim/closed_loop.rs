@@ -167,11 +167,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             outages: OutageTracker::new(&setup.link.outages),
             restarts,
             stopped_since_us: None,
-            pixel_camera: world
-                .pixels
-                .as_ref()
-                .zip(setup.pixels.as_ref())
-                .map(|(w, p)| PixelCamera::new(w, p, world.camera, setup.camera_height_m)),
+            pixel_camera: PixelCamera::of_run(world, setup),
         })
     }
 

@@ -64,6 +64,12 @@ impl<'a> PixelCamera<'a> {
         }
     }
 
+    /// The camera of a run of `world` set up as `setup`; `None` in the points mode.
+    pub fn of_run(world: &'a super::run::World, setup: &'a super::run::RunSetup) -> Option<Self> {
+        let (w, p) = world.pixels.as_ref().zip(setup.pixels.as_ref())?;
+        Some(Self::new(w, p, world.camera, setup.camera_height_m))
+    }
+
     /// Renders the image at `pose` and measures it against key `target`.
     pub fn frame(&mut self, pose: &Pose, target: u16) -> PixelFrame {
         let started = Instant::now();
