@@ -25,7 +25,9 @@ use crate::float::{f32_to_u64, max_f32, min_f32, u64_to_f32};
 use crate::gain_memo::GainMemo;
 use crate::law::{self, SegmentPlan};
 use crate::smooth::{rt_fade_in_weight, rt_fade_weight, singularity_guard_weight, us_to_seconds};
-use crate::switching::{final_approach_due, segment_end_cause, ImageErrorRises, SwitchCause};
+use crate::switching::{
+    final_approach_due, segment_end_cause, ImageErrorRises, KeyCrossings, SwitchCause,
+};
 
 /// The distance clock ends once the driven speed is back to this fraction of the segment's.
 const DISTANCE_CLOCK_END: f32 = 0.99;
@@ -110,6 +112,8 @@ pub(crate) struct SegmentRuntime {
     /// The route's last segment has begun its final approach at v_min.
     final_approach: bool,
     image_error_rises: ImageErrorRises,
+    /// Consecutive measurements at or past the key image (f2 >= 0).
+    key_crossings: KeyCrossings,
     /// Segment time runs by distance (a stop, then the ramp back to the segment's speed).
     distance_clock: DistanceClock,
     /// The filter's gains by measurement interval (kept across segments).
@@ -130,6 +134,7 @@ impl SegmentRuntime {
             driven_v_mps: 0.0,
             final_approach: false,
             image_error_rises: ImageErrorRises::new(),
+            key_crossings: KeyCrossings::new(),
             distance_clock: DistanceClock::Off,
             gains: GainMemo::new(),
         }
@@ -148,6 +153,7 @@ impl SegmentRuntime {
         self.driven_v_mps = 0.0;
         self.final_approach = false;
         self.image_error_rises = ImageErrorRises::new();
+        self.key_crossings = KeyCrossings::new();
         self.distance_clock = DistanceClock::Off;
     }
 
@@ -261,6 +267,7 @@ impl SegmentRuntime {
             self.t_s(),
             self.driven_m,
             &self.image_error_rises,
+            &self.key_crossings,
         )?;
         Some(if self.is_last {
             SwitchCause::RouteEnd
@@ -320,6 +327,7 @@ impl SegmentRuntime {
             t_s > self.plan.tau_s,
             params.switch_rise_px,
         );
+        self.key_crossings.observe(m.f2);
     }
 
     /// `held` predicted with (12) from the instant it refers to up to `now_us` when the filter

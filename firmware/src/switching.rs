@@ -8,13 +8,50 @@
 //! t <= tau ([`segment_ended`]). [`segment_end_cause`] tells which rule ended it
 //! ([`SwitchCause`]). On the route's last segment the robot slows to v_min before its taught
 //! spacing ([`final_approach_due`]), so the route's end by this rule comes at the lower speed.
+//!
+//! The key-crossing form (`SwitchTiming::KeyCrossing`, an extension, method.md §7.18): with TT
+//! the segment ends at its key image, on [`KEY_CROSSINGS_TO_SWITCH`] consecutive measurements
+//! whose f2 is at or above 0 ([`KeyCrossings`]), at any segment time; the timeout is the
+//! taught-distance one, kept as a backstop. With EG the image-error rule stays.
 
-use vpf_protocol::{ControlParams, SwitchTiming};
+use vpf_protocol::{ControlParams, MeasurementKind, SwitchTiming};
 
 use crate::law::SegmentPlan;
 
 /// Number of consecutive image-error increases (after tau) that trigger a switch (Section 5.2).
 pub const IMAGE_ERROR_RISES_TO_SWITCH: u8 = 2;
+
+/// Number of consecutive measurements with f2 >= 0 that end a segment in the key-crossing form.
+pub const KEY_CROSSINGS_TO_SWITCH: u8 = 2;
+
+/// Counts consecutive measurements of a segment whose f2 (TT: the remaining fraction of the
+/// segment, -1 at the previous key image, 0 at the target) is at or above 0: the robot is at or
+/// past the key image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct KeyCrossings {
+    count: u8,
+}
+
+impl KeyCrossings {
+    /// No measurement seen yet.
+    pub const fn new() -> Self {
+        Self { count: 0 }
+    }
+
+    /// A new valid measurement with `f2`: at or above 0 adds one, below 0 (or NaN) resets.
+    pub fn observe(&mut self, f2: f32) {
+        self.count = if f2 >= 0.0 {
+            self.count.saturating_add(1)
+        } else {
+            0
+        };
+    }
+
+    /// Consecutive measurements at or past the key image so far.
+    pub fn count(&self) -> u8 {
+        self.count
+    }
+}
 
 /// Why a segment ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -24,16 +61,20 @@ pub enum SwitchCause {
     /// The timeout: t > switch_timeout_factor tau, or in the taught-distance form the distance
     /// driven since the switch above switch_timeout_factor s_i.
     Timeout,
-    /// The route's last segment ended (by either rule): the route is done.
+    /// The key-crossing form's TT rule: f2 reached 0 on two consecutive measurements, the robot
+    /// is at its key image (method.md §7.18).
+    KeyCrossing,
+    /// The route's last segment ended (by any rule): the route is done.
     RouteEnd,
 }
 
 impl SwitchCause {
-    /// Short lower-case name: `image-error`, `timeout` or `route-end`.
+    /// Short lower-case name: `image-error`, `timeout`, `key-crossing` or `route-end`.
     pub const fn name(self) -> &'static str {
         match self {
             Self::ImageError => "image-error",
             Self::Timeout => "timeout",
+            Self::KeyCrossing => "key-crossing",
             Self::RouteEnd => "route-end",
         }
     }
@@ -89,38 +130,47 @@ impl ImageErrorRises {
 }
 
 /// The switching rule: true when the segment planned by `plan` ends at segment time `t_s`,
-/// with `driven_m` driven since its switch and `rises` counted. Never at t <= tau.
+/// with `driven_m` driven since its switch and `rises` and `crossings` counted
+/// ([`segment_end_cause`]).
 pub fn segment_ended(
     params: &ControlParams,
     plan: &SegmentPlan,
     t_s: f32,
     driven_m: f32,
     rises: &ImageErrorRises,
+    crossings: &KeyCrossings,
 ) -> bool {
-    segment_end_cause(params, plan, t_s, driven_m, rises).is_some()
+    segment_end_cause(params, plan, t_s, driven_m, rises, crossings).is_some()
 }
 
-/// The switching rule with its cause: `Some(ImageError)` or `Some(Timeout)` when the segment
-/// ends (the image error first when both hold on the same tick), `None` while it lasts; never
-/// `RouteEnd` (the segment does not know it is the last) and never at t <= tau.
+/// The switching rule with its cause: `Some(KeyCrossing)`, `Some(ImageError)` or
+/// `Some(Timeout)` when the segment ends (in that order when several hold on the same tick),
+/// `None` while it lasts; never `RouteEnd` (the segment does not know it is the last). Never at
+/// t <= tau, except the key-crossing form's TT switch at the key image.
 pub fn segment_end_cause(
     params: &ControlParams,
     plan: &SegmentPlan,
     t_s: f32,
     driven_m: f32,
     rises: &ImageErrorRises,
+    crossings: &KeyCrossings,
 ) -> Option<SwitchCause> {
+    let key_crossing = params.switch_timing == SwitchTiming::KeyCrossing;
+    let by_f2 = key_crossing && params.kind == MeasurementKind::Tt;
+    if by_f2 && crossings.count() >= KEY_CROSSINGS_TO_SWITCH {
+        return Some(SwitchCause::KeyCrossing);
+    }
     if t_s <= plan.tau_s {
         return None;
     }
     let factor = params.switch_timeout_factor;
-    let timed_out = match params.switch_timing {
-        SwitchTiming::TaughtDistance if plan.taught_distance_m > 0.0 => {
-            driven_m > factor * plan.taught_distance_m
-        }
-        _ => t_s > factor * plan.tau_s,
+    let by_distance = key_crossing || params.switch_timing == SwitchTiming::TaughtDistance;
+    let timed_out = if by_distance && plan.taught_distance_m > 0.0 {
+        driven_m > factor * plan.taught_distance_m
+    } else {
+        t_s > factor * plan.tau_s
     };
-    if rises.count() >= IMAGE_ERROR_RISES_TO_SWITCH {
+    if !by_f2 && rises.count() >= IMAGE_ERROR_RISES_TO_SWITCH {
         Some(SwitchCause::ImageError)
     } else if timed_out {
         Some(SwitchCause::Timeout)
@@ -160,6 +210,8 @@ pub fn final_approach_due(
 mod tests {
     use super::*;
     use vpf_protocol::Segment;
+
+    const NONE: KeyCrossings = KeyCrossings::new();
 
     fn plan(params: &ControlParams, taught_distance_m: f32) -> SegmentPlan {
         let segment = Segment {
@@ -220,10 +272,17 @@ mod tests {
             two.observe(e, true, 0.0);
         }
         let none = ImageErrorRises::new();
-        assert!(!segment_ended(&params, &plan, tau, 0.0, &two));
-        assert!(segment_ended(&params, &plan, tau + 0.01, 0.0, &two));
-        assert!(!segment_ended(&params, &plan, 1.09 * tau, 0.0, &none));
-        assert!(segment_ended(&params, &plan, 1.11 * tau, 0.0, &none));
+        assert!(!segment_ended(&params, &plan, tau, 0.0, &two, &NONE));
+        assert!(segment_ended(&params, &plan, tau + 0.01, 0.0, &two, &NONE));
+        assert!(!segment_ended(
+            &params,
+            &plan,
+            1.09 * tau,
+            0.0,
+            &none,
+            &NONE
+        ));
+        assert!(segment_ended(&params, &plan, 1.11 * tau, 0.0, &none, &NONE));
     }
 
     #[test]
@@ -232,7 +291,7 @@ mod tests {
         let straight = plan(&params, 0.0);
         let tau = straight.tau_s;
         let end = |t_s: f32, rises: &ImageErrorRises| {
-            segment_end_cause(&params, &straight, t_s, 0.0, rises)
+            segment_end_cause(&params, &straight, t_s, 0.0, rises, &NONE)
         };
         let mut two = ImageErrorRises::new();
         for e in [1.0, 2.0, 3.0] {
@@ -250,7 +309,7 @@ mod tests {
             ..ControlParams::default()
         };
         let long = plan(&taught, 1.8);
-        let by_distance = segment_end_cause(&taught, &long, 2.0 * long.tau_s, 1.99, &none);
+        let by_distance = segment_end_cause(&taught, &long, 2.0 * long.tau_s, 1.99, &none, &NONE);
         assert_eq!(by_distance, Some(SwitchCause::Timeout));
         assert_eq!(SwitchCause::ImageError.name(), "image-error");
         assert_eq!(SwitchCause::RouteEnd.name(), "route-end");
@@ -265,10 +324,12 @@ mod tests {
         let none = ImageErrorRises::new();
         let long = plan(&params, 1.8);
         let late_s = 2.0 * long.tau_s;
-        assert!(!segment_ended(&params, &long, late_s, 1.97, &none));
-        assert!(segment_ended(&params, &long, late_s, 1.99, &none));
+        assert!(!segment_ended(&params, &long, late_s, 1.97, &none, &NONE));
+        assert!(segment_ended(&params, &long, late_s, 1.99, &none, &NONE));
         // Even far beyond the taught distance: never at t <= tau.
-        assert!(!segment_ended(&params, &long, long.tau_s, 5.0, &none));
+        assert!(!segment_ended(
+            &params, &long, long.tau_s, 5.0, &none, &NONE
+        ));
         // Unknown spacing: the paper's timer.
         let unknown = plan(&params, 0.0);
         assert!(segment_ended(
@@ -276,8 +337,143 @@ mod tests {
             &unknown,
             1.11 * unknown.tau_s,
             0.0,
-            &none
+            &none,
+            &NONE
         ));
+    }
+
+    fn key_crossing(kind: MeasurementKind) -> ControlParams {
+        ControlParams {
+            kind,
+            switch_timing: SwitchTiming::KeyCrossing,
+            ..ControlParams::default()
+        }
+    }
+
+    /// The index and cause of the first of `measurements` `(image_error_px, f2)`, one every
+    /// 0.1 s from t = 0.1 s at 1 m/s (so the distance driven is t), at which the segment ends.
+    fn first_switch(
+        params: &ControlParams,
+        plan: &SegmentPlan,
+        measurements: &[(f32, f32)],
+    ) -> Option<(usize, SwitchCause)> {
+        let (mut rises, mut crossings) = (ImageErrorRises::new(), KeyCrossings::new());
+        for (i, &(image_error_px, f2)) in measurements.iter().enumerate() {
+            let t_s = 0.1 * (i + 1) as f32;
+            rises.observe(image_error_px, t_s > plan.tau_s, params.switch_rise_px);
+            crossings.observe(f2);
+            if let Some(cause) = segment_end_cause(params, plan, t_s, t_s, &rises, &crossings) {
+                return Some((i, cause));
+            }
+        }
+        None
+    }
+
+    /// A segment of 1.5 m at 1 m/s seen every 0.1 s: f2 from -1 to 0 at the key image (sample
+    /// 14) with +-0.03 of noise (none within 0.05 m of it), and an image error that is flat and
+    /// noisy (2-2.7 px) all along, as near its minimum before the key image.
+    fn approach() -> [(f32, f32); 20] {
+        let noise = [
+            0.03, -0.02, 0.01, -0.03, 0.02, -0.01, 0.03, -0.03, 0.0, 0.02,
+        ];
+        let flat = [2.0, 2.4, 2.1, 2.3, 2.6, 2.0, 2.4, 2.7, 2.2, 2.5];
+        let mut out = [(0.0, 0.0); 20];
+        let repeated = noise.iter().zip(flat.iter()).cycle();
+        for (i, (slot, (&n, &e))) in out.iter_mut().zip(repeated).enumerate() {
+            let remaining_m = 1.5 - 0.1 * (i + 1) as f32;
+            let f2 = -remaining_m / 1.5 + n * f32::from(u8::from(remaining_m.abs() > 0.05));
+            *slot = (e, f2);
+        }
+        out
+    }
+
+    #[test]
+    fn key_crossing_ignores_a_flat_noisy_image_error_and_switches_where_f2_reaches_0() {
+        // 1 m/s and d_min 0.6 m: tau = 0.6 s, 0.9 m before the key image; the timeout far off.
+        let paper = ControlParams {
+            v_min_mps: 1.0,
+            v_max_mps: 1.0,
+            d_min_m: 0.6,
+            switch_timeout_factor: 2.0,
+            ..ControlParams::default()
+        };
+        let tt = ControlParams {
+            kind: MeasurementKind::Tt,
+            switch_timing: SwitchTiming::KeyCrossing,
+            ..paper
+        };
+        let seen = approach();
+        // The paper's rule: two rises of the flat error after tau end the segment well before
+        // the key image (sample 14, at 1.5 m).
+        let short = plan(&paper, 1.5);
+        let (i_paper, cause) =
+            first_switch(&paper, &short, &seen).unwrap_or((99, SwitchCause::RouteEnd));
+        assert_eq!(cause, SwitchCause::ImageError);
+        assert!(
+            i_paper < 12,
+            "the paper's rule ends early, at sample {i_paper}"
+        );
+        // Key crossing: the noise never brings f2 to 0 before the key; the second sample at or
+        // past it ends the segment.
+        let plan_tt = plan(&tt, 1.5);
+        assert_eq!(
+            first_switch(&tt, &plan_tt, &seen),
+            Some((15, SwitchCause::KeyCrossing))
+        );
+    }
+
+    #[test]
+    fn key_crossing_needs_two_measurements_at_the_key_and_keeps_a_distance_backstop() {
+        let tt = key_crossing(MeasurementKind::Tt);
+        let long = plan(&tt, 1.8);
+        let mut crossings = KeyCrossings::new();
+        let none = ImageErrorRises::new();
+        crossings.observe(0.01);
+        assert_eq!(
+            segment_end_cause(&tt, &long, 0.1, 0.1, &none, &crossings),
+            None
+        );
+        crossings.observe(f32::NAN);
+        crossings.observe(0.02);
+        assert_eq!(crossings.count(), 1, "a NaN resets");
+        crossings.observe(0.0);
+        // At the key image, even before tau.
+        assert_eq!(
+            segment_end_cause(&tt, &long, 0.1, 0.1, &none, &crossings),
+            Some(SwitchCause::KeyCrossing)
+        );
+        // Without crossings: the taught-distance timeout, after tau.
+        let fresh = KeyCrossings::new();
+        let late_s = 2.0 * long.tau_s;
+        assert_eq!(
+            segment_end_cause(&tt, &long, late_s, 1.97, &none, &fresh),
+            None
+        );
+        assert_eq!(
+            segment_end_cause(&tt, &long, late_s, 1.99, &none, &fresh),
+            Some(SwitchCause::Timeout)
+        );
+        // TT ignores the image-error rises in this form.
+        let mut two = ImageErrorRises::new();
+        for e in [1.0, 2.0, 3.0] {
+            two.observe(e, true, 0.0);
+        }
+        assert_eq!(
+            segment_end_cause(&tt, &long, late_s, 1.0, &two, &fresh),
+            None
+        );
+        // EG has no f2: the image-error rule stays, and f2 is not looked at.
+        let eg = key_crossing(MeasurementKind::Eg);
+        let plan_eg = plan(&eg, 1.8);
+        assert_eq!(
+            segment_end_cause(&eg, &plan_eg, late_s, 1.0, &two, &fresh),
+            Some(SwitchCause::ImageError)
+        );
+        assert_eq!(
+            segment_end_cause(&eg, &plan_eg, 0.1, 0.1, &none, &crossings),
+            None
+        );
+        assert_eq!(SwitchCause::KeyCrossing.name(), "key-crossing");
     }
 
     #[test]

@@ -8,7 +8,7 @@ use postcard::experimental::max_size::MaxSize;
 use serde::{Deserialize, Serialize};
 
 /// Version of this protocol. A peer that answers `Hello` with another version must not be driven.
-pub const PROTOCOL_VERSION: u16 = 5;
+pub const PROTOCOL_VERSION: u16 = 6;
 
 /// Which control law runs (method.md §4, paper (14) and (15)).
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
@@ -55,7 +55,8 @@ pub enum Feedforward {
     KeyRotationRamp,
 }
 
-/// What bounds a segment's duration (the timeout of Algorithm 1's switching rule).
+/// What ends a segment besides Algorithm 1's image-error trigger: the timeout, and in the
+/// `KeyCrossing` form the key image itself (method.md §7.18).
 #[derive(Serialize, Deserialize, MaxSize, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SwitchTiming {
     /// The paper's: switch at the latest when t > switch_timeout_factor * tau, tau = d_min / v (18).
@@ -67,6 +68,13 @@ pub enum SwitchTiming {
     /// the paper's rule where s_i is unknown (0).
     #[serde(rename = "taught-distance")]
     TaughtDistance,
+    /// An extension (method.md §7.18): with TT the segment ends at its key image, on the second
+    /// consecutive measurement whose f2 (the remaining fraction of the segment, -1 at the
+    /// previous key image, 0 at the target) is at or above 0, at any segment time; the image-error
+    /// rises are not used. The timeout is `TaughtDistance`'s, as a backstop. With EG (no f2)
+    /// the image-error rule and `TaughtDistance`'s timeout.
+    #[serde(rename = "key-crossing")]
+    KeyCrossing,
 }
 
 /// Differential-drive geometry and limits.

@@ -1,29 +1,26 @@
 //! Why the segments end on the paper's 54 m loop (section 6.2, RT, TT, 1 px), in the paper's form
-//! and in the project's (`switch_rise_px` = 1 px of hysteresis, the measurement filter, the
-//! fade-in), seeds 1-5, through the whole loop: the switch counts by cause, the share of timer
-//! switches and the along-path error at the switches (`switches` of metrics.json). Every bound
-//! keeps a margin of at least 20% over the worst seed measured; the measured range is stated
-//! beside it.
+//! and in the project's (the key-crossing switch of method.md §7.18, the reference over half the
+//! span, the measurement filter, the fade-in), seeds 1-5, through the whole loop: the switch
+//! counts by cause, the share of timer switches and the along-path error at the switches
+//! (`switches` of metrics.json). Every bound keeps a margin of at least 20% over the worst seed
+//! measured; the measured range is stated beside it.
 
 use vpf_host::sim::metrics::Metrics;
 use vpf_tests::{assert_at_least, assert_at_most, best, runs_of, worst};
-
-/// Mean |along-path error| of the image-error switches [m].
-fn image_error_along(m: &Metrics) -> f64 {
-    m.switches.image_error_mean_abs_along_path_error_m
-}
 
 /// One line of figures per run, for the test log.
 fn report(name: &str, runs: &[Metrics]) {
     for m in runs {
         let s = &m.switches;
         eprintln!(
-            "{name} seed {}: {} image error, {} timeout, {} route end (timeout share {:.3}); \
+            "{name} seed {}: {} image error, {} timeout, {} key crossing, {} route end (timeout \
+             share {:.3}); \
              along-path error mean {:.3} m, mean |.| {:.3} m, max |.| {:.3} m; image error mean \
              |.| {:.3} m, timeout mean |.| {:.3} m",
             m.seed,
             s.image_error,
             s.timeout,
+            s.key_crossing,
             s.route_end,
             s.timeout_share,
             s.mean_along_path_error_m,
@@ -47,7 +44,7 @@ fn assert_every_switch_told(name: &str, runs: &[Metrics]) {
             m.seed
         );
         assert_eq!(
-            s.image_error + s.timeout + s.route_end,
+            s.image_error + s.timeout + s.key_crossing + s.route_end,
             s.total,
             "{name} seed {}",
             m.seed
@@ -70,64 +67,61 @@ fn switch_causes_and_along_path_errors_on_the_54_m_loop() {
     assert_every_switch_told("paper-6.2-rt", &paper);
     assert_every_switch_told("vpf-6.2-rt", &ours);
 
-    // The timer, not the image error, ends about half the segments or more in both forms:
-    // timeout share 0.441-0.618 in the paper form (bound 0.36, 22% under the smallest) and
-    // 0.588-0.765 in ours (bound 0.48, 22%): the hysteresis moves switches to the timer.
+    // The paper's form: the timer ends about half the segments (timeout share 0.471-0.618,
+    // bound 0.36, 24% under the smallest), and every cause switches short of the key image:
+    // mean signed along-path error -0.562 to -0.249 m (bound -0.2 m, 20%), 94-100% of the
+    // image-error switches early (bound 75%, 20%), each segment starting short of where the
+    // previous key image was (method.md §7.18).
     assert_at_least(
         "paper-6.2-rt timeout share",
         best(&paper, |m| m.switches.timeout_share),
         0.36,
-    );
-    assert_at_least(
-        "vpf-6.2-rt timeout share",
-        best(&ours, |m| m.switches.timeout_share),
-        0.48,
-    );
-
-    // The hysteresis lowers the image-error switches' mean |along-path error|: through the motor
-    // model and the speed loop (method.md §10) 0.113-0.357 m against the paper form's
-    // 0.275-0.553 m on the same seeds, a ratio of 0.20-0.61 on seeds 1-4 (bound 0.78, 28%);
-    // on seed 5 the image error rises early on keys 18-22 (0.36-0.66 m before them) and the
-    // ratio is 1.06 (with wheels that followed the command at once: 0.139-0.207 m, ratio
-    // 0.31-0.643 on every seed). Over the seeds the mean is 0.55 of the paper form's (bound
-    // 0.66, 20%).
-    let below = ours
-        .iter()
-        .zip(&paper)
-        .filter(|(o, p)| image_error_along(o) <= 0.78 * image_error_along(p))
-        .count();
-    assert!(below >= 4, "on {below} of 5 seeds");
-    let mean = |runs: &[Metrics]| runs.iter().map(image_error_along).sum::<f64>();
-    assert_at_most(
-        "vpf / paper image-error switch along-path error",
-        mean(&ours) / mean(&paper),
-        0.66,
-    );
-
-    // The switches still come early on the whole, in both forms: mean signed along-path error
-    // -0.220 to -0.105 m in ours (bound -0.087 m, 21%) and -0.543 to -0.248 m in the paper form
-    // (bound -0.2 m, 24%): each segment starts short of where the previous key image was.
-    assert_at_most(
-        "vpf-6.2-rt mean along-path error at switches",
-        worst(&ours, |m| m.switches.mean_along_path_error_m),
-        -0.087,
     );
     assert_at_most(
         "paper-6.2-rt mean along-path error at switches",
         worst(&paper, |m| m.switches.mean_along_path_error_m),
         -0.2,
     );
+    assert_at_least(
+        "paper-6.2-rt share of the image-error switches before the key image",
+        best(&paper, |m| m.switches.image_error_early_share),
+        0.75,
+    );
+    // Largest |along-path error| at a switch in the paper form: 0.465-0.824 m (bound 0.37 m on
+    // the smallest, 20% under it: the early switches are large on every seed).
+    assert_at_least(
+        "paper-6.2-rt max |along-path error| at switches",
+        best(&paper, |m| m.switches.max_abs_along_path_error_m),
+        0.37,
+    );
 
-    // Largest |along-path error| at a switch: 0.273-0.556 m in ours (bound 0.67 m, 20%) and
-    // 0.420-0.857 m in the paper form (bound 1.03 m, 20%).
+    // The key-crossing form switches at the key image: f2 ends 33-34 of the 34 segments to a
+    // next key image (the taught-distance backstop one on seed 3; bound: at least 32), a little
+    // past the key (mean along-path error +0.025 to +0.029 m: the capture-to-controller delay
+    // and the second measurement at f2 >= 0; bound 0 to +0.035 m, 20%), and the largest
+    // |along-path error| is 0.062-0.100 m (bound 0.12 m, 20%) against the paper form's
+    // 0.465-0.824 m. It does not accumulate: f2 is measured against the key images themselves.
+    for m in &ours {
+        assert!(
+            m.switches.key_crossing >= 32,
+            "vpf-6.2-rt seed {}: {} key-crossing switches",
+            m.seed,
+            m.switches.key_crossing
+        );
+    }
+    assert_at_least(
+        "vpf-6.2-rt mean along-path error at switches",
+        best(&ours, |m| m.switches.mean_along_path_error_m),
+        0.0,
+    );
+    assert_at_most(
+        "vpf-6.2-rt mean along-path error at switches",
+        worst(&ours, |m| m.switches.mean_along_path_error_m),
+        0.035,
+    );
     assert_at_most(
         "vpf-6.2-rt max |along-path error| at switches",
         worst(&ours, |m| m.switches.max_abs_along_path_error_m),
-        0.67,
-    );
-    assert_at_most(
-        "paper-6.2-rt max |along-path error| at switches",
-        worst(&paper, |m| m.switches.max_abs_along_path_error_m),
-        1.03,
+        0.12,
     );
 }

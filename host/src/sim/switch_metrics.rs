@@ -15,12 +15,14 @@ pub struct SwitchMetrics {
     pub image_error: u64,
     /// Switches the timeout made (1.1 tau, or the taught distance).
     pub timeout: u64,
+    /// Switches the key-crossing form's f2 rule made (method.md §7.18).
+    pub key_crossing: u64,
     /// The end of the route's last segment (0 or 1).
     pub route_end: u64,
     /// Switches whose cause the MCU did not tell.
     pub cause_untold: u64,
-    /// `timeout / (image_error + timeout)`: the share of switches to a next key image the
-    /// timeout made (0 without such switches).
+    /// `timeout / (image_error + timeout + key_crossing)`: the share of switches to a next key
+    /// image the timeout made (0 without such switches).
     pub timeout_share: f64,
     /// Mean signed along-path error (robot arc length minus the key's) of the switches to a
     /// next key image [m]: < 0 they come early, short of the key.
@@ -41,6 +43,15 @@ pub struct SwitchMetrics {
     pub timeout_mean_abs_along_path_error_m: f64,
     /// Largest |along-path error| of the timeout switches [m].
     pub timeout_max_abs_along_path_error_m: f64,
+    /// Share of the image-error switches that came short of their key image (along-path error
+    /// < 0) [-].
+    pub image_error_early_share: f64,
+    /// Share of the timeout switches that came short of their key image [-].
+    pub timeout_early_share: f64,
+    /// Mean signed along-path error of the key-crossing switches [m].
+    pub key_crossing_mean_along_path_error_m: f64,
+    /// Largest |along-path error| of the key-crossing switches [m].
+    pub key_crossing_max_abs_along_path_error_m: f64,
     /// Signed along-path error at the route end [m] (0 when the route did not end).
     pub route_end_along_path_error_m: f64,
     /// Mean |lateral error| at the switches to a next key image [m].
@@ -103,6 +114,17 @@ pub fn switch_metrics(events: &[SwitchEvent]) -> SwitchMetrics {
     let count = |cause: Option<SwitchCause>| events.iter().filter(|e| e.cause == cause).count();
     let image_error = count(Some(SwitchCause::ImageError));
     let timeout = count(Some(SwitchCause::Timeout));
+    let key_crossing = count(Some(SwitchCause::KeyCrossing));
+    let early_share = |cause: SwitchCause| {
+        let of_cause = || events.iter().filter(move |e| e.cause == Some(cause));
+        let n = of_cause().count();
+        let early = of_cause().filter(|e| e.along_path_error_m < 0.0).count();
+        if n > 0 {
+            early as f64 / n as f64
+        } else {
+            0.0
+        }
+    };
     let to_next = || {
         events
             .iter()
@@ -120,6 +142,7 @@ pub fn switch_metrics(events: &[SwitchEvent]) -> SwitchMetrics {
         signed_and_abs(to_next().map(|e| e.along_path_error_m));
     let (ie_mean, ie_mean_abs, ie_max_abs) = along(SwitchCause::ImageError);
     let (to_mean, to_mean_abs, to_max_abs) = along(SwitchCause::Timeout);
+    let (kc_mean, _, kc_max_abs) = along(SwitchCause::KeyCrossing);
     let m0: Vec<f64> = to_next().map(|e| e.m0).collect();
     let pairs = m0
         .windows(2)
@@ -133,10 +156,11 @@ pub fn switch_metrics(events: &[SwitchEvent]) -> SwitchMetrics {
         total: events.len() as u64,
         image_error: image_error as u64,
         timeout: timeout as u64,
+        key_crossing: key_crossing as u64,
         route_end: count(Some(SwitchCause::RouteEnd)) as u64,
         cause_untold: count(None) as u64,
-        timeout_share: if image_error + timeout > 0 {
-            timeout as f64 / (image_error + timeout) as f64
+        timeout_share: if image_error + timeout + key_crossing > 0 {
+            timeout as f64 / (image_error + timeout + key_crossing) as f64
         } else {
             0.0
         },
@@ -149,6 +173,10 @@ pub fn switch_metrics(events: &[SwitchEvent]) -> SwitchMetrics {
         timeout_mean_along_path_error_m: to_mean,
         timeout_mean_abs_along_path_error_m: to_mean_abs,
         timeout_max_abs_along_path_error_m: to_max_abs,
+        image_error_early_share: early_share(SwitchCause::ImageError),
+        timeout_early_share: early_share(SwitchCause::Timeout),
+        key_crossing_mean_along_path_error_m: kc_mean,
+        key_crossing_max_abs_along_path_error_m: kc_max_abs,
         route_end_along_path_error_m: along(SwitchCause::RouteEnd).0,
         mean_abs_lateral_error_m: mean(to_next().map(|e| e.lateral_error_m.abs())),
         mean_abs_heading_error_rad: mean(to_next().map(|e| e.heading_error_rad.abs())),
@@ -206,6 +234,9 @@ mod tests {
             (6, 2, 2, 1, 1)
         );
         assert!((m.timeout_share - 0.5).abs() < 1e-12);
+        // Image error: -0.2 (early), 0.0 (not early); timeout: 0.1, -0.3.
+        assert!((m.image_error_early_share - 0.5).abs() < 1e-12);
+        assert!((m.timeout_early_share - 0.5).abs() < 1e-12);
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
         assert!(close(m.image_error_mean_along_path_error_m, -0.1));
         assert!(close(m.image_error_mean_abs_along_path_error_m, 0.1));
@@ -222,6 +253,22 @@ mod tests {
         // m(0), so (3,4) and (4,5) are no pairs.
         assert!(close(m.mean_abs_m0, (0.05 + 0.05 + 0.02 + 0.1) / 4.0));
         assert!(close(m.m0_sign_changes, 1.0));
+    }
+
+    #[test]
+    fn key_crossing_switches_count_apart_and_share_the_timeout_share() {
+        let kc = Some(SwitchCause::KeyCrossing);
+        let events = [
+            event(1, kc, 0.02, 0.01),
+            event(2, kc, -0.04, 0.01),
+            event(3, Some(SwitchCause::Timeout), 0.15, 0.01),
+        ];
+        let m = switch_metrics(&events);
+        assert_eq!((m.key_crossing, m.timeout, m.image_error), (2, 1, 0));
+        assert!((m.timeout_share - 1.0 / 3.0).abs() < 1e-12);
+        assert!((m.key_crossing_mean_along_path_error_m + 0.01).abs() < 1e-12);
+        assert!((m.key_crossing_max_abs_along_path_error_m - 0.04).abs() < 1e-12);
+        assert_eq!(m.timeout_early_share, 0.0);
     }
 
     #[test]

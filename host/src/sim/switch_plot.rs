@@ -22,7 +22,7 @@ struct CauseStyle {
     color: RGBColor,
 }
 
-const CAUSE_STYLES: [CauseStyle; 4] = [
+const CAUSE_STYLES: [CauseStyle; 5] = [
     CauseStyle {
         cause: Some(SwitchCause::ImageError),
         label: "image error",
@@ -32,6 +32,11 @@ const CAUSE_STYLES: [CauseStyle; 4] = [
         cause: Some(SwitchCause::Timeout),
         label: "timeout",
         color: RED,
+    },
+    CauseStyle {
+        cause: Some(SwitchCause::KeyCrossing),
+        label: "key crossing",
+        color: GREEN,
     },
     CauseStyle {
         cause: Some(SwitchCause::RouteEnd),
@@ -45,8 +50,8 @@ const CAUSE_STYLES: [CauseStyle; 4] = [
     },
 ];
 
-/// The marker of a switch of `cause` at `at`: a disc for the image error, a triangle for the
-/// timeout, a cross for the route end and an untold cause.
+/// The marker of a switch of `cause` at `at`: a disc for the image error, a circle for the key
+/// crossing, a triangle for the timeout, a cross for the route end and an untold cause.
 fn marker<DB: DrawingBackend, C: Clone + 'static>(
     cause: Option<SwitchCause>,
     at: C,
@@ -54,6 +59,9 @@ fn marker<DB: DrawingBackend, C: Clone + 'static>(
 ) -> DynElement<'static, DB, C> {
     match cause {
         Some(SwitchCause::ImageError) => Circle::new(at, MARKER_PX, color.filled()).into_dyn(),
+        Some(SwitchCause::KeyCrossing) => {
+            Circle::new(at, MARKER_PX, color.stroke_width(2)).into_dyn()
+        }
         Some(SwitchCause::Timeout) => {
             TriangleMarker::new(at, MARKER_PX + 1, color.filled()).into_dyn()
         }

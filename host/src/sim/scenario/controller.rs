@@ -47,6 +47,7 @@ impl ScenarioName for SwitchTiming {
         match self {
             SwitchTiming::Paper => "paper",
             SwitchTiming::TaughtDistance => "taught-distance",
+            SwitchTiming::KeyCrossing => "key-crossing",
         }
     }
 }
