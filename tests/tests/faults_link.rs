@@ -96,6 +96,21 @@ fn a_lossy_link_costs_frames_but_every_seed_of_both_forms_runs_to_the_end_of_its
             );
             assert!(l.completed || !c.completed, "{lossy_name} seed {}", l.seed);
         }
+        if form == "vpf" {
+            // The key-crossing switch (method.md §7.18) ends each segment at its key image, so
+            // the vpf form completes every seed on the lossy link: it stops 0.047-0.116 m from the
+            // last key image (bound 0.14 m, 20%; seeds 1-20: 20/20, 0.019-0.135 m).
+            for m in &lossy {
+                assert!(m.completed, "{lossy_name} seed {}", m.seed);
+            }
+            assert_at_most(
+                &format!("{lossy_name} final distance to the last key image"),
+                worst(&lossy, |m| m.final_distance_to_last_key_m),
+                0.14,
+            );
+        }
+        // Ratio of the mean errors, seeds 1-5: 1.055 in the vpf form, 1.134 in the paper's (the
+        // goal 1.5 is the bound; seeds 1-20: 1.05 and 1.12).
         let ratio = mean_of(&lossy, |m| m.mean_position_error_m)
             / mean_of(&clean, |m| m.mean_position_error_m);
         eprintln!("{lossy_name}: ratio of the mean errors {ratio:.3}");

@@ -63,8 +63,8 @@ fn a_restarted_host_resumes_the_route_without_configuring_it_again() {
     let paper = runs_of_world(&with_restarts_of("paper-6.2-rt", "faults-host-restart"));
     // Two new sessions, each adopting the running route: one Configure in all.
     assert_sessions(ours.iter().chain(&paper), [3, 1, 0, 2, 1]);
-    // Ours completes every seed, as without faults (mean 0.0256-0.0361 m against 0.0232-0.0380 m
-    // fault-free; ratio at most 1.10, bound 1.5).
+    // Ours completes every seed, as without faults (mean 0.019-0.025 m against 0.019-0.024 m
+    // fault-free with the key-crossing switch; ratio at most 1.05, bound 1.5).
     for m in &ours {
         assert_completed(m);
     }
@@ -84,12 +84,12 @@ fn after_an_mcu_reset_the_host_configures_again_and_the_route_resumes_where_it_w
     let paper = runs_of_world(&with_restarts_of("paper-6.2-rt", "faults-mcu-reset"));
     // Two resets seen, each followed by a new Configure; no route to adopt after a reset.
     assert_sessions(ours.iter().chain(&paper), [1, 3, 2, 0, 3]);
-    // Ours: every key image reached but, on seed 2, the last (0.335 m from it, the reach radius
-    // is 0.3 m; 4 of 5 complete; final distance 0.045-0.335 m, bound 0.41 m, 22%); mean
-    // 0.0265-0.0380 m against 0.0232-0.0380 m fault-free (ratio at most 1.14, bound 1.5).
+    // Ours completes every seed with the key-crossing switch (method.md §7.18; with the
+    // image-error switch seed 2 stopped 0.335 m from the last key image, 4 of 5 complete); mean
+    // 0.019-0.024 m against 0.019-0.024 m fault-free (ratio at most 1.09, bound 1.5).
     // Without the resume at the segment time reached, seed 3 left the path by 8.6 m.
     for m in &ours {
-        assert_followed_to_the_last_segment(m, 0.41);
+        assert_completed(m);
     }
     compare("vpf MCU reset", &ours, &runs_of("vpf-6.2-rt"), 1.5);
     // The paper's form: final distance 0.025-0.589 m (bound 0.71 m, 20%), mean 0.0182-0.0342 m

@@ -51,8 +51,9 @@ fn on_a_long_straight_the_vpf_form_does_not_oscillate_and_the_paper_form_does() 
         assert_completed(m);
         assert_eq!(m.key_images_total, KEYS);
     }
-    // The goals: max 0.10 m (measured 0.029-0.036 m), heading 0.15 rad (0.047-0.069 rad),
-    // mean 1.5 cm (0.57-0.62 cm).
+    // The goals: max 0.10 m (measured 0.022-0.032 m), heading 0.15 rad (0.039-0.046 rad),
+    // mean 1.5 cm (0.53-0.55 cm), with the key-crossing switch (method.md §7.18; with the
+    // image-error switch 0.029-0.036 m, 0.047-0.069 rad, 0.57-0.62 cm).
     assert_at_most(
         "vpf max position error",
         worst(&ours, |m| m.max_position_error_m),
@@ -69,7 +70,8 @@ fn on_a_long_straight_the_vpf_form_does_not_oscillate_and_the_paper_form_does() 
         0.015,
     );
     // The mechanism: flip gain -0.913 to -0.962 in the paper's form (bound: at most -0.74),
-    // -0.564 to -0.675 with the reference over half the span (bound: at least -0.79).
+    // -0.44 to -0.57 with the reference over half the span and the key-crossing switch (-0.564
+    // to -0.675 with the image-error switch; bound: at least -0.79).
     assert_at_most("paper flip gain", worst(&theirs, gain), -0.74);
     assert_at_least("vpf flip gain", best(&ours, gain), -0.79);
     // And its effect: the paper form swings to 0.095-0.406 m (bound: at least 0.075 m on every
@@ -115,19 +117,29 @@ fn the_whole_kilometre_in_the_vpf_form_meets_the_goals_and_ends_at_the_last_key_
             m.max_angular_error_rad,
             gain(m)
         );
-        // The final approach at v_min (method.md §7.16): every seed completes (seed 4 stopped
-        // 0.321 m past the last key image without it).
+        // The key-crossing switch (method.md §7.18) ends every segment at its key image, the
+        // last one too: every seed completes. Every switch to a next key image is a key
+        // crossing (658-659 per seed; none by the timeout).
         assert_completed(m);
+        assert_eq!(m.switches.timeout, 0, "seed {}", m.seed);
     }
-    // Stopped 0.068-0.237 m from the last key image (bound 0.285 m, 20% over the worst).
+    // Switches +0.029 to +0.030 m past their key images on the mean (bound 0.036 m, 20%).
+    assert_at_most(
+        "mean along-path error at the switches",
+        worst(&ours, |m| m.switches.mean_along_path_error_m),
+        0.036,
+    );
+    // Stopped 0.040-0.067 m from the last key image (bound 0.085 m, 27%; 0.068-0.237 m with the
+    // image-error switch and the final approach, when the bound was 0.285 m).
     assert_at_most(
         "final distance to the last key image",
         worst(&ours, |m| m.final_distance_to_last_key_m),
-        0.285,
+        0.085,
     );
-    // The goals: max 0.10 m (measured 0.041-0.063 m), mean 1.5 cm (0.59-0.62 cm), heading
-    // 0.15 rad (0.105-0.148 rad: the goal is the bound, with under 2% margin, on the 5 m U-turn,
-    // method.md §7.17).
+    // The goals: max 0.10 m (measured 0.034-0.045 m), mean 1.5 cm (0.53-0.56 cm), heading
+    // 0.15 rad (0.113-0.121 rad, on the 5 m U-turn, method.md §7.17; the bound is 0.145 rad, 20%
+    // over the worst: with the image-error switch it was 0.105-0.148 rad, under 2% from the
+    // goal).
     assert_at_most(
         "vpf max position error",
         worst(&ours, |m| m.max_position_error_m),
@@ -141,8 +153,9 @@ fn the_whole_kilometre_in_the_vpf_form_meets_the_goals_and_ends_at_the_last_key_
     assert_at_most(
         "vpf max heading error",
         worst(&ours, |m| m.max_angular_error_rad),
-        0.15,
+        0.145,
     );
-    // No oscillation over the whole route: flip gain -0.10 to -0.20 (bound: at least -0.40).
+    // No oscillation over the whole route: flip gain +0.03 to +0.08 (-0.10 to -0.20 with the
+    // image-error switch; bound: at least -0.40).
     assert_at_least("vpf flip gain", best(&ours, gain), -0.40);
 }
