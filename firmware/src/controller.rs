@@ -25,7 +25,7 @@
 //! | (17) omega_bar = k_m v m_ki / d_min, every tick at the smoothed v | [`law::omega_bar_radps`](crate::law::omega_bar_radps) in `omega_bar::OmegaBar::radps` |
 //! | Taught feedforward forms (extensions) | [`law::curvature_ff_per_m`](crate::law::curvature_ff_per_m), [`crate::feedforward::TaughtFeedforward`] |
 //! | (15) omega = k_t omega_t + omega_bar (RT: omega_t) | [`law::omega_radps`](crate::law::omega_radps) |
-//! | Switching rule: two image-error rises after tau, or the timeout; never at t <= tau | [`crate::switching::segment_ended`], [`crate::switching::ImageErrorRises`] |
+//! | Switching rule: two image-error rises after tau, or the timeout; never at t <= tau (in the key-crossing form, TT: f2 >= 0 on two consecutive measurements, at any time, method.md §7.18) | [`crate::switching::segment_ended`], [`crate::switching::ImageErrorRises`], [`crate::switching::KeyCrossings`] |
 //! | Switch: next segment, or route end, or plan starved | `Controller::switch` (controller/segment_loop.rs) |
 //! | Stop: the segment clock runs by distance through the stop and the ramp back to speed | `segment::SegmentRuntime::stopping`, `Controller::coast` |
 //! | Link timeout: stop | [`crate::failsafe::LinkWatchdog`] in [`Controller::tick`] |

@@ -230,6 +230,8 @@ fn any_params() -> impl Strategy<Value = ControlParams> {
                 switch_timeout_factor: f[9],
                 switch_timing: if eg {
                     SwitchTiming::Paper
+                } else if ff {
+                    SwitchTiming::KeyCrossing
                 } else {
                     SwitchTiming::TaughtDistance
                 },
