@@ -150,7 +150,7 @@ mod tests {
     use super::super::{CameraPreset, Scenario};
     use super::{family_builtins, BUILTINS};
     use crate::sim::world::World;
-    use vpf_protocol::{ControlMode, ControlParams, MeasurementKind};
+    use vpf_protocol::{ControlMode, ControlParams, MeasurementKind, SwitchTiming};
 
     #[test]
     fn the_long_routes_are_what_they_say() {
@@ -169,11 +169,13 @@ mod tests {
         assert_eq!(paper.base_params.switch_rise_px, 0.0);
         assert_eq!(paper.base_params.measurement_filter_s, 0.0);
         assert!(ours.base_params.reference_fraction < 1.0);
+        assert_eq!(paper.base_params.switch_timing, SwitchTiming::Paper);
+        assert_eq!(ours.base_params.switch_timing, SwitchTiming::KeyCrossing);
         let (_, text) = BUILTINS
             .iter()
             .find(|(n, _)| *n == "long-vpf-1km-rt")
             .unwrap();
-        assert_eq!(text.matches("# Extension:").count(), 4);
+        assert_eq!(text.matches("# Extension:").count(), 5);
         // 15 km, room for all 10,000 key images at their largest spacing... at their mean one.
         let long = world("long-vpf-15km-rt");
         assert!(
@@ -367,7 +369,7 @@ mod tests {
             assert_eq!(d.k_t_recovery_deviation, 0.0);
             assert_eq!(d.reference_fraction, 1.0);
             assert_eq!(d.feedforward, vpf_protocol::Feedforward::PaperKm);
-            assert_eq!(d.switch_timing, vpf_protocol::SwitchTiming::Paper);
+            assert_eq!(d.switch_timing, SwitchTiming::Paper);
             assert_eq!(d.switch_timeout_factor, 1.1);
             assert!(!d.feedforward_blend);
             assert!(!s.estimator.full_tensor && !s.estimator.full_essential);
