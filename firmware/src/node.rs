@@ -289,6 +289,10 @@ impl Node {
     /// since the previous tick ([`crate::odometry::WheelOdometry::update`] of the counts read
     /// just before this tick); the controller's odometry then comes from it
     /// ([`Controller::tick_with_odometry`]).
+    ///
+    /// Never inlined: a board built for size calls it, and the tick keeps this crate's
+    /// optimisation for speed (docs/method.md §9).
+    #[inline(never)]
     pub fn tick_with_odometry(&mut self, now_us: u64, travel: WheelTravel) -> WheelCommand {
         let cmd = self.controller.tick_with_odometry(now_us, travel);
         self.after_tick(cmd)
