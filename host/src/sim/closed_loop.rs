@@ -69,6 +69,28 @@ struct PlantStep {
     t_us: u64,
     left_duty: f64,
     right_duty: f64,
+    /// The MCU's wheel speed loop runs between ticks (`Mcu::speed_loop_runs`).
+    speed_runs: SpeedRuns,
+}
+
+/// When the wheel speed loop runs in the current control period: run k of n at
+/// tick + round(k period / n), k = 1..n-1 (run 0 is the tick's).
+#[derive(Clone, Copy, Debug, Default)]
+struct SpeedRuns {
+    tick_us: u64,
+    period_us: f64,
+    next: u16,
+    runs: u16,
+}
+
+impl SpeedRuns {
+    /// The time of the next run in this period, if any [us].
+    fn next_us(&self) -> Option<u64> {
+        (self.next < self.runs).then(|| {
+            self.tick_us
+                + (f64::from(self.next) * self.period_us / f64::from(self.runs)).round() as u64
+        })
+    }
 }
 
 /// The camera: frames rendered from the true pose, with their own noise stream.
@@ -157,6 +179,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                 t_us: 0,
                 left_duty: 0.0,
                 right_duty: 0.0,
+                speed_runs: SpeedRuns::default(),
             },
             recorder: Recorder::new(
                 &world.path,
@@ -274,14 +297,37 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
         Ok(())
     }
 
-    /// The plant moves with the duties held since the last tick.
+    /// The plant moves with the duties held since the last tick, sub-stepped at the runs of
+    /// the MCU's wheel speed loop, each of which reads the encoders and sets new duties.
     fn plant_until(&mut self, t_us: u64) {
         let p = &mut self.plant;
         let step_us = self.clock.plant_step_us;
-        while p.t_us < t_us {
-            let dt_us = (t_us - p.t_us).min(step_us);
+        let mcu_up = !self.restarts.mcu_down();
+        loop {
+            if let Some(run_us) = p.speed_runs.next_us().filter(|&r| r <= p.t_us) {
+                p.speed_runs.next += 1;
+                let encoders = p.plant.encoder_counts();
+                let duties = if mcu_up {
+                    self.mcu.speed_loop_run(run_us, encoders)
+                } else {
+                    None
+                };
+                if let Some((left, right)) = duties {
+                    p.left_duty = left;
+                    p.right_duty = right;
+                }
+                continue;
+            }
+            if p.t_us >= t_us {
+                break;
+            }
+            let mut end_us = t_us.min(p.t_us + step_us);
+            if let Some(run_us) = p.speed_runs.next_us() {
+                end_us = end_us.min(run_us);
+            }
+            let dt_us = end_us - p.t_us;
             p.plant.step(p.left_duty, p.right_duty, dt_us as f64 * 1e-6);
-            p.t_us += dt_us;
+            p.t_us = end_us;
         }
         let (left, right) = p.plant.wheel_speeds_radps();
         self.outages.wheels(t_us, left, right);
@@ -325,6 +371,12 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             .tick(&mut self.link, &mut self.mcu, t_us, encoders);
         self.plant.left_duty = tick.left_duty;
         self.plant.right_duty = tick.right_duty;
+        self.plant.speed_runs = SpeedRuns {
+            tick_us: t_us,
+            period_us: 1e6 / self.clock.tick_hz,
+            next: 1,
+            runs: self.mcu.speed_loop_runs().max(1),
+        };
         self.recorder.tick(t_us, self.plant.plant.pose(), &tick);
         self.outages.controller_state(t_us, tick.probe.state);
     }

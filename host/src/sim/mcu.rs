@@ -71,6 +71,18 @@ pub trait Mcu {
     fn receive(&mut self, bytes: &[u8], now_us: u64);
     /// One control period at `now_us`, the wheel encoders reading `encoders`.
     fn tick(&mut self, now_us: u64, encoders: EncoderCounts) -> McuTick;
+    /// Runs of the MCU's wheel speed loop in each control period, the first one with the tick
+    /// (1: the loop runs with the tick only). The plant is sub-stepped at the runs.
+    fn speed_loop_runs(&self) -> u16 {
+        1
+    }
+    /// One run of the wheel speed loop between two ticks at `now_us`, the encoders reading
+    /// `encoders`: the duties (left, right) the motor drivers hold from now on (`None`: no
+    /// speed loop of its own, the tick's duties stay).
+    fn speed_loop_run(&mut self, now_us: u64, encoders: EncoderCounts) -> Option<(f64, f64)> {
+        let _ = (now_us, encoders);
+        None
+    }
     /// Writes the frames the MCU has queued into `out`; returns the bytes written.
     fn poll_tx(&mut self, out: &mut [u8]) -> usize;
     /// The counters of the MCU's frame decoder.

@@ -16,6 +16,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use vpf_firmware::speed_loop::{SpeedLoopRate, SPEED_LOOP_HZ_DEFAULT};
+
 use super::error::SimError;
 use super::scenario::checks::{non_negative, positive};
 
@@ -50,6 +52,9 @@ pub struct MotorSection {
     pub speed_kp: f64,
     /// Integral gain of the board's wheel speed loop [duty per rad].
     pub speed_ki: f64,
+    /// Rate of the board's wheel speed loop [Hz]: a whole multiple of `rates.controller_hz`
+    /// (`vpf_firmware::speed_loop::SpeedLoopRate`); the plant is sub-stepped at it.
+    pub speed_loop_hz: u32,
 }
 
 impl Default for MotorSection {
@@ -64,8 +69,9 @@ impl Default for MotorSection {
             counts_per_rev: 65536,
             left_encoder_scale: 1.0,
             right_encoder_scale: 1.0,
-            speed_kp: 0.02,
-            speed_ki: 0.3,
+            speed_kp: 0.4,
+            speed_ki: 15.0,
+            speed_loop_hz: SPEED_LOOP_HZ_DEFAULT,
         }
     }
 }
@@ -106,6 +112,14 @@ impl MotorSection {
         non_negative(origin, "motor.speed_kp", self.speed_kp)?;
         non_negative(origin, "motor.speed_ki", self.speed_ki)?;
         Ok(())
+    }
+
+    /// Checks `speed_loop_hz` against the control rate `controller_hz` (the firmware's rule,
+    /// [`SpeedLoopRate::new`]); an error names `origin` and the field.
+    pub fn check_speed_loop(&self, origin: &str, controller_hz: u16) -> Result<(), SimError> {
+        SpeedLoopRate::new(self.speed_loop_hz, controller_hz)
+            .map(|_| ())
+            .map_err(|e| SimError::field(origin, "motor.speed_loop_hz", e.to_string()))
     }
 
     /// Ideal wheels: no lag, no friction (the duty sets the speed at once), exact encoders.
@@ -395,5 +409,17 @@ mod tests {
         let e = bad.check("x.toml").map(|_| ()).unwrap_err().to_string();
         assert!(e.contains("motor.counts_per_rev"), "{e}");
         assert!(MotorSection::default().check("x.toml").is_ok());
+        let e = MotorSection::default()
+            .check_speed_loop("x.toml", 30)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("motor.speed_loop_hz") && e.contains("multiple"),
+            "{e}"
+        );
+        assert!(MotorSection::default()
+            .check_speed_loop("x.toml", 100)
+            .is_ok());
     }
 }

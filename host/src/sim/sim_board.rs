@@ -3,7 +3,10 @@
 //! encoders (the plant's counts, through [`WheelEncoder`]), hands the wheel travel to the node
 //! ([`Node::tick_with_odometry`]), and runs the firmware's wheel speed loop
 //! ([`WheelServo`]: PI on the encoder speed) whose duty reaches the plant through the
-//! `embedded-hal` [`SetDutyCycle`] and [`OutputPin`] of the motor drivers.
+//! `embedded-hal` [`SetDutyCycle`] and [`OutputPin`] of the motor drivers. The speed loop runs
+//! at its own rate (`[motor] speed_loop_hz`, [`SpeedLoopRate`]): once with the tick and again
+//! between ticks, on the encoder counts of the plant sub-stepped to each run
+//! ([`Mcu::speed_loop_run`]).
 
 use std::cell::Cell;
 use std::convert::Infallible;
@@ -15,7 +18,7 @@ use vpf_firmware::encoder::WheelEncoder;
 use vpf_firmware::motor::Motor;
 use vpf_firmware::node::MeasurementStats;
 use vpf_firmware::odometry::{EncoderCounts, WheelOdometry};
-use vpf_firmware::speed_loop::{PiGains, WheelServo};
+use vpf_firmware::speed_loop::{PiGains, SpeedLoopRate, WheelServo};
 use vpf_firmware::Node;
 use vpf_protocol::DecodeStats;
 
@@ -127,7 +130,10 @@ pub struct SimBoard {
     left: BoardWheel,
     right: BoardWheel,
     odometry: WheelOdometry,
-    last_tick_us: Option<u64>,
+    /// Time of the last run of the wheel speed loop [us].
+    last_run_us: Option<u64>,
+    /// The wheel speed command of the last tick (left, right) [rad/s].
+    command_radps: (f32, f32),
 }
 
 impl SimBoard {
@@ -144,7 +150,8 @@ impl SimBoard {
             left: BoardWheel::new(motor),
             right: BoardWheel::new(motor),
             odometry: WheelOdometry::new(motor.counts_per_rev),
-            last_tick_us: None,
+            last_run_us: None,
+            command_radps: (0.0, 0.0),
         }
     }
 
@@ -159,6 +166,33 @@ impl SimBoard {
             self.left.servo.measured_radps().unwrap_or(0.0),
             self.right.servo.measured_radps().unwrap_or(0.0),
         )
+    }
+
+    /// The speed loop's rate at the controller's tick rate now: `[motor] speed_loop_hz`, or the
+    /// nearest that fits a tick rate it does not divide (as a board does).
+    pub fn speed_loop_rate(&self) -> SpeedLoopRate {
+        let tick_hz = self.node.controller().params().tick_hz;
+        SpeedLoopRate::new(self.motor.speed_loop_hz, tick_hz)
+            .unwrap_or_else(|_| SpeedLoopRate::nearest(self.motor.speed_loop_hz, tick_hz))
+    }
+
+    /// One run of both speed loops at `now_us` toward the node's last wheel command, the
+    /// encoders reading `encoders`; the duties the drivers then hold.
+    fn run_speed_loop(&mut self, now_us: u64, encoders: EncoderCounts) -> (f64, f64) {
+        self.left.pins.count.set(encoders.left);
+        self.right.pins.count.set(encoders.right);
+        let period_s = self.speed_loop_rate().period_s;
+        let dt_s = self
+            .last_run_us
+            .map_or(period_s, |last| now_us.saturating_sub(last) as f32 * 1e-6);
+        self.last_run_us = Some(now_us);
+        let (left_radps, right_radps) = self.command_radps;
+        // The drivers cannot fail (`Infallible`).
+        let _ = self.left.servo.update(left_radps, dt_s);
+        let _ = self.right.servo.update(right_radps, dt_s);
+        let duties = (self.left.pins.signed_duty(), self.right.pins.signed_duty());
+        self.node.set_wheel_duties(duties.0 as f32, duties.1 as f32);
+        duties
     }
 }
 
@@ -176,23 +210,20 @@ impl Mcu for SimBoard {
             right: self.right.servo.count().unwrap_or(0),
         };
         let travel = self.odometry.update(counts);
-        let period_us = 1_000_000 / u64::from(self.node.controller().params().tick_hz.max(1));
-        let dt_us = self
-            .last_tick_us
-            .map_or(period_us, |last| now_us.saturating_sub(last));
-        self.last_tick_us = Some(now_us);
         let mut tick = node_tick(&mut self.node, |node| {
             node.tick_with_odometry(now_us, travel)
         });
-        let dt_s = dt_us as f32 * 1e-6;
-        // The drivers cannot fail (`Infallible`).
-        let _ = self.left.servo.update(tick.left_radps as f32, dt_s);
-        let _ = self.right.servo.update(tick.right_radps as f32, dt_s);
-        tick.left_duty = self.left.pins.signed_duty();
-        tick.right_duty = self.right.pins.signed_duty();
-        self.node
-            .set_wheel_duties(tick.left_duty as f32, tick.right_duty as f32);
+        self.command_radps = (tick.left_radps as f32, tick.right_radps as f32);
+        (tick.left_duty, tick.right_duty) = self.run_speed_loop(now_us, encoders);
         tick
+    }
+
+    fn speed_loop_runs(&self) -> u16 {
+        self.speed_loop_rate().runs_per_tick
+    }
+
+    fn speed_loop_run(&mut self, now_us: u64, encoders: EncoderCounts) -> Option<(f64, f64)> {
+        Some(self.run_speed_loop(now_us, encoders))
     }
 
     fn poll_tx(&mut self, out: &mut [u8]) -> usize {

@@ -9,9 +9,9 @@ use rand_chacha::ChaCha8Rng;
 use vpf_firmware::odometry::body_travel;
 use vpf_protocol::DriveParams;
 
-/// The speed loop's rate in the simulator (the controller's default tick) [s].
+/// The controller's default tick [s].
 const TICK_S: f64 = 0.01;
-/// Plant steps per tick.
+/// Runs of the speed loop per tick at the default `[motor] speed_loop_hz` (one plant step each).
 const SUBSTEPS: usize = 10;
 
 /// One wheel of a board on the default `[motor]`, driving its own model.
@@ -31,16 +31,18 @@ impl Rig {
         }
     }
 
-    /// One tick toward `target_radps`: encoder in, speed loop, duty held over the tick.
+    /// One tick toward `target_radps`: at each run of the speed loop the encoder in, the
+    /// loop, the duty held until the next run.
     fn tick(&mut self, target_radps: f32) {
-        self.wheel
-            .pins
-            .count
-            .set(self.encoder.count(self.motor.angle_rad()));
-        let _ = self.wheel.servo.update(target_radps, TICK_S as f32);
-        let duty = self.wheel.pins.signed_duty();
+        let run_s = TICK_S / SUBSTEPS as f64;
         for _ in 0..SUBSTEPS {
-            self.motor.step(duty, TICK_S / SUBSTEPS as f64);
+            self.wheel
+                .pins
+                .count
+                .set(self.encoder.count(self.motor.angle_rad()));
+            let _ = self.wheel.servo.update(target_radps, run_s as f32);
+            let duty = self.wheel.pins.signed_duty();
+            self.motor.step(duty, run_s);
         }
     }
 }
@@ -66,7 +68,8 @@ fn the_speed_loop_tracks_a_step_through_the_motor_model() {
     let tail = &speeds[50..];
     let mean = tail.iter().sum::<f64>() / tail.len() as f64;
     assert!((mean - target).abs() < 0.005 * target, "mean {mean}");
-    // Without the integral the friction leaves an error of several per cent.
+    // Without the integral the friction leaves an error: c / (kp + (1 + omega_free b) /
+    // omega_free) = 0.06 rad/s, 1.5 %.
     let mut p_only = Rig::new(&MotorSection {
         speed_ki: 0.0,
         ..section
@@ -74,7 +77,7 @@ fn the_speed_loop_tracks_a_step_through_the_motor_model() {
     for _ in 0..100 {
         p_only.tick(target as f32);
     }
-    assert!(p_only.motor.speed_radps() < 0.97 * target);
+    assert!(p_only.motor.speed_radps() < 0.99 * target);
 }
 
 #[test]
@@ -146,11 +149,16 @@ fn odometry_from_the_counts_follows_the_true_route() {
         y += ds * (phi + 0.5 * dphi).cos();
         phi += dphi;
         odometry_m += ds;
-        let _ = left.servo.update(target_l as f32, TICK_S as f32);
-        let _ = right.servo.update(target_r as f32, TICK_S as f32);
-        let (dl, dr) = (left.pins.signed_duty(), right.pins.signed_duty());
-        for _ in 0..SUBSTEPS {
-            plant.step(dl, dr, TICK_S / SUBSTEPS as f64);
+        let run_s = TICK_S / SUBSTEPS as f64;
+        for run in 0..SUBSTEPS {
+            if run > 0 {
+                let counts = plant.encoder_counts();
+                left.pins.count.set(counts.left);
+                right.pins.count.set(counts.right);
+            }
+            let _ = left.servo.update(target_l as f32, run_s as f32);
+            let _ = right.servo.update(target_r as f32, run_s as f32);
+            plant.step(left.pins.signed_duty(), right.pins.signed_duty(), run_s);
         }
     }
     let truth = plant.pose();
@@ -185,4 +193,72 @@ fn a_zero_target_rests_the_wheel_without_hunting() {
         rig.tick(0.0);
     }
     assert_eq!(rig.motor.angle_rad(), angle);
+}
+
+/// One wheel on the default `[motor]` whose speed loop runs at `speed_loop_hz`, the plant
+/// sub-stepped at each run, for `t_s` toward `target_radps`: the wheel speed every millisecond.
+fn step_response(
+    section: &MotorSection,
+    speed_loop_hz: u32,
+    target_radps: f32,
+    t_s: f64,
+) -> Vec<f64> {
+    let mut rig = Rig::new(section);
+    let run_s = 1.0 / f64::from(speed_loop_hz);
+    let per_ms = (1e-3 / run_s).max(1.0) as usize;
+    let steps_per_run = ((run_s / 1e-3).round() as usize).max(1);
+    let mut speeds = Vec::new();
+    let runs = (t_s / run_s).round() as usize;
+    for k in 0..runs {
+        rig.wheel
+            .pins
+            .count
+            .set(rig.encoder.count(rig.motor.angle_rad()));
+        let _ = rig.wheel.servo.update(target_radps, run_s as f32);
+        let duty = rig.wheel.pins.signed_duty();
+        for _ in 0..steps_per_run {
+            rig.motor.step(duty, run_s / steps_per_run as f64);
+            if per_ms == 1 {
+                speeds.push(rig.motor.speed_radps());
+            }
+        }
+        if per_ms > 1 && (k + 1) % per_ms == 0 {
+            speeds.push(rig.motor.speed_radps());
+        }
+    }
+    speeds
+}
+
+#[test]
+fn the_speed_loop_tracks_a_step_at_its_own_rate_and_not_at_the_control_rate() {
+    let section = MotorSection::default();
+    let target = 4.0;
+    let bound = |speeds: &[f64]| -> Result<(), String> {
+        // Within 2 % from 15 ms on (0.8 motor time constants), overshoot under 3 %, the mean of
+        // the last 100 ms within 0.5 %.
+        let peak = speeds.iter().copied().fold(0.0, f64::max);
+        if peak > 1.03 * target {
+            return Err(format!("overshoot to {peak}"));
+        }
+        if let Some((ms, w)) = speeds
+            .iter()
+            .enumerate()
+            .skip(15)
+            .find(|(_, w)| (*w - target).abs() > 0.02 * target)
+        {
+            return Err(format!("{w} at {ms} ms"));
+        }
+        let tail = &speeds[speeds.len() - 100..];
+        let mean = tail.iter().sum::<f64>() / tail.len() as f64;
+        if (mean - target).abs() > 0.005 * target {
+            return Err(format!("mean {mean}"));
+        }
+        Ok(())
+    };
+    let at_rate = step_response(&section, section.speed_loop_hz, target as f32, 0.3);
+    assert_eq!(at_rate.len(), 300);
+    bound(&at_rate).unwrap();
+    // The same gains run at the control rate (100 Hz) break the bound.
+    let at_tick = step_response(&section, 100, target as f32, 0.3);
+    assert!(bound(&at_tick).is_err());
 }

@@ -194,6 +194,8 @@ impl Scenario {
         self.noise.check(origin)?;
         self.rates.check(origin)?;
         self.motor.check(origin)?;
+        self.motor
+            .check_speed_loop(origin, self.rates.controller_hz)?;
         self.metrics.check(origin)?;
         self.vision_faults.check(origin)?;
         checks::non_negative(
