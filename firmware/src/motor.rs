@@ -51,8 +51,9 @@ impl<PWM: SetDutyCycle, DIR: OutputPin> Motor<PWM, DIR> {
             self.dir.set_low().map_err(MotorError::Direction)?;
         }
         let max = self.pwm.max_duty_cycle();
-        // |duty| <= 1, so the product is within [0, max]; `as` saturates anyway.
-        let raw = libm::roundf(libm::fabsf(duty) * f32::from(max)) as u16;
+        // |duty| <= 1, so the product is within [0, max]; `as` truncates (after + 0.5: rounds
+        // half up) and saturates anyway.
+        let raw = (libm::fabsf(duty) * f32::from(max) + 0.5) as u16;
         self.pwm
             .set_duty_cycle(raw.min(max))
             .map_err(MotorError::Pwm)

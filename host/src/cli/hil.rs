@@ -85,6 +85,10 @@ pub fn run(args: &HilArgs) -> anyhow::Result<()> {
     }
     std::fs::write(&ticks_csv, csv).with_context(|| format!("writing {}", ticks_csv.display()))?;
     files.push(ticks_csv);
+    let telemetry_csv = out_dir.join("telemetry.csv");
+    write_telemetry(&telemetry_csv, &out.log.telemetry)
+        .with_context(|| format!("writing {}", telemetry_csv.display()))?;
+    files.push(telemetry_csv);
     if args.json {
         println!(
             "{{\"metrics\": {}, \"firmware\": {}}}",
@@ -145,4 +149,18 @@ mod tests {
             "{text}"
         );
     }
+}
+
+/// `telemetry.csv` as `vpf run` writes it (the same writer), one line per `Telemetry` frame the
+/// board wrote, at the loop's time of the tick it followed.
+fn write_telemetry(
+    path: &std::path::Path,
+    telemetry: &[(u64, vpf_protocol::Telemetry)],
+) -> std::io::Result<()> {
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut csv = vpf_host::live::TelemetryCsv::new(file)?;
+    for (t_us, t) in telemetry {
+        csv.row(*t_us as f64 * 1e-6, t)?;
+    }
+    csv.finish().map(|_| ())
 }

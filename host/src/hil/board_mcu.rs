@@ -19,7 +19,7 @@ use vpf_protocol::plant_port::{
     board_packet_len, state_from_code, BoardPacket, FaultPath, PlantPacket, RxAckReport,
     TickReport, MAX_LEN,
 };
-use vpf_protocol::{ControllerState, DecodeStats};
+use vpf_protocol::{ControllerState, DecodeStats, McuToHost, McuToHostDecoder, Telemetry};
 
 use super::error::HilError;
 use super::qemu::{QemuBoard, QemuConfig};
@@ -58,6 +58,9 @@ pub struct BoardLog {
     pub error: Option<String>,
     /// A fault path the board reported (motors off), and QEMU's exit status.
     pub motors_off: Option<(FaultPath, Option<i32>)>,
+    /// Every `Telemetry` frame the board wrote to the host link, with the loop's time of the
+    /// tick after which it was written [us] (also those a cut link then lost).
+    pub telemetry: Vec<(u64, Telemetry)>,
 }
 
 /// The emulated board behind the closed loop.
@@ -71,6 +74,8 @@ pub struct BoardMcu {
     host_rx_total: u32,
     /// Read from UART0, not yet polled.
     from_board: Vec<u8>,
+    /// Decodes a copy of what the board writes, for the telemetry log.
+    tx_tap: McuToHostDecoder,
     ack: RxAckReport,
     /// Instructions on host bytes since the last frame ended.
     frame_acc: u32,
@@ -82,6 +87,8 @@ pub struct BoardMcu {
     /// At the first tick from this time on, the board is made to take this fault path.
     inject_at: Option<(u64, FaultPath)>,
     failed: bool,
+    /// Runs of the board's wheel speed loop per control period (`Run` packets between ticks).
+    speed_loop_runs: u16,
 }
 
 impl BoardMcu {
@@ -95,6 +102,7 @@ impl BoardMcu {
             host_tx_total: 0,
             host_rx_total: 0,
             from_board: Vec::new(),
+            tx_tap: McuToHostDecoder::new(),
             ack: RxAckReport::default(),
             frame_acc: 0,
             pending_rx_counts: 0,
@@ -103,7 +111,40 @@ impl BoardMcu {
             cut_host_link_at_us: None,
             inject_at: None,
             failed: false,
+            speed_loop_runs: 1,
         })
+    }
+
+    /// The board runs its wheel speed loop `runs` times per control period (the first with the
+    /// tick): the rig sends a `Run` with the encoder counts for each of the others.
+    pub fn set_speed_loop_runs(&mut self, runs: u16) {
+        self.speed_loop_runs = runs.max(1);
+    }
+
+    /// One `Run` of the board's speed loop with the counts `encoders`: the duties it answers.
+    fn try_speed_loop_run(&mut self, encoders: EncoderCounts) -> Result<(f64, f64), HilError> {
+        self.send_plant(&PlantPacket::Run {
+            left_count: encoders.left,
+            right_count: encoders.right,
+        })?;
+        loop {
+            match self.read_packet()? {
+                BoardPacket::Duty {
+                    left_duty,
+                    right_duty,
+                } => return Ok((f64::from(left_duty), f64::from(right_duty))),
+                BoardPacket::RxAck(_) => {}
+                BoardPacket::Tick(t) => {
+                    return Err(HilError::Protocol(format!("tick {} without a Go", t.tick)))
+                }
+                BoardPacket::MotorsOff(f) => {
+                    return Err(HilError::BoardExited {
+                        fault: Some(f),
+                        status: self.board.wait_exit(Duration::from_secs(10)),
+                    })
+                }
+            }
+        }
     }
 
     /// Cuts the host link (UART0, both ways) from `t_us` on: a failsafe test.
@@ -264,6 +305,9 @@ impl BoardMcu {
                 BoardPacket::Tick(t) => {
                     return Err(HilError::Protocol(format!("tick {} without a Go", t.tick)))
                 }
+                BoardPacket::Duty { .. } => {
+                    return Err(HilError::Protocol("duties without a Run".into()))
+                }
                 BoardPacket::MotorsOff(f) => {
                     return Err(HilError::BoardExited {
                         fault: Some(f),
@@ -284,6 +328,9 @@ impl BoardMcu {
             match self.read_packet()? {
                 BoardPacket::Tick(t) => break t,
                 BoardPacket::RxAck(_) => {}
+                BoardPacket::Duty { .. } => {
+                    return Err(HilError::Protocol("duties without a Run".into()))
+                }
                 BoardPacket::MotorsOff(f) => {
                     return Err(HilError::BoardExited {
                         fault: Some(f),
@@ -300,6 +347,11 @@ impl BoardMcu {
             self.from_board.extend_from_slice(&buf);
         }
         let mut log = self.log.borrow_mut();
+        for msg in self.tx_tap.feed(&buf) {
+            if let McuToHost::Telemetry(t) = msg {
+                log.telemetry.push((now_us, t));
+            }
+        }
         if report.time_us != now_us {
             log.clock_mismatches += 1;
         }
@@ -398,6 +450,23 @@ impl Mcu for BoardMcu {
             Err(e) => {
                 self.fail(e);
                 self.stopped_tick()
+            }
+        }
+    }
+
+    fn speed_loop_runs(&self) -> u16 {
+        self.speed_loop_runs
+    }
+
+    fn speed_loop_run(&mut self, _now_us: u64, encoders: EncoderCounts) -> Option<(f64, f64)> {
+        if self.failed {
+            return Some((0.0, 0.0));
+        }
+        match self.try_speed_loop_run(encoders) {
+            Ok(duties) => Some(duties),
+            Err(e) => {
+                self.fail(e);
+                Some((0.0, 0.0))
             }
         }
     }

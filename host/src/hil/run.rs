@@ -10,6 +10,7 @@ use crate::sim::closed_loop::{ClosedLoop, Flow};
 use crate::sim::motor::MotorSection;
 use crate::sim::run::{prepare, RunOptions, RunOutput, World};
 use crate::sim::SimError;
+use vpf_firmware::speed_loop::SpeedLoopRate;
 
 /// How to run the board.
 #[derive(Clone, Debug, PartialEq)]
@@ -45,6 +46,10 @@ pub fn run_hil(
     board_wheels_match(&world.scenario.motor, &world.scenario.origin)?;
     let setup = prepare(world, &opts.run)?;
     let mut mcu = BoardMcu::start(opts.qemu.clone())?;
+    let sc = &world.scenario;
+    let rate = SpeedLoopRate::new(sc.motor.speed_loop_hz, sc.rates.controller_hz)
+        .map_err(|e| SimError::field(&sc.origin, "motor.speed_loop_hz", e.to_string()))?;
+    mcu.set_speed_loop_runs(rate.runs_per_tick);
     if let Some(t) = opts.cut_host_link_at_us {
         mcu.cut_host_link_at(t);
     }
@@ -91,6 +96,11 @@ fn board_wheels_match(motor: &MotorSection, origin: &str) -> Result<(), SimError
         ),
         ("motor.speed_kp", motor.speed_kp, board.speed_kp),
         ("motor.speed_ki", motor.speed_ki, board.speed_ki),
+        (
+            "motor.speed_loop_hz",
+            f64::from(motor.speed_loop_hz),
+            f64::from(board.speed_loop_hz),
+        ),
     ];
     for (field, value, built) in fields {
         if value != built {

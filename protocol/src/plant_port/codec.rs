@@ -106,6 +106,14 @@ impl BoardPacket {
                 }
             }
             Self::MotorsOff(f) => w.put(&[SYNC, b'Z', f.code()]),
+            Self::Duty {
+                left_duty,
+                right_duty,
+            } => {
+                w.put(&[SYNC, b'D']);
+                w.put(&left_duty.to_le_bytes());
+                w.put(&right_duty.to_le_bytes());
+            }
         }
         w.at
     }
@@ -166,6 +174,10 @@ impl BoardPacket {
                 unknown_message: r.u32()?,
                 systick_counts: r.u32()?,
             })),
+            b'D' => Ok(Self::Duty {
+                left_duty: r.f32()?,
+                right_duty: r.f32()?,
+            }),
             _ => {
                 let code = r.u8()?;
                 FaultPath::from_code(code)
@@ -191,6 +203,14 @@ impl PlantPacket {
                 w.put(&right_count.to_le_bytes());
                 w.put(&host_tx_total.to_le_bytes());
             }
+            Self::Run {
+                left_count,
+                right_count,
+            } => {
+                w.put(&[SYNC, b'R']);
+                w.put(&left_count.to_le_bytes());
+                w.put(&right_count.to_le_bytes());
+            }
             Self::Expect { host_tx_total } => {
                 w.put(&[SYNC, b'E']);
                 w.put(&host_tx_total.to_le_bytes());
@@ -210,6 +230,11 @@ impl PlantPacket {
                 left_count: r.i32()?,
                 right_count: r.i32()?,
                 host_tx_total: r.u32()?,
+            })
+        } else if kind == b'R' {
+            Ok(Self::Run {
+                left_count: r.i32()?,
+                right_count: r.i32()?,
             })
         } else if kind == b'E' {
             Ok(Self::Expect {

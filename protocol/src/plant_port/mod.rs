@@ -12,12 +12,16 @@
 //! * [`BoardPacket::RxAck`] (`'A'`, 50 bytes): the board has handed every byte received on the
 //!   host link so far to its node: the count, the decoder's and the measurement counters, and
 //!   the instructions spent on them.
+//! * [`BoardPacket::Duty`] (`'D'`, 10 bytes): after a run of the wheel speed loop between two
+//!   ticks: the motor drivers' duties from now on.
 //! * [`BoardPacket::MotorsOff`] (`'Z'`, 3 bytes): the motors were set to zero by a fault path
 //!   (a panic, a CPU fault, an unexpected interrupt); the board then exits with [`exit_code`].
 //!
 //! Emulator to board:
 //! * [`PlantPacket::Go`] (`'G'`, 14 bytes): the encoder counts and the bytes written to the host
 //!   link so far; the board runs its next tick once it has received all of them.
+//! * [`PlantPacket::Run`] (`'R'`, 10 bytes): the encoder counts at a run of the board's wheel
+//!   speed loop between two ticks (the plant sub-stepped to it); answered by one `Duty`.
 //! * [`PlantPacket::Expect`] (`'E'`, 6 bytes): the bytes the host will have written to the host
 //!   link once its current write is done; the board answers with one `RxAck` when it has handed
 //!   that many to its node.
@@ -34,6 +38,10 @@ pub const RX_ACK_LEN: usize = 54;
 pub const MOTORS_OFF_LEN: usize = 3;
 /// Length of a [`PlantPacket::Go`].
 pub const GO_LEN: usize = 14;
+/// Bytes of a `Run` packet.
+pub const RUN_LEN: usize = 10;
+/// Bytes of a `Duty` packet.
+pub const DUTY_LEN: usize = 10;
 /// Length of a [`PlantPacket::Expect`].
 pub const EXPECT_LEN: usize = 6;
 /// Length of a [`PlantPacket::Inject`].
@@ -174,6 +182,13 @@ pub enum BoardPacket {
     RxAck(RxAckReport),
     /// The motors were turned off by a fault path.
     MotorsOff(FaultPath),
+    /// After a run of the wheel speed loop between ticks.
+    Duty {
+        /// Signed duty of the left motor driver [-1, 1].
+        left_duty: f32,
+        /// Signed duty of the right motor driver [-1, 1].
+        right_duty: f32,
+    },
 }
 
 /// A packet from the plant emulator.
@@ -187,6 +202,13 @@ pub enum PlantPacket {
         right_count: i32,
         /// Bytes the host has written to the host link so far.
         host_tx_total: u32,
+    },
+    /// Run the wheel speed loop once (between two ticks).
+    Run {
+        /// Left encoder count (cumulative, wrapping).
+        left_count: i32,
+        /// Right encoder count.
+        right_count: i32,
     },
     /// Acknowledge once this many bytes of the host link were handled.
     Expect {
@@ -258,6 +280,7 @@ pub fn board_packet_len(sync: u8, kind: u8) -> Result<usize, PlantPortError> {
         b'T' => Ok(TICK_LEN),
         b'A' => Ok(RX_ACK_LEN),
         b'Z' => Ok(MOTORS_OFF_LEN),
+        b'D' => Ok(DUTY_LEN),
         k => Err(PlantPortError::UnknownKind(k)),
     }
 }
@@ -269,6 +292,7 @@ pub fn plant_packet_len(sync: u8, kind: u8) -> Result<usize, PlantPortError> {
     }
     match kind {
         b'G' => Ok(GO_LEN),
+        b'R' => Ok(RUN_LEN),
         b'E' => Ok(EXPECT_LEN),
         b'P' => Ok(INJECT_LEN),
         k => Err(PlantPortError::UnknownKind(k)),

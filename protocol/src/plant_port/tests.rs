@@ -34,7 +34,16 @@ fn board_packets_round_trip_at_their_stated_length() {
         ..RxAckReport::default()
     });
     let off = BoardPacket::MotorsOff(FaultPath::HardFault);
-    for (p, len) in [(tick, TICK_LEN), (ack, RX_ACK_LEN), (off, MOTORS_OFF_LEN)] {
+    let duty = BoardPacket::Duty {
+        left_duty: 0.25,
+        right_duty: -0.75,
+    };
+    for (p, len) in [
+        (tick, TICK_LEN),
+        (ack, RX_ACK_LEN),
+        (off, MOTORS_OFF_LEN),
+        (duty, DUTY_LEN),
+    ] {
         let mut buf = [0u8; MAX_LEN];
         let n = p.encode(&mut buf);
         assert_eq!(n, len);
@@ -58,6 +67,13 @@ fn plant_packets_round_trip_and_bad_bytes_are_named() {
     for (p, len) in [
         (go, GO_LEN),
         (expect, EXPECT_LEN),
+        (
+            PlantPacket::Run {
+                left_count: 3,
+                right_count: -1 << 24,
+            },
+            RUN_LEN,
+        ),
         (PlantPacket::Inject(FaultPath::Panic), INJECT_LEN),
     ] {
         let mut buf = [0u8; MAX_LEN];

@@ -1,9 +1,11 @@
 //! The board's loop: host bytes into the node as they arrive, one control tick per SysTick
 //! period once the plant has answered the previous tick, the node's frames out on UART0 and the
-//! wheel command out on the plant port.
+//! wheel command out on the plant port; between ticks the wheel speed loop runs at its own rate
+//! (`SPEED_LOOP_HZ`), once per `Run` of the plant, whose encoder counts it reads.
 
 use cortex_m::peripheral::NVIC;
 use cortex_m_rt::entry;
+use vpf_firmware::speed_loop::SpeedLoopRate;
 use vpf_firmware::Node;
 use vpf_protocol::plant_port::{
     state_code, BoardPacket, FaultPath, PlantPacket, RxAckReport, TickProbe, TickReport,
@@ -14,7 +16,7 @@ use crate::clock::{Clock, TickTimes};
 use crate::fault::{inject, motors_off_and_exit, Irq};
 use crate::plant::PlantPort;
 use crate::uart::{RX_QUEUE_LEN, UART0, UART1};
-use crate::wheels::{Wheels, LEFT, RIGHT};
+use crate::wheels::{Wheels, LEFT, RIGHT, SPEED_LOOP_HZ};
 
 /// Host bytes staged until their frame is complete: a queue's worth.
 const HOST_STAGING: usize = RX_QUEUE_LEN;
@@ -33,6 +35,9 @@ struct Board {
     ticks: u32,
     /// The tick rate, and the time of the coming tick at it.
     tick_hz: u16,
+    /// The wheel speed loop's rate at the tick rate, and the wheel command it follows [rad/s].
+    speed_rate: SpeedLoopRate,
+    command_radps: (f32, f32),
     tick_times: TickTimes,
     /// Time of the latest tick: the stamp of the bytes received after it [us].
     now_us: u64,
@@ -72,6 +77,8 @@ fn main() -> ! {
         wheels: Wheels::new(),
         ticks: 0,
         tick_hz: DEFAULT_TICK_HZ,
+        speed_rate: SpeedLoopRate::nearest(SPEED_LOOP_HZ, DEFAULT_TICK_HZ),
+        command_radps: (0.0, 0.0),
         tick_times: TickTimes::new(DEFAULT_TICK_HZ),
         now_us: 0,
         staging: [0u8; HOST_STAGING],
@@ -106,6 +113,15 @@ impl Board {
             Ok(Some(PlantPacket::Expect { host_tx_total })) => {
                 self.expected_rx_total = Some(host_tx_total);
                 self.ack_if_due();
+                busy = true;
+            }
+            Ok(Some(PlantPacket::Run { .. })) => {
+                self.run_speed_loop();
+                let (left_duty, right_duty) = (LEFT.signed_duty(), RIGHT.signed_duty());
+                self.plant.send(&BoardPacket::Duty {
+                    left_duty,
+                    right_duty,
+                });
                 busy = true;
             }
             Ok(Some(PlantPacket::Inject(fault))) => inject(fault),
@@ -218,11 +234,8 @@ impl Board {
             .clock
             .measure(|| node.tick_with_odometry(now_us, travel));
         self.now_us = now_us;
-        let period_s = 1.0 / f32::from(self.tick_hz.max(1));
-        self.wheels
-            .update(cmd.left_radps, cmd.right_radps, period_s);
-        self.node
-            .set_wheel_duties(LEFT.signed_duty(), RIGHT.signed_duty());
+        self.command_radps = (cmd.left_radps, cmd.right_radps);
+        self.run_speed_loop();
 
         let mut out = [0u8; HOST_TX_BUF];
         let n = self.node.poll_tx(&mut out);
@@ -262,6 +275,17 @@ impl Board {
             self.tick_times.set_rate(next_us, hz);
             self.tick_hz = hz;
             self.clock.set_rate(hz);
+            // The nearest rate that fits: SPEED_LOOP_HZ itself when the tick rate divides it.
+            self.speed_rate = SpeedLoopRate::nearest(SPEED_LOOP_HZ, hz);
         }
+    }
+
+    /// One run of the wheel speed loops toward the last tick's command (with the tick, and at
+    /// each `Run` of the plant between ticks); the node reports the duties.
+    fn run_speed_loop(&mut self) {
+        let (left, right) = self.command_radps;
+        self.wheels.update(left, right, self.speed_rate.period_s);
+        self.node
+            .set_wheel_duties(LEFT.signed_duty(), RIGHT.signed_duty());
     }
 }

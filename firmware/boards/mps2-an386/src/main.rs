@@ -2,7 +2,8 @@
 //!
 //! * UART0: the host link (the vpf protocol), interrupt-driven into a fixed queue.
 //! * UART1: the plant port (vpf_protocol::plant_port): the motor drivers' duties (and the wheel
-//!   command) out after every tick, the encoder counts in; the plant's `Go` lets the next tick
+//!   command) out after every tick and every run of the wheel speed loop between ticks (the
+//!   plant's `Run`), the encoder counts in; the plant's `Go` lets the next tick
 //!   run (lockstep). Between them the firmware's wheel speed loop and odometry (`wheels`).
 //! * SysTick: one control period at `tick_hz` after each `Go`; the tick runs at its interrupt.
 //!   The board's clock is its tick count: tick k is at round(k * 1e6 / tick_hz) us.

@@ -1,5 +1,5 @@
 //! The plant port (UART1): the board's `Tick` packets carry the motor drivers' duties of each
-//! tick, the plant's `Go` packets the encoder counts, which land in the encoder registers
+//! tick, the plant's `Go` and `Run` packets the encoder counts, which land in the encoder registers
 //! (`crate::wheels`) (vpf_protocol::plant_port).
 
 use vpf_protocol::plant_port::{
@@ -37,6 +37,10 @@ impl PlantPort {
                     left_count,
                     right_count,
                     ..
+                }
+                | PlantPacket::Run {
+                    left_count,
+                    right_count,
                 } = packet
                 {
                     crate::wheels::LEFT.set_count(left_count);

@@ -20,8 +20,10 @@ use vpf_firmware::speed_loop::{PiGains, WheelServo};
 pub const ENCODER_COUNTS_PER_REV: u32 = 65536;
 /// Wheel speed at full duty (no load) [rad/s]: the feedforward of the speed loop.
 pub const WHEEL_FREE_SPEED_RADPS: f32 = 15.0;
-/// Gains of the wheel speed loop.
-pub const SPEED_GAINS: PiGains = PiGains { kp: 0.02, ki: 0.3 };
+/// Gains of the wheel speed loop (for its rate, [`SPEED_LOOP_HZ`]).
+pub const SPEED_GAINS: PiGains = PiGains { kp: 0.4, ki: 15.0 };
+/// Rate of the wheel speed loop [Hz]: the plant's `Run` packets pace the runs between ticks.
+pub const SPEED_LOOP_HZ: u32 = vpf_firmware::speed_loop::SPEED_LOOP_HZ_DEFAULT;
 /// Resolution of the duty registers.
 pub const PWM_MAX_DUTY: u16 = 4200;
 
