@@ -49,6 +49,12 @@ impl Mcu for Watched {
             .expect("the simulated board reports it");
         tick
     }
+    fn speed_loop_runs(&self) -> u16 {
+        self.board.speed_loop_runs()
+    }
+    fn speed_loop_run(&mut self, now_us: u64, encoders: EncoderCounts) -> Option<(f64, f64)> {
+        self.board.speed_loop_run(now_us, encoders)
+    }
     fn poll_tx(&mut self, out: &mut [u8]) -> usize {
         self.board.poll_tx(out)
     }
