@@ -125,18 +125,26 @@ fn main() -> ! {
     let mut command = WheelCommand::default();
     let mut done_ticks = tick::ticks();
     let mut rx = [0u8; 64];
+    // The received bytes in `rx` not yet handed to the node: rx[rx_from..rx_to].
+    let (mut rx_from, mut rx_to) = (0usize, 0usize);
     let mut stage = [0u8; TX_STAGE_LEN];
     let mut since_log = 0u32;
     loop {
-        // Everything received so far, stamped with the last base tick handled: the controller's
-        // clock never goes back (the ticks caught up below come later).
+        // Received bytes, stamped with the last base tick handled (the controller's clock never
+        // goes back), one frame at a time while no base tick is due: a due tick waits for the
+        // frame being handled at most, the rest wait in `rx` and the queue.
         let now_us = clock.now_us(done_ticks);
-        loop {
-            let n = uart::take_rx(&mut rx);
-            let Some(bytes) = rx.get(..n).filter(|b| !b.is_empty()) else {
-                break;
-            };
-            node.receive(bytes, now_us);
+        while tick::ticks() == done_ticks {
+            if rx_from >= rx_to {
+                rx_from = 0;
+                rx_to = uart::take_rx(&mut rx);
+                if rx_to == 0 {
+                    break;
+                }
+            }
+            let bytes = rx.get(rx_from..rx_to).unwrap_or_default();
+            let rest = node.receive_frame(bytes, now_us).len();
+            rx_from = rx_to.saturating_sub(rest);
         }
 
         // Each base tick since the last pass: the controller on its schedule, the wheels on all.
