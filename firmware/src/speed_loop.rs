@@ -73,7 +73,7 @@ impl SpeedLoopRate {
             return Err(SpeedLoopRateError::OutOfRange { speed_loop_hz });
         }
         let tick = u32::from(tick_hz);
-        let runs = if tick == 0 { 0 } else { speed_loop_hz / tick };
+        let runs = speed_loop_hz.checked_div(tick).unwrap_or(0);
         match u16::try_from(runs) {
             Ok(runs) if runs >= 1 && runs as u32 * tick == speed_loop_hz => Ok(Self {
                 runs_per_tick: runs,

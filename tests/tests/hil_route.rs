@@ -48,6 +48,16 @@ fn a_short_route_on_the_emulated_board_stays_within_the_simulators_bounds() {
     assert!(f.running_tick.samples > 1000 && f.running_tick.median > 100);
     assert!(f.measurement_frame_decode.samples > 100);
     assert!(f.image.flash_bytes > 1024 && f.image.static_ram_bytes > 0);
+    // The firmware's telemetry, at 10 Hz: its odometry ends at the board's last tick's.
+    let telemetry = &out.log.telemetry;
+    assert!(
+        telemetry.len() as f64 >= sim.duration_s * 10.0 * 0.95,
+        "{}",
+        telemetry.len()
+    );
+    let (_, last) = telemetry.last().unwrap_or_else(|| panic!("no telemetry"));
+    let last_tick = out.log.ticks.last().unwrap_or_else(|| panic!("no tick"));
+    assert!((last.odometry_m - last_tick.report.odometry_m).abs() < 0.05);
 
     // Deterministic for a seed: a second run gives the same metrics and instruction counts.
     let again = run_hil(&world, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{e}"));

@@ -117,6 +117,20 @@ pub fn run(args: &HilArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `telemetry.csv` as `vpf run` writes it (the same writer), one line per `Telemetry` frame the
+/// board wrote, at the loop's time of the tick it followed.
+fn write_telemetry(
+    path: &std::path::Path,
+    telemetry: &[(u64, vpf_protocol::Telemetry)],
+) -> std::io::Result<()> {
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut csv = vpf_host::live::TelemetryCsv::new(file)?;
+    for (t_us, t) in telemetry {
+        csv.row(*t_us as f64 * 1e-6, t)?;
+    }
+    csv.finish().map(|_| ())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -149,18 +163,4 @@ mod tests {
             "{text}"
         );
     }
-}
-
-/// `telemetry.csv` as `vpf run` writes it (the same writer), one line per `Telemetry` frame the
-/// board wrote, at the loop's time of the tick it followed.
-fn write_telemetry(
-    path: &std::path::Path,
-    telemetry: &[(u64, vpf_protocol::Telemetry)],
-) -> std::io::Result<()> {
-    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
-    let mut csv = vpf_host::live::TelemetryCsv::new(file)?;
-    for (t_us, t) in telemetry {
-        csv.row(*t_us as f64 * 1e-6, t)?;
-    }
-    csv.finish().map(|_| ())
 }
