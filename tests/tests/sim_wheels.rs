@@ -23,6 +23,12 @@ struct Watch {
     commanded_m: f64,
     last_us: Option<u64>,
     last_v_mps: f64,
+    /// Control ticks, and runs of the speed loop between them.
+    ticks: u64,
+    speed_runs: u64,
+    /// Time of the last tick or run, and the largest time between two of them [us].
+    last_run_us: u64,
+    max_run_gap_us: u64,
 }
 
 /// The simulated board, watched.
@@ -38,6 +44,9 @@ impl Mcu for Watched {
     fn tick(&mut self, now_us: u64, encoders: EncoderCounts) -> McuTick {
         let tick = self.board.tick(now_us, encoders);
         let mut w = self.watch.borrow_mut();
+        w.ticks += 1;
+        w.max_run_gap_us = w.max_run_gap_us.max(now_us - w.last_run_us);
+        w.last_run_us = now_us;
         if let Some(last_us) = w.last_us {
             w.commanded_m += w.last_v_mps * (now_us - last_us) as f64 * 1e-6;
         }
@@ -53,6 +62,10 @@ impl Mcu for Watched {
         self.board.speed_loop_runs()
     }
     fn speed_loop_run(&mut self, now_us: u64, encoders: EncoderCounts) -> Option<(f64, f64)> {
+        let mut w = self.watch.borrow_mut();
+        w.speed_runs += 1;
+        w.max_run_gap_us = w.max_run_gap_us.max(now_us - w.last_run_us);
+        w.last_run_us = now_us;
         self.board.speed_loop_run(now_us, encoders)
     }
     fn poll_tx(&mut self, out: &mut [u8]) -> usize {
@@ -98,6 +111,10 @@ fn with_weak_motors_the_odometry_follows_the_wheels_not_the_command() {
         ..MotorSection::default()
     };
     let (out, w) = run_with(weak);
+    // The speed loop at its own rate: 10 runs per 100 Hz control period, 1 ms apart.
+    assert!(w.ticks > 1000, "{w:?}");
+    assert!(w.speed_runs.abs_diff(9 * w.ticks) <= 9, "{w:?}");
+    assert_eq!(w.max_run_gap_us, 1000, "{w:?}");
     let m = &out.metrics;
     let truth_m = m.distance_m;
     eprintln!(
