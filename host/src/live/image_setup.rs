@@ -70,6 +70,7 @@ pub fn prepare_image_run<'a>(
         estimator,
         replay: ReplayOptions {
             min_tracks: scenario.vision.min_tracks,
+            image_error: scenario.vision.image_error,
             ..ReplayOptions::default()
         },
         images,

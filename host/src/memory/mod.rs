@@ -4,6 +4,7 @@
 //! everything and names the file and field of the first problem.
 
 mod error;
+pub mod image_error;
 mod load;
 pub mod plan;
 pub mod replay;

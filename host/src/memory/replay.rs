@@ -12,6 +12,7 @@
 //!   current target, so the early ones are ignored until the switch.
 //! * [`localise`] finds the key image most similar to a live image before the replay.
 
+use super::image_error::{CommonFeatureImageError, ImageErrorForm};
 use super::VisualMemory;
 use crate::camera::Camera;
 use crate::vision::frontend::{measure_pixels, PixelTriplets};
@@ -38,6 +39,8 @@ pub struct ReplayOptions {
     pub min_tracks: usize,
     /// Measure against the next target near the end of a segment.
     pub next_target: bool,
+    /// The image error reported ((19), or an extension over common features: method.md §11).
+    pub image_error: ImageErrorForm,
 }
 
 impl Default for ReplayOptions {
@@ -48,6 +51,7 @@ impl Default for ReplayOptions {
             next_target_image_error_fraction: 0.3,
             min_tracks: 20,
             next_target: true,
+            image_error: ImageErrorForm::Paper,
         }
     }
 }
@@ -85,6 +89,7 @@ struct Followed {
     target: usize,
     tracker: SegmentTracker,
     first_image_error_px: Option<f64>,
+    common: CommonFeatureImageError,
 }
 
 /// The replay front end: one memory, one camera, frames in route order.
@@ -139,9 +144,14 @@ impl<'a> ReplayFrontEnd<'a> {
         let keys = &self.memory.keys;
         let (t, p) = (keys.get(target)?, keys.get(target.checked_sub(1)?)?);
         let (t_px, p_px) = self.memory.segment_matches(target);
+        let tracker = SegmentTracker::new(&t.image, &p.image, t_px, p_px, self.options.tracker);
         Some(Followed {
             target,
-            tracker: SegmentTracker::new(&t.image, &p.image, t_px, p_px, self.options.tracker),
+            common: CommonFeatureImageError::new(
+                tracker.features(),
+                self.options.image_error == ImageErrorForm::Derotated,
+            ),
+            tracker,
             first_image_error_px: None,
         })
     }
@@ -231,7 +241,18 @@ impl<'a> ReplayFrontEnd<'a> {
             .advance(image)
             .unwrap_or_else(|_| PixelTriplets::default());
         let estimate = measure_pixels(&self.camera, &self.estimator, index, &pixels);
-        let m = estimate.measurement;
+        let mut m = estimate.measurement;
+        if self.options.image_error != ImageErrorForm::Paper && !pixels.is_empty() {
+            let indices = f.tracker.tracked_indices();
+            if indices.len() == pixels.len() {
+                let common =
+                    f.common
+                        .observe(&self.camera, &indices, &pixels.current, &pixels.target);
+                if let Some(e) = common {
+                    m.image_error_px = e as f32;
+                }
+            }
+        }
         if m.flags.is_valid() && f.first_image_error_px.is_none() {
             f.first_image_error_px = Some(f64::from(m.image_error_px));
         }

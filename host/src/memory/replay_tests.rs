@@ -115,3 +115,46 @@ fn the_front_end_measures_m_near_the_truth_and_the_next_target_near_the_end() {
     let f = front.frame(4, &view.render(&pose));
     assert!(!f.measurement.flags.is_valid());
 }
+
+#[test]
+fn the_derotated_image_error_falls_to_the_key_while_the_heading_swings_and_rises_past_it() {
+    let room = BoxRoom::default();
+    let memory = memory(&room);
+    let cam = memory.camera().unwrap();
+    let view = room.view(&cam);
+    let cfg = pixel_estimator_config(&cam, MeasurementKind::Tt, EstimatorKind::Planar);
+    let options = ReplayOptions {
+        image_error: ImageErrorForm::Derotated,
+        next_target: false,
+        ..ReplayOptions::default()
+    };
+    let mut front = ReplayFrontEnd::new(&memory, cam, cfg, options);
+    let (previous, target) = (taught(6), taught(12));
+    let mut errors = Vec::new();
+    for k in 0..19 {
+        // From just past the previous key to 0.06 m past the target, the heading swinging.
+        let pose = Pose {
+            x_m: 0.01,
+            y_m: previous.y_m + 0.02 * (k + 1) as f64,
+            phi_rad: 0.03 * (0.9 * k as f64).sin(),
+        };
+        let f = front.frame(2, &view.render(&pose));
+        errors.push((
+            pose.y_m - target.y_m,
+            f64::from(f.measurement.image_error_px),
+        ));
+    }
+    eprintln!("(along-path offset to the key, derotated image error): {errors:?}");
+    let before: Vec<f64> = errors.iter().filter(|e| e.0 < -0.03).map(|e| e.1).collect();
+    for w in before.windows(2) {
+        assert!(w[1] < w[0], "not falling on the way to the key: {errors:?}");
+    }
+    let at_key = errors
+        .iter()
+        .filter(|e| e.0.abs() < 0.025)
+        .map(|e| e.1)
+        .fold(f64::INFINITY, f64::min);
+    let past = errors.last().map(|e| e.1).unwrap_or(0.0);
+    assert!(past > at_key, "no rise past the key: {errors:?}");
+    assert!(at_key < 0.3 * before[0], "{errors:?}");
+}

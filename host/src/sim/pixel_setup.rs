@@ -79,6 +79,7 @@ pub fn prepare(
     let replay = ReplayOptions {
         min_tracks: sc.vision.min_tracks,
         next_target: sc.vision.next_target,
+        image_error: sc.vision.image_error,
         ..ReplayOptions::default()
     };
     let memory = teach.memory.clone();

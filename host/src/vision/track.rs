@@ -87,8 +87,16 @@ impl SegmentTracker {
         self.reanchors
     }
 
+    /// Indices (into the segment's features, ascending) of the features the last
+    /// [`SegmentTracker::advance`] tracked: the k-th triplet it returned is feature `indices[k]`.
+    pub fn tracked_indices(&self) -> Vec<usize> {
+        (0..self.current.len())
+            .filter(|j| self.current[*j].is_some())
+            .collect()
+    }
+
     /// Tracks the features into `frame`; returns the (target, previous, current) pixels of those
-    /// tracked.
+    /// tracked, in the order of their indices ([`SegmentTracker::tracked_indices`]).
     pub fn advance(&mut self, frame: &GrayImage) -> Result<PixelTriplets, TrackError> {
         let pyr = Pyramid::build(frame, DEFAULT_LEVELS);
         match self.last.take() {
@@ -134,7 +142,8 @@ impl SegmentTracker {
     }
 
     /// Tracks every feature again from the target key image (seeded by its current position, or
-    /// its previous-key pixel when lost), then from the previous key image where that fails.
+    /// its previous-key pixel when lost), then from the previous key image where that fails; a
+    /// feature neither key image finds keeps its frame-to-frame track.
     fn reanchor(&mut self, pyr: &Pyramid) -> Result<(), TrackError> {
         let seeds: Vec<[f64; 2]> = (0..self.features())
             .map(|j| self.current[j].unwrap_or(self.previous_px[j]))
@@ -153,8 +162,11 @@ impl SegmentTracker {
             Some(&seeds),
             &self.options.lk,
         )?;
+        // Where neither key image gives a track (in a bend the live image has turned away from
+        // both keys by more than the tracker's reach), the frame-to-frame track is kept: dropping
+        // it lost most features at once and, with them, the seeds to find them again.
         for j in 0..self.features() {
-            self.current[j] = from_target[j].or(from_previous[j]);
+            self.current[j] = from_target[j].or(from_previous[j]).or(self.current[j]);
         }
         self.frames_since_anchor = 0;
         self.reanchors += 1;

@@ -4,6 +4,7 @@
 //! end (docs/scenarios.md, method.md §11).
 
 use super::checks::positive;
+use crate::memory::image_error::ImageErrorForm;
 use crate::sim::error::SimError;
 use serde::{Deserialize, Serialize};
 
@@ -32,6 +33,10 @@ pub struct VisionSection {
     /// Pixels: near the end of a segment also measure against the next target and send it
     /// (method.md §11).
     pub next_target: bool,
+    /// Pixels: the image error the replay reports, `paper` ((19)), `common_features` ((19) with
+    /// consecutive frames compared on their common features) or `derotated` (the same with the
+    /// rotation about the vertical removed); method.md §11.
+    pub image_error: ImageErrorForm,
 }
 
 impl Default for VisionSection {
@@ -41,6 +46,7 @@ impl Default for VisionSection {
             min_tracked_fraction: 0.6,
             min_tracks: 20,
             next_target: true,
+            image_error: ImageErrorForm::Paper,
         }
     }
 }
