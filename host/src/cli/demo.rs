@@ -10,9 +10,9 @@ use vpf_host::sim::scenario::Scenario;
 const DEMO_SCENARIO: &str = "vpf-6.2-ffrtw";
 
 /// Why the demo is not the replay from pixels (`paper-6.2-pixels`): measured, release build.
-const WHY_NOT_PIXELS: &str = "the replay from rendered images (paper-6.2-pixels) takes more than \
-    two minutes here (255-420 s wall per run, release, 2 cores shared with other jobs: each 640x480 \
-    frame is rendered in 60-260 ms and tracked in 30-250 ms) and does not complete its route yet, \
+const WHY_NOT_PIXELS: &str = "the replay from rendered images (paper-6.2-pixels) completes its \
+    route but takes more than two minutes here (102-657 s wall per run, release, 2 cores shared \
+    with other jobs: about 1,700 frames of 640x480 rendered and tracked, and 1,100 teach frames), \
     so the demo keeps the points simulator; run it with `vpf sim --scenario paper-6.2-pixels`";
 
 /// Runs the demo into `out`.
