@@ -11,7 +11,7 @@ pub struct AccuracyBenchArgs {
     /// Replay frames per camera.
     #[arg(long, default_value_t = 12)]
     pub frames: usize,
-    /// The estimators: `planar` or `full`.
+    /// The estimators: `planar`, `planar-linear` or `full`.
     #[arg(long, default_value = "planar")]
     pub estimator: String,
     /// Print JSON instead of a table.
@@ -23,10 +23,11 @@ pub struct AccuracyBenchArgs {
 pub fn run(args: &AccuracyBenchArgs) -> anyhow::Result<()> {
     let estimator = match args.estimator.as_str() {
         "planar" => EstimatorKind::Planar,
+        "planar-linear" => EstimatorKind::PlanarLinear,
         "full" => EstimatorKind::Full,
         other => {
             return Err(super::BadInput::new(format!(
-                "--estimator {other:?}: expected planar or full"
+                "--estimator {other:?}: expected planar, planar-linear or full"
             ))
             .into())
         }

@@ -12,6 +12,7 @@
 //! * [`epipolar`]: epipoles, e_cx, psi, phi - psi and the interaction terms of (9).
 //! * [`trifocal`]: the [`trifocal::Trifocal`] type, its normalisation by T232 and the measurements (8), (10).
 //! * [`trifocal_linear`], [`trifocal_planar`]: linear estimators from the incidence relation (7).
+//! * [`trifocal_motion`]: the planar-motion tensor with its 5 degrees of freedom (the default refit).
 //! * [`ransac`]: a seeded, adaptive RANSAC shared by all estimators.
 //! * [`measurement`]: the front the simulator and the `vpf` command call.
 //! * [`planar_rotation`]: the heading change between two views from a planar E (key-to-key feedforward).
@@ -31,6 +32,7 @@ pub mod ransac;
 pub mod sphere;
 pub mod trifocal;
 pub mod trifocal_linear;
+pub mod trifocal_motion;
 pub mod trifocal_planar;
 
 #[cfg(test)]
@@ -59,9 +61,14 @@ pub type Ray = nalgebra::Vector3<f64>;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EstimatorKind {
-    /// Planar motion: only the elements that planar motion leaves non-zero (4 of E, 12 of T). Default.
+    /// Planar motion: only the elements that planar motion leaves non-zero (4 of E, 12 of T),
+    /// and a trifocal tensor fitted to more than a minimal sample with its 5 degrees of freedom of
+    /// planar motion ([`trifocal_motion`], method.md §3.2). Default.
     #[default]
     Planar,
+    /// As [`EstimatorKind::Planar`], but the trifocal tensor is the linear null vector of its 12
+    /// elements alone (method.md §3.2's first form, kept for comparison). E is the same.
+    PlanarLinear,
     /// General motion: all 9 elements of E (8-point) or all 27 of T.
     Full,
 }

@@ -4,7 +4,7 @@
 
 use super::ransac::{Fit, RansacProblem};
 use super::sphere::{line_angle_rad, tangent_basis};
-use super::{trifocal_linear, trifocal_planar, EstimatorKind, GeometryError, Ray};
+use super::{trifocal_linear, trifocal_motion, trifocal_planar, EstimatorKind, GeometryError, Ray};
 use nalgebra::Matrix3;
 
 /// Below this |T232| relative to the tensor's norm the normalisation is refused.
@@ -161,7 +161,7 @@ fn dominant_transfer(p: &Ray, q: &Ray, scale: f64) -> Option<Ray> {
 /// Minimal number of triplets for an estimator kind.
 pub fn min_triplets(kind: EstimatorKind) -> usize {
     match kind {
-        EstimatorKind::Planar => trifocal_planar::MIN_TRIPLETS,
+        EstimatorKind::Planar | EstimatorKind::PlanarLinear => trifocal_planar::MIN_TRIPLETS,
         EstimatorKind::Full => trifocal_linear::MIN_TRIPLETS,
     }
 }
@@ -218,7 +218,13 @@ impl RansacProblem for TrifocalProblem<'_> {
     }
     fn fit(&self, indices: &[usize]) -> Option<Fit<Trifocal>> {
         match self.kind {
-            EstimatorKind::Planar => trifocal_planar::fit(self, indices),
+            // Minimal samples have no redundancy for the 5-parameter search to use.
+            EstimatorKind::Planar if indices.len() > trifocal_planar::MIN_TRIPLETS => {
+                trifocal_motion::fit(self, indices)
+            }
+            EstimatorKind::Planar | EstimatorKind::PlanarLinear => {
+                trifocal_planar::fit(self, indices)
+            }
             EstimatorKind::Full => trifocal_linear::fit(self, indices),
         }
     }

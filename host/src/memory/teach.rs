@@ -7,6 +7,7 @@ use super::{KeyImage, SegmentInfo, VisualMemory};
 use crate::camera::{Camera, CameraConfig};
 use crate::geometry::ransac::RansacOptions;
 use crate::geometry::{key_curvature_m_ki, MeasurementOptions, Ray};
+use crate::vision::affine::{refine, AffineOptions};
 use crate::vision::corners::{detect_corners, CornerOptions};
 use crate::vision::frontend::{rad_per_px, RANSAC_THRESHOLD_PX};
 use crate::vision::lk::{track, LkOptions};
@@ -26,6 +27,8 @@ pub struct TeachOptions {
     pub max_spacing_frames: usize,
     /// A new key image at the latest after this distance by odometry [m] (when there is odometry).
     pub max_spacing_m: Option<f64>,
+    /// Affine refinement of the key-to-key matches; `None` keeps the tracker's result.
+    pub affine: Option<AffineOptions>,
 }
 
 impl Default for TeachOptions {
@@ -36,6 +39,7 @@ impl Default for TeachOptions {
             min_tracked_fraction: 0.6,
             max_spacing_frames: 100,
             max_spacing_m: None,
+            affine: Some(AffineOptions::default()),
         }
     }
 }
@@ -233,8 +237,17 @@ fn new_key_features(
         .unwrap_or_else(|_| vec![None; origin.len()]);
     let mut features = Vec::new();
     let mut matches = Vec::new();
-    for ((i, chained), q) in tracks.alive.iter().zip(direct) {
-        if let Some(q) = q.or(Some(*chained)) {
+    // The key-to-key matches carry the tensor's normaliser: refined under an affine window
+    // (vision::affine), since the texture is scaled and sheared between the two key images.
+    let (from, to) = (&key_pyramid.levels()[0], &pyramid.levels()[0]);
+    for (((i, chained), q), o) in tracks.alive.iter().zip(direct).zip(&origin) {
+        let q = q.or(Some(*chained)).map(|q| {
+            options
+                .affine
+                .and_then(|a| refine(from, to, *o, q, &a))
+                .unwrap_or(q)
+        });
+        if let Some(q) = q {
             matches.push([features.len(), *i]);
             features.push(q);
         }

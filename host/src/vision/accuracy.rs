@@ -133,11 +133,21 @@ pub fn replay_poses(i: usize, frames: usize) -> (Pose, Pose, Pose) {
 }
 
 /// Renders the case's key images and `frames` replay frames, and measures each frame by TT and
-/// by EG with `estimator` on the same correspondences.
+/// by EG with `estimator` on the same correspondences (the default front end).
 pub fn measure_accuracy(
     case: &AccuracyCase,
     frames: usize,
     estimator: EstimatorKind,
+) -> AccuracyFigures {
+    measure_accuracy_with(case, frames, estimator, &FrontEndOptions::default())
+}
+
+/// [`measure_accuracy`] with the front end's settings given.
+pub fn measure_accuracy_with(
+    case: &AccuracyCase,
+    frames: usize,
+    estimator: EstimatorKind,
+    options: &FrontEndOptions,
 ) -> AccuracyFigures {
     let renderer = Renderer::new(&case.camera);
     let image = |pose: &Pose, frame: u64| {
@@ -148,7 +158,6 @@ pub fn measure_accuracy(
     let (previous_img, target_img) = (image(&previous, 0), image(&target, 1));
     let cfg_tt = pixel_estimator_config(&case.camera, MeasurementKind::Tt, estimator);
     let cfg_eg = pixel_estimator_config(&case.camera, MeasurementKind::Eg, estimator);
-    let options = FrontEndOptions::default();
     let (mut tt, mut eg, mut matches) = (Vec::new(), Vec::new(), Vec::new());
     let mut truths: [Vec<f64>; 2] = Default::default();
     for i in 0..frames {
@@ -160,7 +169,7 @@ pub fn measure_accuracy(
             truths[k].extend(true_m(kind, &previous, &target, &current));
         }
         let current_img = image(&current, 2 + i as u64);
-        let Ok(px) = match_three(&target_img, &previous_img, &current_img, &options) else {
+        let Ok(px) = match_three(&target_img, &previous_img, &current_img, options) else {
             continue;
         };
         matches.push(px.len());
@@ -195,12 +204,11 @@ mod tests {
     #[test]
     fn tt_and_eg_measure_m_from_rendered_frames_of_every_camera_kind() {
         // Bounds of the RMS m error (TT, EG) per camera kind: the measured figures (perspective
-        // 0.043-0.053 / 0.030-0.031, paracatadioptric 0.0002 / 0.0004, fisheye 0.0007 / 0.0032)
-        // with a margin. Each bound is below the RMS of the true m (an estimator that said 0 or
-        // the opposite sign fails), except the perspective TT's: its figure is barely below the
-        // true m's 0.065, and only an estimate of the wrong sign (about 0.13) fails its bound.
+        // 0.018 / 0.013, paracatadioptric 0.0002 / 0.0005, fisheye 0.0003 / 0.0033 over 12
+        // frames) with a margin. Each bound is well below the RMS of the true m (about 0.065):
+        // an estimator that said 0 or the opposite sign fails.
         let bounds = [
-            ("perspective", 0.065, 0.05),
+            ("perspective", 0.03, 0.025),
             ("paracatadioptric", 0.005, 0.005),
             ("fisheye", 0.005, 0.01),
         ];
@@ -211,11 +219,30 @@ mod tests {
             assert!(f.median_matches >= 50, "{f:?}");
             assert!(f.tt.frames >= 5 && f.eg.frames >= 5, "{f:?}");
             assert!(f.tt.rms <= tt_bound && f.eg.rms <= eg_bound, "{f:?}");
-            assert!(2.0 * f.true_m_rms[0] > 1.5 * tt_bound, "{f:?}");
+            assert!(f.true_m_rms[0] > 1.5 * tt_bound, "{f:?}");
             assert!(f.true_m_rms[1] > 1.5 * eg_bound, "{f:?}");
-            if case.name != "perspective" {
-                assert!(f.true_m_rms[0] > 1.5 * tt_bound, "{f:?}");
-            }
         }
+    }
+
+    #[test]
+    fn the_forward_camera_needs_the_affine_matches_and_the_motion_tensor() {
+        // The forward perspective camera between walls, measured the way it was before
+        // (translational tracks, the 12-element linear tensor): its TT error is near the spread
+        // of the true m itself (0.06 against 0.065) and fails the bound the default passes.
+        let case = builtin_cases()
+            .unwrap()
+            .into_iter()
+            .find(|c| c.name == "perspective")
+            .unwrap();
+        let translational = FrontEndOptions {
+            affine: None,
+            ..FrontEndOptions::default()
+        };
+        let old = measure_accuracy_with(&case, 6, EstimatorKind::PlanarLinear, &translational);
+        let new = measure_accuracy(&case, 6, EstimatorKind::Planar);
+        eprintln!("before {:?}\nnow {:?}", old.tt, new.tt);
+        assert!(old.tt.rms > 0.03, "{old:?}");
+        assert!(new.tt.rms <= 0.03, "{new:?}");
+        assert!(new.tt.rms < 0.5 * old.tt.rms, "{old:?} {new:?}");
     }
 }

@@ -2,6 +2,7 @@
 //! images lifted through the camera and measured by the shared [`super::measure`] builder with
 //! RANSAC (on by default from pixels: tracked features have outliers).
 
+use super::affine::{refine_all, AffineOptions};
 use super::corners::{detect_corners, CornerOptions};
 use super::lk::{track, LkOptions, TrackError};
 use super::measure::{
@@ -39,12 +40,25 @@ impl PixelTriplets {
 }
 
 /// Settings of the image front end.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrontEndOptions {
     /// Corner detector.
     pub corners: CornerOptions,
     /// Tracker.
     pub lk: LkOptions,
+    /// Affine refinement of the tracks into the other two images ([`super::affine`]); `None`
+    /// keeps the tracker's translational result.
+    pub affine: Option<AffineOptions>,
+}
+
+impl Default for FrontEndOptions {
+    fn default() -> Self {
+        FrontEndOptions {
+            corners: CornerOptions::default(),
+            lk: LkOptions::default(),
+            affine: Some(AffineOptions::default()),
+        }
+    }
 }
 
 /// Pyramid levels used by the front end.
@@ -73,6 +87,11 @@ pub fn match_three(
             out.previous.push(*p);
             out.current.push(*c);
         }
+    }
+    if let Some(affine) = &options.affine {
+        let (t0, p0, c0) = (&t.levels()[0], &p.levels()[0], &c.levels()[0]);
+        out.previous = refine_all(t0, p0, &out.target, &out.previous, affine);
+        out.current = refine_all(t0, c0, &out.target, &out.current, affine);
     }
     Ok(out)
 }

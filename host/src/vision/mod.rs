@@ -11,6 +11,7 @@
 //! Images are the `image` crate's [`image::GrayImage`] (8-bit grayscale).
 
 pub mod accuracy;
+pub mod affine;
 pub mod corners;
 pub mod frontend;
 pub mod image_files;
