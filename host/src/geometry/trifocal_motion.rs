@@ -29,10 +29,12 @@ use nalgebra::{Matrix4, SMatrix, Vector4};
 
 /// Newton steps of the heading search from each start.
 const MAX_STEPS: usize = 40;
-/// Step of the finite differences of the cost [rad].
-const DIFF_RAD: f64 = 1e-5;
+/// Step of the finite differences of the gradient [rad].
+const DIFF_RAD: f64 = 1e-6;
 /// Largest heading step of one Newton iteration [rad].
 const MAX_STEP_RAD: f64 = 0.1;
+/// Newton steps shorter than this are taken without the cost check [rad].
+const POLISH_RAD: f64 = 1e-6;
 /// The search stops when a step is shorter than this [rad].
 const TOLERANCE_RAD: f64 = 1e-10;
 
@@ -47,26 +49,41 @@ fn rotation(theta: f64) -> [[f64; 3]; 3] {
     [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
 }
 
-/// L(theta2, theta3): column q holds the derivative of the 12 planar elements by p_q.
-fn structure(theta2: f64, theta3: f64) -> Structure {
-    let (a, b) = (rotation(theta2), rotation(theta3));
+/// Derivative of [`rotation`] by its angle.
+fn rotation_derivative(theta: f64) -> [[f64; 3]; 3] {
+    let (s, c) = theta.sin_cos();
+    [[-s, 0.0, c], [0.0, 0.0, 0.0], [-c, 0.0, -s]]
+}
+
+/// The map from p to the 12 planar elements for given matrices in place of A and B (either may
+/// be left out: its terms are then zero, which gives the derivatives by one heading).
+fn structure_of(a: Option<&[[f64; 3]; 3]>, b: Option<&[[f64; 3]; 3]>) -> Structure {
     let mut l = Structure::zeros();
     for (row, &e) in PLANAR_ELEMENTS.iter().enumerate() {
         let (i, j, k) = (e / 9, (e / 3) % 3, e % 3);
         // A_ji b4_k: b4 = (p2, 0, p3).
-        match k {
-            0 => l[(row, 2)] += a[j][i],
-            2 => l[(row, 3)] += a[j][i],
-            _ => {}
+        if let Some(a) = a {
+            match k {
+                0 => l[(row, 2)] += a[j][i],
+                2 => l[(row, 3)] += a[j][i],
+                _ => {}
+            }
         }
         // -a4_j B_ki: a4 = (p0, 0, p1).
-        match j {
-            0 => l[(row, 0)] -= b[k][i],
-            2 => l[(row, 1)] -= b[k][i],
-            _ => {}
+        if let Some(b) = b {
+            match j {
+                0 => l[(row, 0)] -= b[k][i],
+                2 => l[(row, 1)] -= b[k][i],
+                _ => {}
+            }
         }
     }
     l
+}
+
+/// L(theta2, theta3): column q holds the derivative of the 12 planar elements by p_q.
+fn structure(theta2: f64, theta3: f64) -> Structure {
+    structure_of(Some(&rotation(theta2)), Some(&rotation(theta3)))
 }
 
 /// The tensor's 27 elements from the headings and p.
@@ -102,18 +119,39 @@ fn cost(normal: &Normal, theta: [f64; 2]) -> f64 {
     smallest_eigen(&reduced(normal, theta)).map_or(f64::INFINITY, |(v, _)| v[0])
 }
 
-/// Newton search of the headings from `start`; returns the headings and their cost.
+/// The cost's gradient by the headings: for the unit eigenvector v of the smallest eigenvalue,
+/// d lambda / d theta_q = 2 (dL_q v)^T N (L v).
+fn gradient(normal: &Normal, theta: [f64; 2]) -> Option<[f64; 2]> {
+    let l = structure(theta[0], theta[1]);
+    let (_, v) = smallest_eigen(&(l.transpose() * normal * l))?;
+    let nlv = normal * (l * v);
+    let d2 = structure_of(Some(&rotation_derivative(theta[0])), None);
+    let d3 = structure_of(None, Some(&rotation_derivative(theta[1])));
+    Some([2.0 * (d2 * v).dot(&nlv), 2.0 * (d3 * v).dot(&nlv)])
+}
+
+/// Newton search of the headings from `start` (exact gradient, Hessian by differences of the
+/// gradient, backtracking on the cost); returns the headings and their cost.
 fn search(normal: &Normal, start: [f64; 2]) -> ([f64; 2], f64) {
     let mut theta = start;
     let mut f = cost(normal, theta);
     let h = DIFF_RAD;
     for _ in 0..MAX_STEPS {
-        let at = |d0: f64, d1: f64| cost(normal, [theta[0] + d0, theta[1] + d1]);
-        let (fp0, fm0, fp1, fm1) = (at(h, 0.0), at(-h, 0.0), at(0.0, h), at(0.0, -h));
-        let g = [(fp0 - fm0) / (2.0 * h), (fp1 - fm1) / (2.0 * h)];
-        let h00 = (fp0 - 2.0 * f + fm0) / (h * h);
-        let h11 = (fp1 - 2.0 * f + fm1) / (h * h);
-        let h01 = (at(h, h) - at(h, -h) - at(-h, h) + at(-h, -h)) / (4.0 * h * h);
+        let Some(g) = gradient(normal, theta) else {
+            break;
+        };
+        let column = |q: usize| {
+            let (mut up, mut down) = (theta, theta);
+            up[q] += h;
+            down[q] -= h;
+            gradient(normal, up)
+                .zip(gradient(normal, down))
+                .map(|(a, b)| [(a[0] - b[0]) / (2.0 * h), (a[1] - b[1]) / (2.0 * h)])
+        };
+        let (Some(c0), Some(c1)) = (column(0), column(1)) else {
+            break;
+        };
+        let (h00, h11, h01) = (c0[0], c1[1], 0.5 * (c0[1] + c1[0]));
         let det = h00 * h11 - h01 * h01;
         let mut step = if h00 > 0.0 && det > 0.0 {
             [
@@ -121,7 +159,7 @@ fn search(normal: &Normal, start: [f64; 2]) -> ([f64; 2], f64) {
                 -(h00 * g[1] - h01 * g[0]) / det,
             ]
         } else {
-            // Not convex here: a gradient step scaled to the largest allowed.
+            // Not convex here: a gradient step of the largest allowed length.
             let n = g[0].hypot(g[1]);
             if n == 0.0 || !n.is_finite() {
                 break;
@@ -135,20 +173,31 @@ fn search(normal: &Normal, start: [f64; 2]) -> ([f64; 2], f64) {
         if len > MAX_STEP_RAD {
             step = [step[0] * MAX_STEP_RAD / len, step[1] * MAX_STEP_RAD / len];
         }
+        // Near the minimum the cost (a squared residual) no longer resolves the step, while the
+        // gradient still does: a short Newton step is taken as it is.
+        let len = step[0].hypot(step[1]);
+        if len < POLISH_RAD {
+            theta = [theta[0] + step[0], theta[1] + step[1]];
+            f = cost(normal, theta);
+            if len < TOLERANCE_RAD {
+                break;
+            }
+            continue;
+        }
         // Backtracking: halve the step until the cost does not rise.
         let mut accepted = false;
         for _ in 0..30 {
             let next = [theta[0] + step[0], theta[1] + step[1]];
-            let fn_ = cost(normal, next);
-            if fn_ <= f {
+            let f_next = cost(normal, next);
+            if f_next <= f {
                 theta = next;
-                f = fn_;
+                f = f_next;
                 accepted = true;
                 break;
             }
             step = [0.5 * step[0], 0.5 * step[1]];
         }
-        if !accepted || step[0].hypot(step[1]) < TOLERANCE_RAD {
+        if !accepted {
             break;
         }
     }
