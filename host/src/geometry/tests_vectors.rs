@@ -105,7 +105,12 @@ fn trifocal_vectors() {
                 {
                     assert!((a - b).abs() < 1e-6, "{kind:?} element {n}: {a} vs {b}");
                 }
-                assert!((tt.m - v.m_t221).abs() < 1e-9, "{kind:?} {} vs {}", tt.m, v.m_t221);
+                assert!(
+                    (tt.m - v.m_t221).abs() < 1e-9,
+                    "{kind:?} {} vs {}",
+                    tt.m,
+                    v.m_t221
+                );
                 assert!((tt.f2 - v.f2_t223).abs() < 1e-9);
                 assert!((tt.tensor.t212() - v.t212).abs() < 1e-9);
                 assert_eq!(tt.inliers, 12);

@@ -276,7 +276,7 @@ pub fn fit(problem: &TrifocalProblem<'_>, indices: &[usize]) -> Option<Fit<Trifo
         .min_by(|a, b| a.1.total_cmp(&b.1))?;
     let (values, p) = smallest_eigen(&reduced(&normal, theta))?;
     let largest = values[3];
-    if !(largest > 0.0) {
+    if largest.is_nan() || largest <= 0.0 {
         return None;
     }
     let conditioning = Conditioning {

@@ -27,7 +27,9 @@ pub struct TeachOptions {
     pub max_spacing_frames: usize,
     /// A new key image at the latest after this distance by odometry [m] (when there is odometry).
     pub max_spacing_m: Option<f64>,
-    /// Affine refinement of the key-to-key matches; `None` keeps the tracker's result.
+    /// Affine refinement of the key-to-key matches; `None` (the default) keeps the tracker's
+    /// result. With it on and the planar-motion tensor, `paper-6.4-pixels` seed 2 lost every
+    /// measurement from its fourth key on (the cause is not found; method.md §11), so it is off.
     pub affine: Option<AffineOptions>,
 }
 
@@ -39,7 +41,7 @@ impl Default for TeachOptions {
             min_tracked_fraction: 0.6,
             max_spacing_frames: 100,
             max_spacing_m: None,
-            affine: Some(AffineOptions::default()),
+            affine: None,
         }
     }
 }
@@ -238,7 +240,7 @@ fn new_key_features(
     let mut features = Vec::new();
     let mut matches = Vec::new();
     // The key-to-key matches carry the tensor's normaliser: refined under an affine window
-    // (vision::affine), since the texture is scaled and sheared between the two key images.
+    // (vision::affine) when asked, since the texture is scaled and sheared between the two keys.
     let (from, to) = (&key_pyramid.levels()[0], &pyramid.levels()[0]);
     for (((i, chained), q), o) in tracks.alive.iter().zip(direct).zip(&origin) {
         let q = q.or(Some(*chained)).map(|q| {
