@@ -42,7 +42,9 @@ pub fn epipolar_residual_rad(e: &Matrix3<f64>, current: &Ray, target: &Ray) -> f
 /// Minimal number of pairs for an estimator kind.
 pub fn min_pairs(kind: EstimatorKind) -> usize {
     match kind {
-        EstimatorKind::Planar | EstimatorKind::PlanarLinear => essential_planar::MIN_PAIRS,
+        EstimatorKind::Planar | EstimatorKind::PlanarLinear | EstimatorKind::PlanarMotion => {
+            essential_planar::MIN_PAIRS
+        }
         EstimatorKind::Full => essential_8pt::MIN_PAIRS,
     }
 }
@@ -55,7 +57,7 @@ pub fn fit_essential(
     indices: &[usize],
 ) -> Option<Fit<Matrix3<f64>>> {
     match kind {
-        EstimatorKind::Planar | EstimatorKind::PlanarLinear => {
+        EstimatorKind::Planar | EstimatorKind::PlanarLinear | EstimatorKind::PlanarMotion => {
             essential_planar::fit(current, target, indices)
         }
         EstimatorKind::Full => essential_8pt::fit(current, target, indices),

@@ -62,13 +62,15 @@ pub type Ray = nalgebra::Vector3<f64>;
 #[serde(rename_all = "snake_case")]
 pub enum EstimatorKind {
     /// Planar motion: only the elements that planar motion leaves non-zero (4 of E, 12 of T),
-    /// and a trifocal tensor fitted to more than a minimal sample with its 5 degrees of freedom of
-    /// planar motion ([`trifocal_motion`], method.md §3.2). Default.
+    /// each the linear null vector. Default (the front end from pixels refits the tensor as
+    /// [`EstimatorKind::PlanarMotion`], method.md §3.2).
     #[default]
     Planar,
-    /// As [`EstimatorKind::Planar`], but the trifocal tensor is the linear null vector of its 12
-    /// elements alone (method.md §3.2's first form, kept for comparison). E is the same.
+    /// As [`EstimatorKind::Planar`], always linear, also from pixels (method.md §3.2's first form).
     PlanarLinear,
+    /// As [`EstimatorKind::Planar`], but a trifocal tensor fitted to more than a minimal sample is
+    /// fitted with its 5 degrees of freedom of planar motion ([`trifocal_motion`]). E is the same.
+    PlanarMotion,
     /// General motion: all 9 elements of E (8-point) or all 27 of T.
     Full,
 }

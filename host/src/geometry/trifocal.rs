@@ -161,7 +161,9 @@ fn dominant_transfer(p: &Ray, q: &Ray, scale: f64) -> Option<Ray> {
 /// Minimal number of triplets for an estimator kind.
 pub fn min_triplets(kind: EstimatorKind) -> usize {
     match kind {
-        EstimatorKind::Planar | EstimatorKind::PlanarLinear => trifocal_planar::MIN_TRIPLETS,
+        EstimatorKind::Planar | EstimatorKind::PlanarLinear | EstimatorKind::PlanarMotion => {
+            trifocal_planar::MIN_TRIPLETS
+        }
         EstimatorKind::Full => trifocal_linear::MIN_TRIPLETS,
     }
 }
@@ -219,10 +221,10 @@ impl RansacProblem for TrifocalProblem<'_> {
     fn fit(&self, indices: &[usize]) -> Option<Fit<Trifocal>> {
         match self.kind {
             // Minimal samples have no redundancy for the 5-parameter search to use.
-            EstimatorKind::Planar if indices.len() > trifocal_planar::MIN_TRIPLETS => {
+            EstimatorKind::PlanarMotion if indices.len() > trifocal_planar::MIN_TRIPLETS => {
                 trifocal_motion::fit(self, indices)
             }
-            EstimatorKind::Planar | EstimatorKind::PlanarLinear => {
+            EstimatorKind::Planar | EstimatorKind::PlanarLinear | EstimatorKind::PlanarMotion => {
                 trifocal_planar::fit(self, indices)
             }
             EstimatorKind::Full => trifocal_linear::fit(self, indices),

@@ -122,9 +122,17 @@ pub fn pixel_estimator_config(
         estimator,
         ransac: Some(ransac),
     };
+    // From pixels the planar tensor is refitted with its 5 parameters (method.md §3.2, §11).
+    let tt_estimator = match estimator {
+        EstimatorKind::Planar => EstimatorKind::PlanarMotion,
+        other => other,
+    };
     EstimatorConfig {
         kind,
-        tt: opts,
+        tt: MeasurementOptions {
+            estimator: tt_estimator,
+            ..opts
+        },
         eg: opts,
         min_conditioning: 1e-9,
         min_inliers: 8,
