@@ -90,12 +90,15 @@ enum Command {
     Render(render::RenderArgs),
     /// Lists the built-in scenarios.
     Scenarios,
-    /// A whole route of the paper's 6.2 set-up with FF+RT and the project's extensions
-    /// (`vpf-6.2-ffrtw`); prints the results.
+    /// A whole route from rendered images: the paper's 6.2 loop replayed from pixels
+    /// (`paper-6.2-pixels`, about a minute); prints the results.
     Demo {
         /// Output directory.
         #[arg(long, default_value = "out/demo")]
         out: PathBuf,
+        /// Run the points simulator's `vpf-6.2-ffrtw` instead (a second).
+        #[arg(long)]
+        points: bool,
     },
     /// Speed figures (medians and ratios measured side by side): estimators, controller tick,
     /// closed-loop runs.
@@ -235,7 +238,7 @@ pub fn main() -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Demo { out } => demo::run(&out),
+        Command::Demo { out, points } => demo::run(&out, points),
         Command::Bench {
             target: Some(BenchTarget::Firmware(args)),
             ..
@@ -299,7 +302,7 @@ mod tests {
         assert!(bench::run_bench("no-such-scenario", 1, true).is_err());
         let demo = Cli::try_parse_from(["vpf", "demo"]).unwrap();
         assert!(
-            matches!(demo.command, Command::Demo { out } if out == std::path::Path::new("out/demo"))
+            matches!(demo.command, Command::Demo { out, points: false } if out == std::path::Path::new("out/demo"))
         );
     }
 

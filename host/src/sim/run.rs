@@ -303,9 +303,34 @@ pub fn run_prepared<M: Mcu>(
     setup: &RunSetup,
     mcu: M,
 ) -> Result<RunOutput, SimError> {
+    run_prepared_with_progress(world, setup, mcu, &mut |_| {})
+}
+
+/// Simulated time between two calls of a run's progress callback [us].
+const PROGRESS_EVERY_US: u64 = 1_000_000;
+
+/// Runs the closed loop like [`run_prepared`], calling `progress` with the simulated time [us]
+/// about once per simulated second (for a progress bar on long runs).
+pub fn run_prepared_with_progress<M: Mcu>(
+    world: &World,
+    setup: &RunSetup,
+    mcu: M,
+    progress: &mut dyn FnMut(u64),
+) -> Result<RunOutput, SimError> {
     let started = std::time::Instant::now();
     let mut closed_loop = ClosedLoop::new(world, setup, mcu)?;
-    let end = closed_loop.run_to_end()?;
+    let mut next_report_us = 0;
+    let end = loop {
+        let now_us = closed_loop.next_event_us();
+        if now_us >= next_report_us {
+            progress(now_us);
+            next_report_us = now_us + PROGRESS_EVERY_US;
+        }
+        match closed_loop.step()? {
+            Flow::Continue => {}
+            end => break end,
+        }
+    };
     let mut out = closed_loop.finish(end == Flow::Finished);
     out.metrics.resources = super::resource_metrics::ResourceMetrics::measure(
         started.elapsed(),
