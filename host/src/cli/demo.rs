@@ -101,14 +101,21 @@ pub fn run(out: &std::path::Path, points: bool) -> anyhow::Result<()> {
         "final distance to the last key", m.final_distance_to_last_key_m
     );
     println!(
-        "  {:<34} {} of {} ({} invalid, {} lost on the link, {} rejected)",
-        "frames dropped",
+        "  {:<34} {} of {} ({} invalid, {} lost on the link, {} rejected: {} of them against another key image than the controller's target)",
+        "frames not used by the controller",
         m.frames_dropped,
         m.frames,
         m.frames_invalid,
         m.frames_lost_on_link,
-        m.frames_rejected_by_controller
+        m.frames_rejected_by_controller,
+        m.frames_rejected.other_target
     );
+    if world.pixels.is_some() {
+        println!(
+            "  {:<34} near a segment's end the host also measures against the next key image, so the new target's first measurement is ready at the switch; the controller holds only those against its target",
+            ""
+        );
+    }
     let e = &m.estimator;
     if world.pixels.is_some() {
         println!(
