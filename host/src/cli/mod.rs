@@ -4,6 +4,7 @@ mod bench;
 mod bench_accuracy;
 mod bench_estimator;
 mod bench_firmware;
+mod bench_render;
 mod demo;
 mod estimate;
 mod hil;
@@ -251,7 +252,7 @@ pub fn main() -> anyhow::Result<()> {
         Command::Bench {
             target: Some(BenchTarget::Render { frames, json }),
             ..
-        } => bench::run_render_bench(frames, json),
+        } => bench_render::run_render_bench(frames, json),
         Command::Bench {
             target: None,
             scenario,

@@ -8,15 +8,19 @@
 //! lighting, vignetting, blur, sensor noise, rounding to 8 bits. A pixel that does not lift (outside
 //! the model) is black. The same scene, pose, settings and frame index give the same image.
 
+mod bench_worlds;
 mod effects;
 mod pose;
 mod room;
 mod scene;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_equivalence;
 mod texture;
 mod trace;
 
+pub use bench_worlds::{bench_worlds, BenchWorld};
 pub use effects::{ImageSettings, STREAM_LIGHTING, STREAM_SENSOR_NOISE};
 pub use pose::CameraPose;
 pub use room::{BoxRoom, RoomView};

@@ -29,7 +29,7 @@ pub(crate) fn cameras() -> Vec<(&'static str, Camera)> {
 }
 
 /// A room of 6 x 8 m, 3 m high, with two boxes; coarse rectangles only (large flat areas).
-fn room() -> TexturedScene {
+pub(super) fn room() -> TexturedScene {
     let texture = Texture {
         levels: 2,
         scale_m: 0.8,
@@ -50,7 +50,7 @@ fn room() -> TexturedScene {
     TexturedScene::room(&[[-1.0, -2.0], [1.0, 2.0]], 2.0, 3.0, &boxes, texture)
 }
 
-fn pose() -> CameraPose {
+pub(super) fn pose() -> CameraPose {
     CameraPose::planar(0.2, -0.5, 0.4, 1.0)
 }
 

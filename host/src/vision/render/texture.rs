@@ -75,19 +75,51 @@ fn lattice_hash(seed: u32, i: i32, j: i32) -> u32 {
     h ^ (h >> 12)
 }
 
-/// Fills a level's cell cache entry: the rectangle of cell (i, j), if it holds one, as
-/// (x0, x1, y0, y1, shade) in cell units.
-fn cell_rect(seed: u64, level: u32, i: i32, j: i32) -> Option<[f32; 5]> {
+/// A cell without a rectangle, as (x0, x1, y0, y1, shade) in cell units: its edges are inverted,
+/// so its coverage of any footprint inside the cell is 0 (no branch on "is there a rectangle").
+const NO_RECT: [f32; 5] = [2.0, -1.0, 2.0, -1.0, 0.0];
+
+/// The rectangle of cell (i, j) of a level as (x0, x1, y0, y1, shade) in cell units,
+/// [`NO_RECT`] where the cell holds none.
+fn cell_rect(seed: u64, level: u32, i: i32, j: i32) -> [f32; 5] {
     let h = hash(seed, level, i, j);
     if h % 100 >= RECT_PROBABILITY {
-        return None;
+        return NO_RECT;
     }
     // A rectangle inside the cell, at least a fifth of it on each side.
     let x0 = 0.05 + 0.4 * unit(h, 1);
     let x1 = x0 + 0.2 + (0.95 - x0 - 0.2) * unit(h, 2);
     let y0 = 0.05 + 0.4 * unit(h, 3);
     let y1 = y0 + 0.2 + (0.95 - y0 - 0.2) * unit(h, 4);
-    Some([x0, x1, y0, y1, unit(h, 5) * 2.0 - 1.0])
+    [x0, x1, y0, y1, unit(h, 5) * 2.0 - 1.0]
+}
+
+/// `x` clamped to [`lo`, `hi`] (finite inputs): two selects on their own operand, which compile to
+/// one minimum and one maximum instruction, without the NaN handling of [`f32::clamp`].
+#[inline]
+fn clamp_to(x: f32, lo: f32, hi: f32) -> f32 {
+    let below = if x > hi { hi } else { x };
+    if below < lo {
+        lo
+    } else {
+        below
+    }
+}
+
+/// `x` clamped to [0, 1] (see [`clamp_to`]).
+#[inline]
+fn clamp01(x: f32) -> f32 {
+    clamp_to(x, 0.0, 1.0)
+}
+
+/// The smaller of `a` and `b` by one comparison.
+#[inline]
+fn min2(a: f32, b: f32) -> f32 {
+    if b < a {
+        b
+    } else {
+        a
+    }
 }
 
 /// The value noise's four lattice values around cell (i, j), in [-1, 1].
@@ -100,15 +132,20 @@ fn noise_corners(seed: u32, i: i32, j: i32) -> [f32; 4] {
 /// Maximum number of rectangle levels.
 const MAX_LEVELS: usize = 8;
 
-/// A cached cell: (seed, i, j) and its rectangle (see [`cell_rect`]).
-type CachedCell = (u64, i32, i32, Option<[f32; 5]>);
-
-/// The last cells a run of samples met, per level: neighbouring pixels mostly fall in the same
-/// cells, whose hashes are then not recomputed (the values are the same either way).
+/// The last cells a run of samples met, per level, of one texture: neighbouring pixels mostly
+/// fall in the same cells, whose hashes are then not recomputed (the values are the same either
+/// way).
 #[derive(Clone, Debug, Default)]
 pub(super) struct SampleCache {
-    cells: [Option<CachedCell>; MAX_LEVELS],
-    noise: Option<(u32, i32, i32, [f32; 4])>,
+    /// Seed of the texture the entries are of.
+    seed: u64,
+    /// Bit `level` set: `cells[level]` and `rects[level]` hold a cell; bit [`MAX_LEVELS`]: the
+    /// noise entry holds one.
+    valid: u32,
+    cells: [[i32; 2]; MAX_LEVELS],
+    rects: [[f32; 5]; MAX_LEVELS],
+    noise_cell: [i32; 2],
+    noise: [f32; 4],
 }
 
 /// A texture ready to sample: its cell sizes and their inverses, computed once per frame.
@@ -131,7 +168,7 @@ pub(super) struct PreparedTexture {
 fn level_weight(cells_per_footprint: f32) -> f32 {
     const LOW: f32 = LEVEL_FULL_FOOTPRINTS * 0.5;
     const INV_SPAN: f32 = 1.0 / (LEVEL_FULL_FOOTPRINTS - LEVEL_FULL_FOOTPRINTS * 0.5);
-    ((cells_per_footprint - LOW) * INV_SPAN).clamp(0.0, 1.0)
+    clamp01((cells_per_footprint - LOW) * INV_SPAN)
 }
 
 impl PreparedTexture {
@@ -164,21 +201,24 @@ impl PreparedTexture {
     /// `footprint_m` wide; `cache` holds the cells of the previous samples.
     #[inline]
     pub(super) fn sample(&self, u: f32, v: f32, footprint_m: f32, cache: &mut SampleCache) -> f32 {
+        if cache.seed != self.seed {
+            cache.seed = self.seed;
+            cache.valid = 0;
+        }
         let inv_footprint = 1.0 / footprint_m.max(1e-5);
         let noise_weight = level_weight(self.noise_cell_m * inv_footprint);
         let mut value = 0.0;
         if noise_weight > 0.0 {
             let (nu, nv) = (u * self.inv_noise_cell, v * self.inv_noise_cell);
-            let (i, j) = (floor_i32(nu), floor_i32(nv));
-            let corners = match cache.noise {
-                Some((s, ci, cj, c)) if s == self.noise_seed && ci == i && cj == j => c,
-                _ => {
-                    let c = noise_corners(self.noise_seed, i, j);
-                    cache.noise = Some((self.noise_seed, i, j, c));
-                    c
-                }
-            };
-            let (a, b) = (nu - i as f32, nv - j as f32);
+            let cell = [floor_i32(nu), floor_i32(nv)];
+            const NOISE_BIT: u32 = 1 << MAX_LEVELS;
+            if cache.valid & NOISE_BIT == 0 || cache.noise_cell != cell {
+                cache.noise = noise_corners(self.noise_seed, cell[0], cell[1]);
+                cache.noise_cell = cell;
+                cache.valid |= NOISE_BIT;
+            }
+            let corners = cache.noise;
+            let (a, b) = (nu - cell[0] as f32, nv - cell[1] as f32);
             // Smoothstep weights: no visible grid of creases.
             let (a, b) = (a * a * (3.0 - 2.0 * a), b * b * (3.0 - 2.0 * b));
             let top = corners[0] + (corners[1] - corners[0]) * a;
@@ -193,25 +233,27 @@ impl PreparedTexture {
                 break;
             }
             let (cu, cv) = (u * self.inv_cell[level], v * self.inv_cell[level]);
-            let (ci, cj) = (floor_i32(cu), floor_i32(cv));
-            let rect = match cache.cells[level] {
-                Some((s, i, j, r)) if s == self.seed && i == ci && j == cj => r,
-                _ => {
-                    let r = cell_rect(self.seed, level as u32, ci, cj);
-                    cache.cells[level] = Some((self.seed, ci, cj, r));
-                    r
-                }
-            };
-            if let Some([x0, x1, y0, y1, shade]) = rect {
-                let (lu, lv) = (cu - ci as f32, cv - cj as f32);
-                // Coverage of the footprint by the rectangle: linear across its edges.
-                let cover_u = ((lu - x0).min(x1 - lu) * cells_per_footprint + 0.5).clamp(0.0, 1.0);
-                let cover_v = ((lv - y0).min(y1 - lv) * cells_per_footprint + 0.5).clamp(0.0, 1.0);
-                let cover = cover_u * cover_v * weight;
-                value += (shade - value) * cover;
+            let cell = [floor_i32(cu), floor_i32(cv)];
+            let bit = 1u32 << level;
+            if cache.valid & bit == 0 || cache.cells[level] != cell {
+                cache.rects[level] = cell_rect(self.seed, level as u32, cell[0], cell[1]);
+                cache.cells[level] = cell;
+                cache.valid |= bit;
             }
+            let [x0, x1, y0, y1, shade] = cache.rects[level];
+            let (lu, lv) = (cu - cell[0] as f32, cv - cell[1] as f32);
+            // Coverage of the footprint by the rectangle: linear across its edges (0 in a cell
+            // without one).
+            let cover_u = clamp01(min2(lu - x0, x1 - lu) * cells_per_footprint + 0.5);
+            let cover_v = clamp01(min2(lv - y0, y1 - lv) * cells_per_footprint + 0.5);
+            let cover = cover_u * cover_v * weight;
+            value += (shade - value) * cover;
         }
-        (self.mean + self.contrast * value.clamp(-1.0, 1.0)).clamp(0.0, 255.0)
+        clamp_to(
+            self.mean + self.contrast * clamp_to(value, -1.0, 1.0),
+            0.0,
+            255.0,
+        )
     }
 }
 

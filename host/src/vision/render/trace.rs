@@ -23,6 +23,9 @@ pub(super) struct FrameRect {
     /// u . (centre - corner), v . (centre - corner).
     centre_uv: [f32; 2],
     size: [f32; 2],
+    /// The corner relative to the camera, and the two edges from it (axis times size).
+    corner: [f32; 3],
+    edges: [[f32; 3]; 2],
     /// Distance from the camera to the nearest point of the rectangle [m].
     pub(super) near_m: f32,
     /// Bounding sphere: centre relative to the camera, radius.
@@ -55,6 +58,8 @@ pub(super) fn frame_rects(scene: &TexturedScene, centre_m: &Vector3<f64>) -> Vec
                 plane_offset: n.dot(&rel) as f32,
                 centre_uv: [-r.u_axis.dot(&rel) as f32, -r.v_axis.dot(&rel) as f32],
                 size: [r.size_m[0] as f32, r.size_m[1] as f32],
+                corner: f3(&rel),
+                edges: [f3(&(r.u_axis * r.size_m[0])), f3(&(r.v_axis * r.size_m[1]))],
                 near_m: nearest_distance_m(r, &rel) as f32,
                 sphere_centre: f3(&mid),
                 sphere_radius: (0.5 * r.size_m[0].hypot(r.size_m[1])) as f32,
@@ -75,8 +80,8 @@ fn nearest_distance_m(r: &super::scene::TexturedRect, rel: &Vector3<f64>) -> f64
 
 /// Whether a rectangle may be seen in the cone of directions around the unit `axis` whose
 /// half-angle has cosine `cos_half` and sine `sin_half` (`None` for a half-angle of more than
-/// 90 degrees): its bounding sphere meets the cone, and the cone reaches the side of the camera
-/// where the rectangle's plane lies.
+/// 90 degrees): its bounding sphere meets the cone, the cone reaches the side of the camera
+/// where the rectangle's plane lies, and the direction of some point of the rectangle lies in it.
 pub(super) fn rect_meets_cone(
     rect: &FrameRect,
     axis: &[f32; 3],
@@ -102,7 +107,68 @@ pub(super) fn rect_meets_cone(
     let sin_r = rect.sphere_radius / dist;
     let cos_r = (1.0 - sin_r * sin_r).max(0.0).sqrt();
     // The axis points into the sphere (a <= r), or the cone reaches it: a - r <= half.
-    cos_a >= cos_r || cos_a * cos_r + sin_a * sin_r >= cos_half
+    if !(cos_a >= cos_r || cos_a * cos_r + sin_a * sin_r >= cos_half) {
+        return false;
+    }
+    // The camera is outside the bounding sphere: no point of the rectangle is at it.
+    max_cos_to_rect(rect, axis) >= cos_half - CONE_SLACK_COS
+}
+
+/// Allowance on a cosine for the rounding of [`max_cos_to_rect`] (f32): far below the widening
+/// of a tile's cone by its pixels' size, so a rectangle a pixel of the tile sees is never culled.
+const CONE_SLACK_COS: f32 = 2e-6;
+
+/// The largest cosine of the angle between the unit `axis` and the direction of a point of the
+/// rectangle (the camera outside it): 1 where the axis meets it, otherwise the largest over its
+/// four edges.
+fn max_cos_to_rect(rect: &FrameRect, axis: &[f32; 3]) -> f32 {
+    if hit_rect(rect, axis, f32::INFINITY).is_some() {
+        return 1.0;
+    }
+    let [e_u, e_v] = rect.edges;
+    let c = rect.corner;
+    let far = [
+        c[0] + e_u[0] + e_v[0],
+        c[1] + e_u[1] + e_v[1],
+        c[2] + e_u[2] + e_v[2],
+    ];
+    let minus = |e: &[f32; 3]| [-e[0], -e[1], -e[2]];
+    [(c, e_u), (c, e_v), (far, minus(&e_u)), (far, minus(&e_v))]
+        .iter()
+        .map(|(p, e)| max_cos_to_segment(p, e, axis))
+        .fold(-1.0, |m, x| if x > m { x } else { m })
+}
+
+/// The largest cosine of the angle between the unit `axis` and the direction of a point
+/// `p + s e`, s in [0, 1] (none of them at the camera). The cosine's derivative in s vanishes
+/// at one s (the numerator of the derivative is linear in s); the largest value is there or at
+/// an end.
+fn max_cos_to_segment(p: &[f32; 3], e: &[f32; 3], axis: &[f32; 3]) -> f32 {
+    let cos_at = |s: f32| {
+        let q = [p[0] + s * e[0], p[1] + s * e[1], p[2] + s * e[2]];
+        dot(axis, &q) / dot(&q, &q).sqrt()
+    };
+    let (ap, ae, pe, pp, ee) = (dot(axis, p), dot(axis, e), dot(p, e), dot(p, p), dot(e, e));
+    let denom = ae * pe - ap * ee;
+    let ends = {
+        let (a, b) = (cos_at(0.0), cos_at(1.0));
+        if a > b {
+            a
+        } else {
+            b
+        }
+    };
+    if denom == 0.0 {
+        return ends;
+    }
+    let s = (ap * pe - ae * pp) / denom;
+    if s > 0.0 && s < 1.0 {
+        let m = cos_at(s);
+        if m > ends {
+            return m;
+        }
+    }
+    ends
 }
 
 /// Distance along the unit world direction `d` to the rectangle `r`, with its texture
