@@ -214,7 +214,10 @@ impl Renderer {
     /// effect (row-major, `width * height` values in 0 to 255).
     pub fn radiance(&self, scene: &TexturedScene, pose: &CameraPose) -> Vec<f32> {
         let rects = trace::frame_rects(scene, &pose.centre_m);
-        let r = pose.world_from_canonical.map(|v| v as f32);
+        let m = pose.world_from_canonical;
+        let rotation: [[f32; 3]; 3] =
+            std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)] as f32));
+        let rotation = &rotation;
         // Nearest first, so a pixel stops at the first rectangle beyond its hit.
         let mut by_distance: Vec<u32> = (0..rects.len() as u32).collect();
         by_distance.sort_by(|&a, &b| {
@@ -250,31 +253,21 @@ impl Renderer {
                     };
                     candidates.push(list);
                 }
+                let mut scratch = trace::RowScratch::default();
                 for (row_in_band, row) in band.chunks_mut(self.width).enumerate() {
-                    let y = ty * TILE_PX + row_in_band;
-                    let mut hint = None;
-                    let mut cache = texture::SampleCache::default();
-                    for (x, value) in row.iter_mut().enumerate() {
-                        let i = y * self.width + x;
-                        let Some(c) = self.rays[i] else {
-                            *value = 0.0;
-                            continue;
-                        };
-                        let d = [
-                            r[(0, 0)] * c[0] + r[(0, 1)] * c[1] + r[(0, 2)] * c[2],
-                            r[(1, 0)] * c[0] + r[(1, 1)] * c[1] + r[(1, 2)] * c[2],
-                            r[(2, 0)] * c[0] + r[(2, 1)] * c[1] + r[(2, 2)] * c[2],
-                        ];
-                        *value = trace::shade(
-                            &rects,
-                            &candidates[x / TILE_PX],
-                            &d,
-                            self.spread_rad[i],
-                            scene.background,
-                            &mut hint,
-                            &mut cache,
-                        );
-                    }
+                    let start = (ty * TILE_PX + row_in_band) * self.width;
+                    let end = start + self.width;
+                    trace::shade_row(
+                        &rects,
+                        &candidates,
+                        TILE_PX,
+                        &self.rays[start..end],
+                        &self.spread_rad[start..end],
+                        rotation,
+                        scene.background,
+                        row,
+                        &mut scratch,
+                    );
                 }
             });
         out

@@ -129,6 +129,15 @@ fn noise_corners(seed: u32, i: i32, j: i32) -> [f32; 4] {
     [corner(0, 0), corner(1, 0), corner(0, 1), corner(1, 1)]
 }
 
+/// Points sampled together by [`PreparedTexture::sample_lanes`].
+pub(super) const LANES: usize = 4;
+
+/// The array of `f(k)` over the lanes.
+#[inline(always)]
+fn lanes(f: impl Fn(usize) -> f32) -> [f32; LANES] {
+    std::array::from_fn(f)
+}
+
 /// Maximum number of rectangle levels.
 const MAX_LEVELS: usize = 8;
 
@@ -197,27 +206,140 @@ impl PreparedTexture {
         }
     }
 
-    /// The grey level at (u, v) [m] seen by a pixel whose footprint on the plane is
-    /// `footprint_m` wide; `cache` holds the cells of the previous samples.
+    /// Makes `cache` this texture's (emptied if it held another's).
     #[inline]
-    pub(super) fn sample(&self, u: f32, v: f32, footprint_m: f32, cache: &mut SampleCache) -> f32 {
+    fn claim(&self, cache: &mut SampleCache) {
         if cache.seed != self.seed {
             cache.seed = self.seed;
             cache.valid = 0;
         }
+    }
+
+    /// The value noise's corners of lattice cell `cell`, through `cache`.
+    #[inline]
+    fn noise_cell(&self, cache: &mut SampleCache, cell: [i32; 2]) -> [f32; 4] {
+        const NOISE_BIT: u32 = 1 << MAX_LEVELS;
+        if cache.valid & NOISE_BIT == 0 || cache.noise_cell != cell {
+            cache.noise = noise_corners(self.noise_seed, cell[0], cell[1]);
+            cache.noise_cell = cell;
+            cache.valid |= NOISE_BIT;
+        }
+        cache.noise
+    }
+
+    /// The rectangle of cell `cell` of level `level` (see [`cell_rect`]), through `cache`.
+    #[inline]
+    fn cell(&self, cache: &mut SampleCache, level: usize, cell: [i32; 2]) -> [f32; 5] {
+        let bit = 1u32 << level;
+        if cache.valid & bit == 0 || cache.cells[level] != cell {
+            cache.rects[level] = cell_rect(self.seed, level as u32, cell[0], cell[1]);
+            cache.cells[level] = cell;
+            cache.valid |= bit;
+        }
+        cache.rects[level]
+    }
+
+    /// The grey levels of [`LANES`] points at once, each exactly what [`Self::sample`] gives:
+    /// the same operations in the same order per lane, written over arrays so that they compile
+    /// to vector instructions; only the cells' look-ups go lane by lane. A lane whose level is
+    /// finer than its footprint adds 0 (its weight is 0), as the single sample stops there.
+    #[inline]
+    pub(super) fn sample_lanes(
+        &self,
+        u: &[f32; LANES],
+        v: &[f32; LANES],
+        footprint_m: &[f32; LANES],
+        cache: &mut SampleCache,
+    ) -> [f32; LANES] {
+        self.claim(cache);
+        let inv_footprint = lanes(|k| 1.0 / footprint_m[k].max(1e-5));
+        let noise_weight = lanes(|k| level_weight(self.noise_cell_m * inv_footprint[k]));
+        let mut value = [0.0f32; LANES];
+        if noise_weight.iter().any(|&w| w > 0.0) {
+            let nu = lanes(|k| u[k] * self.inv_noise_cell);
+            let nv = lanes(|k| v[k] * self.inv_noise_cell);
+            let i: [i32; LANES] = std::array::from_fn(|k| floor_i32(nu[k]));
+            let j: [i32; LANES] = std::array::from_fn(|k| floor_i32(nv[k]));
+            let mut corners = [[0.0f32; 4]; LANES];
+            for k in 0..LANES {
+                corners[k] = self.noise_cell(cache, [i[k], j[k]]);
+            }
+            for k in 0..LANES {
+                let (a, b) = (nu[k] - i[k] as f32, nv[k] - j[k] as f32);
+                let (a, b) = (a * a * (3.0 - 2.0 * a), b * b * (3.0 - 2.0 * b));
+                let c = &corners[k];
+                let top = c[0] + (c[1] - c[0]) * a;
+                let bottom = c[2] + (c[3] - c[2]) * a;
+                let n = NOISE_AMPLITUDE * noise_weight[k] * (top + (bottom - top) * b);
+                value[k] = if noise_weight[k] > 0.0 { n } else { 0.0 };
+            }
+        }
+        for level in 0..self.levels {
+            let cells_per_footprint = lanes(|k| self.cell_m[level] * inv_footprint[k]);
+            let weight = lanes(|k| level_weight(cells_per_footprint[k]));
+            if weight.iter().all(|&w| w <= 0.0) {
+                break;
+            }
+            let cu = lanes(|k| u[k] * self.inv_cell[level]);
+            let cv = lanes(|k| v[k] * self.inv_cell[level]);
+            let i: [i32; LANES] = std::array::from_fn(|k| floor_i32(cu[k]));
+            let j: [i32; LANES] = std::array::from_fn(|k| floor_i32(cv[k]));
+            let mut rect = [[0.0f32; 5]; LANES];
+            for k in 0..LANES {
+                rect[k] = self.cell(cache, level, [i[k], j[k]]);
+            }
+            for k in 0..LANES {
+                let [x0, x1, y0, y1, shade] = rect[k];
+                let (lu, lv) = (cu[k] - i[k] as f32, cv[k] - j[k] as f32);
+                let cover_u = clamp01(min2(lu - x0, x1 - lu) * cells_per_footprint[k] + 0.5);
+                let cover_v = clamp01(min2(lv - y0, y1 - lv) * cells_per_footprint[k] + 0.5);
+                let cover = cover_u * cover_v * weight[k];
+                value[k] += (shade - value[k]) * cover;
+            }
+        }
+        lanes(|k| {
+            clamp_to(
+                self.mean + self.contrast * clamp_to(value[k], -1.0, 1.0),
+                0.0,
+                255.0,
+            )
+        })
+    }
+
+    /// The grey levels of the points (`u[k]`, `v[k]`) with footprints `footprint_m[k]` into
+    /// `out[k]`: [`Self::sample_lanes`] over whole groups of lanes, [`Self::sample`] over the rest.
+    pub(super) fn sample_run(
+        &self,
+        u: &[f32],
+        v: &[f32],
+        footprint_m: &[f32],
+        out: &mut [f32],
+        cache: &mut SampleCache,
+    ) {
+        let n = out.len().min(u.len()).min(v.len()).min(footprint_m.len());
+        let whole = n - n % LANES;
+        for start in (0..whole).step_by(LANES) {
+            let group = |x: &[f32]| -> [f32; LANES] { std::array::from_fn(|k| x[start + k]) };
+            let values = self.sample_lanes(&group(u), &group(v), &group(footprint_m), cache);
+            out[start..start + LANES].copy_from_slice(&values);
+        }
+        for k in whole..n {
+            out[k] = self.sample(u[k], v[k], footprint_m[k], cache);
+        }
+    }
+
+    /// The grey level at (u, v) [m] seen by a pixel whose footprint on the plane is
+    /// `footprint_m` wide; `cache` holds the cells of the previous samples.
+    #[inline]
+    pub(super) fn sample(&self, u: f32, v: f32, footprint_m: f32, cache: &mut SampleCache) -> f32 {
+        self.claim(cache);
         let inv_footprint = 1.0 / footprint_m.max(1e-5);
         let noise_weight = level_weight(self.noise_cell_m * inv_footprint);
         let mut value = 0.0;
         if noise_weight > 0.0 {
             let (nu, nv) = (u * self.inv_noise_cell, v * self.inv_noise_cell);
             let cell = [floor_i32(nu), floor_i32(nv)];
-            const NOISE_BIT: u32 = 1 << MAX_LEVELS;
-            if cache.valid & NOISE_BIT == 0 || cache.noise_cell != cell {
-                cache.noise = noise_corners(self.noise_seed, cell[0], cell[1]);
-                cache.noise_cell = cell;
-                cache.valid |= NOISE_BIT;
-            }
-            let corners = cache.noise;
+            let corners = self.noise_cell(cache, cell);
             let (a, b) = (nu - cell[0] as f32, nv - cell[1] as f32);
             // Smoothstep weights: no visible grid of creases.
             let (a, b) = (a * a * (3.0 - 2.0 * a), b * b * (3.0 - 2.0 * b));
@@ -234,13 +356,7 @@ impl PreparedTexture {
             }
             let (cu, cv) = (u * self.inv_cell[level], v * self.inv_cell[level]);
             let cell = [floor_i32(cu), floor_i32(cv)];
-            let bit = 1u32 << level;
-            if cache.valid & bit == 0 || cache.cells[level] != cell {
-                cache.rects[level] = cell_rect(self.seed, level as u32, cell[0], cell[1]);
-                cache.cells[level] = cell;
-                cache.valid |= bit;
-            }
-            let [x0, x1, y0, y1, shade] = cache.rects[level];
+            let [x0, x1, y0, y1, shade] = self.cell(cache, level, cell);
             let (lu, lv) = (cu - cell[0] as f32, cv - cell[1] as f32);
             // Coverage of the footprint by the rectangle: linear across its edges (0 in a cell
             // without one).
@@ -301,6 +417,27 @@ mod tests {
             .iter()
             .fold((255.0f32, 0.0f32), |(l, h), &x| (l.min(x), h.max(x)));
         assert!(hi - lo > 100.0, "{lo} {hi}");
+    }
+
+    #[test]
+    fn lanes_and_runs_give_exactly_the_single_samples() {
+        let t = PreparedTexture::new(&Texture::default());
+        // Points along a slanted line with footprints from 0.1 mm to 0.5 m, so the lanes of a
+        // group stop at different levels.
+        let n = 403;
+        let u: Vec<f32> = (0..n).map(|k| -1.3 + k as f32 * 0.0071).collect();
+        let v: Vec<f32> = (0..n).map(|k| 0.4 + k as f32 * 0.0023).collect();
+        let footprint: Vec<f32> = (0..n)
+            .map(|k| 1e-4 * 1.021f32.powi(k as i32 % 420))
+            .collect();
+        let single: Vec<f32> = (0..n)
+            .map(|k| t.sample(u[k], v[k], footprint[k], &mut SampleCache::default()))
+            .collect();
+        let mut run = vec![0.0f32; n];
+        t.sample_run(&u, &v, &footprint, &mut run, &mut SampleCache::default());
+        assert_eq!(single, run);
+        let distinct = single.windows(2).filter(|w| w[0] != w[1]).count();
+        assert!(distinct > 150, "{distinct}");
     }
 
     #[test]

@@ -193,20 +193,28 @@ fn hit_rect(r: &FrameRect, d: &[f32; 3], best_t: f32) -> Option<(f32, f32, f32, 
     ))
 }
 
-/// The grey level seen along the world direction `d` (unit) from the camera, through the
-/// rectangles `candidates` of `rects` (in increasing [`FrameRect::near_m`]), by a pixel of angular
-/// size `spread_rad`; `background` where nothing is hit. `hint` is the rectangle the previous
-/// pixel hit (tried first: neighbours mostly see the same one), updated to this pixel's; `cache`
-/// the texture cells of the previous pixels.
-pub(super) fn shade(
+/// What a pixel of a row sees before its texture is sampled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Seen {
+    /// The pixel does not lift: black.
+    Nothing,
+    /// The ray hits no rectangle: the scene's background.
+    Background,
+    /// The ray hits this rectangle first.
+    Rect(u32),
+}
+
+/// The first of the rectangles `candidates` of `rects` (in increasing [`FrameRect::near_m`])
+/// that the world direction `d` (unit) from the camera meets, as (index, distance, texture
+/// coordinates a and b, |cos| of the incidence). `hint` is the rectangle the previous pixel hit
+/// (tried first: neighbours mostly see the same one), updated to this pixel's.
+#[inline]
+fn first_hit(
     rects: &[FrameRect],
     candidates: &[u32],
     d: &[f32; 3],
-    spread_rad: f32,
-    background: f32,
     hint: &mut Option<u32>,
-    cache: &mut SampleCache,
-) -> f32 {
+) -> Option<(u32, f32, f32, f32, f32)> {
     let mut best_t = f32::INFINITY;
     let mut best: Option<(u32, f32, f32, f32)> = None;
     if let Some(k) = *hint {
@@ -229,12 +237,84 @@ pub(super) fn shade(
         }
     }
     *hint = best.map(|b| b.0);
-    match best {
-        Some((k, a, b, cos)) => {
-            let footprint = best_t * spread_rad / cos.max(MIN_INCIDENCE_COS);
-            rects[k as usize].texture.sample(a, b, footprint, cache)
+    best.map(|(k, a, b, cos)| (k, best_t, a, b, cos))
+}
+
+/// Per-row buffers of [`shade_row`], reused from row to row.
+#[derive(Clone, Debug, Default)]
+pub(super) struct RowScratch {
+    seen: Vec<Seen>,
+    a: Vec<f32>,
+    b: Vec<f32>,
+    footprint_m: Vec<f32>,
+}
+
+/// One image row's grey levels into `out`: pixel `x` looks along the canonical ray `rays[x]`
+/// (`None`: black), rotated into the world by `r` (row-major), through the rectangles
+/// `candidates[x / tile_px]` of `rects` (in increasing [`FrameRect::near_m`]), with an angular
+/// size of `spread_rad[x]`; `background` where it hits nothing. First every pixel's hit, then
+/// the textures along each run of pixels that hit the same rectangle, several points at once.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn shade_row(
+    rects: &[FrameRect],
+    candidates: &[Vec<u32>],
+    tile_px: usize,
+    rays: &[Option<[f32; 3]>],
+    spread_rad: &[f32],
+    r: &[[f32; 3]; 3],
+    background: f32,
+    out: &mut [f32],
+    scratch: &mut RowScratch,
+) {
+    let n = out.len().min(rays.len()).min(spread_rad.len());
+    scratch.seen.clear();
+    scratch.a.clear();
+    scratch.b.clear();
+    scratch.footprint_m.clear();
+    let mut hint = None;
+    for x in 0..n {
+        let (seen, a, b, footprint) = match rays[x] {
+            None => (Seen::Nothing, 0.0, 0.0, 0.0),
+            Some(c) => {
+                let d = [
+                    r[0][0] * c[0] + r[0][1] * c[1] + r[0][2] * c[2],
+                    r[1][0] * c[0] + r[1][1] * c[1] + r[1][2] * c[2],
+                    r[2][0] * c[0] + r[2][1] * c[1] + r[2][2] * c[2],
+                ];
+                let list = candidates.get(x / tile_px).map_or(&[][..], |l| &l[..]);
+                match first_hit(rects, list, &d, &mut hint) {
+                    Some((k, t, a, b, cos)) => (
+                        Seen::Rect(k),
+                        a,
+                        b,
+                        t * spread_rad[x] / cos.max(MIN_INCIDENCE_COS),
+                    ),
+                    None => (Seen::Background, 0.0, 0.0, 0.0),
+                }
+            }
+        };
+        scratch.seen.push(seen);
+        scratch.a.push(a);
+        scratch.b.push(b);
+        scratch.footprint_m.push(footprint);
+    }
+    let mut cache = SampleCache::default();
+    let mut x = 0;
+    while x < n {
+        let seen = scratch.seen[x];
+        let end = (x + 1..n).find(|&e| scratch.seen[e] != seen).unwrap_or(n);
+        match seen {
+            Seen::Nothing => out[x..end].fill(0.0),
+            Seen::Background => out[x..end].fill(background),
+            Seen::Rect(k) => rects[k as usize].texture.sample_run(
+                &scratch.a[x..end],
+                &scratch.b[x..end],
+                &scratch.footprint_m[x..end],
+                &mut out[x..end],
+                &mut cache,
+            ),
         }
-        None => background,
+        x = end;
     }
 }
 
