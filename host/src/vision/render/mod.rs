@@ -33,8 +33,7 @@ use image::GrayImage;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-/// Side of the square image tiles over which the rectangles are culled [px].
-const TILE_PX: usize = 16;
+use trace::TILE_PX;
 
 /// Why a render setting is refused: the setting's name and what is wrong.
 #[derive(Clone, Debug, PartialEq)]
@@ -260,7 +259,6 @@ impl Renderer {
                     trace::shade_row(
                         &rects,
                         &candidates,
-                        TILE_PX,
                         &self.rays[start..end],
                         &self.spread_rad[start..end],
                         rotation,

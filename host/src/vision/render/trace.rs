@@ -7,6 +7,8 @@ use super::scene::TexturedScene;
 use super::texture::{PreparedTexture, SampleCache};
 use nalgebra::Vector3;
 
+/// Side of the square image tiles over which the rectangles are culled [px].
+pub(super) const TILE_PX: usize = 16;
 /// Smallest |cos| of the incidence used to widen a pixel's footprint on a plane.
 const MIN_INCIDENCE_COS: f32 = 0.15;
 /// Nearest accepted hit [m].
@@ -251,14 +253,13 @@ pub(super) struct RowScratch {
 
 /// One image row's grey levels into `out`: pixel `x` looks along the canonical ray `rays[x]`
 /// (`None`: black), rotated into the world by `r` (row-major), through the rectangles
-/// `candidates[x / tile_px]` of `rects` (in increasing [`FrameRect::near_m`]), with an angular
+/// `candidates[x / TILE_PX]` of `rects` (in increasing [`FrameRect::near_m`]), with an angular
 /// size of `spread_rad[x]`; `background` where it hits nothing. First every pixel's hit, then
 /// the textures along each run of pixels that hit the same rectangle, several points at once.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn shade_row(
     rects: &[FrameRect],
     candidates: &[Vec<u32>],
-    tile_px: usize,
     rays: &[Option<[f32; 3]>],
     spread_rad: &[f32],
     r: &[[f32; 3]; 3],
@@ -281,7 +282,7 @@ pub(super) fn shade_row(
                     r[1][0] * c[0] + r[1][1] * c[1] + r[1][2] * c[2],
                     r[2][0] * c[0] + r[2][1] * c[1] + r[2][2] * c[2],
                 ];
-                let list = candidates.get(x / tile_px).map_or(&[][..], |l| &l[..]);
+                let list = candidates.get(x / TILE_PX).map_or(&[][..], |l| &l[..]);
                 match first_hit(rects, list, &d, &mut hint) {
                     Some((k, t, a, b, cos)) => (
                         Seen::Rect(k),
