@@ -103,6 +103,23 @@ pub struct Renderer {
     /// Cones of the tiles, row-major (`tiles_x` per row); `None` for a tile no pixel of which lifts.
     tiles: Vec<Option<TileCone>>,
     tiles_x: usize,
+    /// Cone of all the tiles; `None` when no pixel lifts.
+    image: Option<TileCone>,
+}
+
+impl TileCone {
+    /// The cone around the unit `axis` with half-angle `half_rad`.
+    fn new(axis: Vector3<f64>, half_rad: f64) -> Self {
+        TileCone {
+            axis,
+            cos_half: if half_rad >= std::f64::consts::PI {
+                -1.0
+            } else {
+                half_rad.cos() as f32
+            },
+            sin_half: (half_rad < std::f64::consts::FRAC_PI_2).then(|| half_rad.sin() as f32),
+        }
+    }
 }
 
 /// Angle between two unit rays [rad].
@@ -167,17 +184,25 @@ impl Renderer {
                     .iter()
                     .map(|(r, s)| angle(&axis, r) + s)
                     .fold(0.0f64, f64::max);
-                Some(TileCone {
-                    axis,
-                    cos_half: if half >= std::f64::consts::PI {
-                        -1.0
-                    } else {
-                        half.cos() as f32
-                    },
-                    sin_half: (half < std::f64::consts::FRAC_PI_2).then(|| half.sin() as f32),
-                })
+                Some(TileCone::new(axis, half))
             })
-            .collect();
+            .collect::<Vec<_>>();
+        // The cone of the whole image: around the tiles' mean axis, out to the farthest tile's
+        // edge (the half-angles widened slightly for the rounding of their f32 cosines).
+        let image = tiles
+            .iter()
+            .flatten()
+            .map(|t| t.axis)
+            .sum::<Vector3<f64>>()
+            .try_normalize(1e-12)
+            .map(|axis| {
+                let half = tiles
+                    .iter()
+                    .flatten()
+                    .map(|t| angle(&axis, &t.axis) + f64::from(t.cos_half).acos() + 1e-4)
+                    .fold(0.0f64, f64::max);
+                TileCone::new(axis, half)
+            });
         Self {
             width,
             height,
@@ -186,6 +211,7 @@ impl Renderer {
             radius2,
             tiles,
             tiles_x,
+            image,
         }
     }
 
@@ -224,6 +250,14 @@ impl Renderer {
                 .near_m
                 .total_cmp(&rects[b as usize].near_m)
         });
+        // Only the rectangles the image's cone may see go to the tiles' culling.
+        if let Some(cone) = self.image {
+            let a = pose.world_from_canonical * cone.axis;
+            let axis = [a.x as f32, a.y as f32, a.z as f32];
+            by_distance.retain(|&k| {
+                trace::rect_meets_cone(&rects[k as usize], &axis, cone.cos_half, cone.sin_half)
+            });
+        }
         let by_distance = &by_distance;
         let mut out = vec![0.0f32; self.width * self.height];
         out.par_chunks_mut(self.width * TILE_PX)
