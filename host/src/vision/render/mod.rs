@@ -8,15 +8,19 @@
 //! lighting, vignetting, blur, sensor noise, rounding to 8 bits. A pixel that does not lift (outside
 //! the model) is black. The same scene, pose, settings and frame index give the same image.
 
+mod bench_worlds;
 mod effects;
 mod pose;
 mod room;
 mod scene;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_equivalence;
 mod texture;
 mod trace;
 
+pub use bench_worlds::{bench_worlds, BenchWorld};
 pub use effects::{ImageSettings, STREAM_LIGHTING, STREAM_SENSOR_NOISE};
 pub use pose::CameraPose;
 pub use room::{BoxRoom, RoomView};
@@ -29,8 +33,7 @@ use image::GrayImage;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-/// Side of the square image tiles over which the rectangles are culled [px].
-const TILE_PX: usize = 16;
+use trace::TILE_PX;
 
 /// Why a render setting is refused: the setting's name and what is wrong.
 #[derive(Clone, Debug, PartialEq)]
@@ -100,6 +103,23 @@ pub struct Renderer {
     /// Cones of the tiles, row-major (`tiles_x` per row); `None` for a tile no pixel of which lifts.
     tiles: Vec<Option<TileCone>>,
     tiles_x: usize,
+    /// Cone of all the tiles; `None` when no pixel lifts.
+    image: Option<TileCone>,
+}
+
+impl TileCone {
+    /// The cone around the unit `axis` with half-angle `half_rad`.
+    fn new(axis: Vector3<f64>, half_rad: f64) -> Self {
+        TileCone {
+            axis,
+            cos_half: if half_rad >= std::f64::consts::PI {
+                -1.0
+            } else {
+                half_rad.cos() as f32
+            },
+            sin_half: (half_rad < std::f64::consts::FRAC_PI_2).then(|| half_rad.sin() as f32),
+        }
+    }
 }
 
 /// Angle between two unit rays [rad].
@@ -164,17 +184,25 @@ impl Renderer {
                     .iter()
                     .map(|(r, s)| angle(&axis, r) + s)
                     .fold(0.0f64, f64::max);
-                Some(TileCone {
-                    axis,
-                    cos_half: if half >= std::f64::consts::PI {
-                        -1.0
-                    } else {
-                        half.cos() as f32
-                    },
-                    sin_half: (half < std::f64::consts::FRAC_PI_2).then(|| half.sin() as f32),
-                })
+                Some(TileCone::new(axis, half))
             })
-            .collect();
+            .collect::<Vec<_>>();
+        // The cone of the whole image: around the tiles' mean axis, out to the farthest tile's
+        // edge (the half-angles widened slightly for the rounding of their f32 cosines).
+        let image = tiles
+            .iter()
+            .flatten()
+            .map(|t| t.axis)
+            .sum::<Vector3<f64>>()
+            .try_normalize(1e-12)
+            .map(|axis| {
+                let half = tiles
+                    .iter()
+                    .flatten()
+                    .map(|t| angle(&axis, &t.axis) + f64::from(t.cos_half).acos() + 1e-4)
+                    .fold(0.0f64, f64::max);
+                TileCone::new(axis, half)
+            });
         Self {
             width,
             height,
@@ -183,6 +211,7 @@ impl Renderer {
             radius2,
             tiles,
             tiles_x,
+            image,
         }
     }
 
@@ -210,7 +239,10 @@ impl Renderer {
     /// effect (row-major, `width * height` values in 0 to 255).
     pub fn radiance(&self, scene: &TexturedScene, pose: &CameraPose) -> Vec<f32> {
         let rects = trace::frame_rects(scene, &pose.centre_m);
-        let r = pose.world_from_canonical.map(|v| v as f32);
+        let m = pose.world_from_canonical;
+        let rotation: [[f32; 3]; 3] =
+            std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)] as f32));
+        let rotation = &rotation;
         // Nearest first, so a pixel stops at the first rectangle beyond its hit.
         let mut by_distance: Vec<u32> = (0..rects.len() as u32).collect();
         by_distance.sort_by(|&a, &b| {
@@ -218,6 +250,14 @@ impl Renderer {
                 .near_m
                 .total_cmp(&rects[b as usize].near_m)
         });
+        // Only the rectangles the image's cone may see go to the tiles' culling.
+        if let Some(cone) = self.image {
+            let a = pose.world_from_canonical * cone.axis;
+            let axis = [a.x as f32, a.y as f32, a.z as f32];
+            by_distance.retain(|&k| {
+                trace::rect_meets_cone(&rects[k as usize], &axis, cone.cos_half, cone.sin_half)
+            });
+        }
         let by_distance = &by_distance;
         let mut out = vec![0.0f32; self.width * self.height];
         out.par_chunks_mut(self.width * TILE_PX)
@@ -246,31 +286,20 @@ impl Renderer {
                     };
                     candidates.push(list);
                 }
+                let mut scratch = trace::RowScratch::default();
                 for (row_in_band, row) in band.chunks_mut(self.width).enumerate() {
-                    let y = ty * TILE_PX + row_in_band;
-                    let mut hint = None;
-                    let mut cache = texture::SampleCache::default();
-                    for (x, value) in row.iter_mut().enumerate() {
-                        let i = y * self.width + x;
-                        let Some(c) = self.rays[i] else {
-                            *value = 0.0;
-                            continue;
-                        };
-                        let d = [
-                            r[(0, 0)] * c[0] + r[(0, 1)] * c[1] + r[(0, 2)] * c[2],
-                            r[(1, 0)] * c[0] + r[(1, 1)] * c[1] + r[(1, 2)] * c[2],
-                            r[(2, 0)] * c[0] + r[(2, 1)] * c[1] + r[(2, 2)] * c[2],
-                        ];
-                        *value = trace::shade(
-                            &rects,
-                            &candidates[x / TILE_PX],
-                            &d,
-                            self.spread_rad[i],
-                            scene.background,
-                            &mut hint,
-                            &mut cache,
-                        );
-                    }
+                    let start = (ty * TILE_PX + row_in_band) * self.width;
+                    let end = start + self.width;
+                    trace::shade_row(
+                        &rects,
+                        &candidates,
+                        &self.rays[start..end],
+                        &self.spread_rad[start..end],
+                        rotation,
+                        scene.background,
+                        row,
+                        &mut scratch,
+                    );
                 }
             });
         out
