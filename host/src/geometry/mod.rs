@@ -74,3 +74,5 @@ pub enum EstimatorKind {
     /// General motion: all 9 elements of E (8-point) or all 27 of T.
     Full,
 }
+#[cfg(test)]
+mod tests_near_key;

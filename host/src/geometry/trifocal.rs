@@ -120,6 +120,18 @@ impl Trifocal {
         })
     }
 
+    /// Angular residual (radians) of a ray triplet by point transfer into view 3 alone: X1 with
+    /// every line through X2 transferred to the current image, against X3 (method.md §3.2). The
+    /// transfer rests on the baseline of the two key images, which every frame of a segment
+    /// shares; the transfer into view 2 rests on the baseline from the current camera to the
+    /// target, which vanishes at the target key image, where it sends every point to the epipole.
+    pub fn transfer_to_current_residual_rad(&self, x1: &Ray, x2: &Ray, x3: &Ray) -> f64 {
+        let m = self.contract_view1(x1);
+        let (u2, w2) = tangent_basis(x2);
+        dominant_transfer(&m.tr_mul(&u2), &m.tr_mul(&w2), m.norm())
+            .map_or(f64::INFINITY, |y| line_angle_rad(&y, x3))
+    }
+
     /// Angular residual (radians) of a ray triplet by point transfer: X1 with every line through X2
     /// transfers to view 3 (and X1 with every line through X3 to view 2); the residual is the RMS of the
     /// two angles between the transferred and the observed rays. A transfer that degenerates (the point
@@ -231,9 +243,12 @@ impl RansacProblem for TrifocalProblem<'_> {
         }
     }
     fn residual_rad(&self, model: &Trifocal, index: usize) -> f64 {
-        self.triplet(index).map_or(f64::INFINITY, |[a, b, c]| {
-            model.transfer_residual_rad(a, b, c)
-        })
+        self.triplet(index)
+            .map_or(f64::INFINITY, |[a, b, c]| match self.kind {
+                // Valid up to and past the target key image (method.md §3.2).
+                EstimatorKind::PlanarMotion => model.transfer_to_current_residual_rad(a, b, c),
+                _ => model.transfer_residual_rad(a, b, c),
+            })
     }
 }
 

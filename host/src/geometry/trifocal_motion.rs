@@ -25,7 +25,7 @@ use super::trifocal::{Trifocal, TrifocalProblem};
 use super::trifocal_linear::incidence_rows;
 use super::trifocal_planar::{self, PLANAR_ELEMENTS};
 use super::Ray;
-use nalgebra::{Matrix4, SMatrix, Vector4};
+use nalgebra::{Matrix2, Matrix4, SMatrix, Vector2, Vector3, Vector4};
 
 /// Newton steps of the heading search from each start.
 const MAX_STEPS: usize = 40;
@@ -96,10 +96,75 @@ pub fn tensor_of_motion(theta2: f64, theta3: f64, p: &Vector4<f64>) -> Trifocal 
     Trifocal::from_elements(elements)
 }
 
+/// The epipolar constraint of the two key images (views 1 and 2, method.md §3.2):
+/// x2 . (a4 x A x1) = 0, linear in a4 = (p0, 0, p1) for a given heading theta2. With
+/// A x1 = c (x, 0, z) + s (z, 0, -x) + (0, y, 0) for (c, s) = (cos, sin) theta2, its row
+/// g(theta2) = c g_c + s g_s + g_0 over (p0, p1), and the sum of g g^T over the pairs is kept as
+/// the nine 2 x 2 blocks of the products of g_c, g_s, g_0.
+#[derive(Clone, Copy, Debug, Default)]
+struct KeyPairEpipolar {
+    blocks: [[Matrix2<f64>; 3]; 3],
+}
+
+impl KeyPairEpipolar {
+    /// Adds the pair (x1, x2) of the two key images.
+    fn push(&mut self, x1: &Ray, x2: &Ray) {
+        let (x, y, z) = (x1[0], x1[1], x1[2]);
+        let g = [
+            Vector3::new(x, 0.0, z),
+            Vector3::new(z, 0.0, -x),
+            Vector3::new(0.0, y, 0.0),
+        ]
+        .map(|d| {
+            let c = x2.cross(&d);
+            Vector2::new(c[0], c[2])
+        });
+        for (a, ga) in g.iter().enumerate() {
+            for (b, gb) in g.iter().enumerate() {
+                self.blocks[a][b] += ga * gb.transpose();
+            }
+        }
+    }
+
+    /// The sum of g g^T at heading `theta2` (`derivative`: its derivative by theta2).
+    fn at(&self, theta2: f64, derivative: bool) -> Matrix2<f64> {
+        let (s, c) = theta2.sin_cos();
+        let w = [c, s, 1.0];
+        let dw = [-s, c, 0.0];
+        let mut out = Matrix2::zeros();
+        for a in 0..3 {
+            for b in 0..3 {
+                let k = if derivative {
+                    dw[a] * w[b] + w[a] * dw[b]
+                } else {
+                    w[a] * w[b]
+                };
+                out += self.blocks[a][b] * k;
+            }
+        }
+        out
+    }
+}
+
+/// The normal equations of one fit: the incidence equations (7) over the planar elements and
+/// the key pair's epipolar constraint.
+#[derive(Clone, Copy, Debug)]
+struct Normals {
+    incidence: Normal,
+    key_pair: KeyPairEpipolar,
+}
+
 /// The reduced 4 x 4 system at the headings.
-fn reduced(normal: &Normal, theta: [f64; 2]) -> Matrix4<f64> {
+fn reduced(normal: &Normals, theta: [f64; 2]) -> Matrix4<f64> {
     let l = structure(theta[0], theta[1]);
-    l.transpose() * normal * l
+    let mut m = l.transpose() * normal.incidence * l;
+    let g = normal.key_pair.at(theta[0], false);
+    for r in 0..2 {
+        for c in 0..2 {
+            m[(r, c)] += g[(r, c)];
+        }
+    }
+    m
 }
 
 /// Eigenvalues (increasing) and the eigenvector of the smallest one of a symmetric 4 x 4 matrix.
@@ -115,24 +180,26 @@ fn smallest_eigen(m: &Matrix4<f64>) -> Option<(Vector4<f64>, Vector4<f64>)> {
 }
 
 /// The cost at the headings: the smallest eigenvalue of the reduced system.
-fn cost(normal: &Normal, theta: [f64; 2]) -> f64 {
+fn cost(normal: &Normals, theta: [f64; 2]) -> f64 {
     smallest_eigen(&reduced(normal, theta)).map_or(f64::INFINITY, |(v, _)| v[0])
 }
 
 /// The cost's gradient by the headings: for the unit eigenvector v of the smallest eigenvalue,
 /// d lambda / d theta_q = 2 (dL_q v)^T N (L v).
-fn gradient(normal: &Normal, theta: [f64; 2]) -> Option<[f64; 2]> {
+fn gradient(normal: &Normals, theta: [f64; 2]) -> Option<[f64; 2]> {
     let l = structure(theta[0], theta[1]);
-    let (_, v) = smallest_eigen(&(l.transpose() * normal * l))?;
-    let nlv = normal * (l * v);
+    let (_, v) = smallest_eigen(&reduced(normal, theta))?;
+    let nlv = normal.incidence * (l * v);
     let d2 = structure_of(Some(&rotation_derivative(theta[0])), None);
     let d3 = structure_of(None, Some(&rotation_derivative(theta[1])));
-    Some([2.0 * (d2 * v).dot(&nlv), 2.0 * (d3 * v).dot(&nlv)])
+    let a4 = Vector2::new(v[0], v[1]);
+    let key_pair = (a4.transpose() * normal.key_pair.at(theta[0], true) * a4)[0];
+    Some([2.0 * (d2 * v).dot(&nlv) + key_pair, 2.0 * (d3 * v).dot(&nlv)])
 }
 
 /// Newton search of the headings from `start` (exact gradient, Hessian by differences of the
 /// gradient, backtracking on the cost); returns the headings and their cost.
-fn search(normal: &Normal, start: [f64; 2]) -> ([f64; 2], f64) {
+fn search(normal: &Normals, start: [f64; 2]) -> ([f64; 2], f64) {
     let mut theta = start;
     let mut f = cost(normal, theta);
     let h = DIFF_RAD;
@@ -244,19 +311,23 @@ fn headings_of_linear_tensor(t: &Trifocal) -> Option<[f64; 2]> {
 
 /// Fits the planar-motion tensor to the triplets `indices`; `None` if degenerate.
 pub fn fit(problem: &TrifocalProblem<'_>, indices: &[usize]) -> Option<Fit<Trifocal>> {
-    let mut normal = Normal::zeros();
+    let mut normal = Normals {
+        incidence: Normal::zeros(),
+        key_pair: KeyPairEpipolar::default(),
+    };
     let (mut v1, mut v2, mut v3) = (Vec::new(), Vec::new(), Vec::new());
     for &n in indices {
         let [x1, x2, x3] = problem.triplet(n)?;
         for row in incidence_rows(x1, x2, x3) {
             let r = SMatrix::<f64, 12, 1>::from_fn(|q, _| row[PLANAR_ELEMENTS[q]]);
-            normal += r * r.transpose();
+            normal.incidence += r * r.transpose();
         }
+        normal.key_pair.push(x1, x2);
         v1.push(*x1);
         v2.push(*x2);
         v3.push(*x3);
     }
-    if normal.iter().any(|x| !x.is_finite()) {
+    if normal.incidence.iter().any(|x| !x.is_finite()) {
         return None;
     }
     // Starts: the headings of the 12-element fit, and those of the best rotations between the

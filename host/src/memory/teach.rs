@@ -6,7 +6,7 @@
 use super::{KeyImage, SegmentInfo, VisualMemory};
 use crate::camera::{Camera, CameraConfig};
 use crate::geometry::ransac::RansacOptions;
-use crate::geometry::{key_curvature_m_ki, MeasurementOptions, Ray};
+use crate::geometry::{key_curvature_m_ki, EstimatorKind, MeasurementOptions, Ray};
 use crate::vision::affine::{refine, AffineOptions};
 use crate::vision::corners::{detect_corners, CornerOptions};
 use crate::vision::frontend::{rad_per_px, RANSAC_THRESHOLD_PX};
@@ -298,15 +298,18 @@ fn chained_rays(camera: &Camera, keys: &[KeyImage], target: usize, depth: usize)
 }
 
 /// m_ki and spacing of every segment: the TT form from the triplet (I_i, I_(i-2), I_(i-1)) where
-/// it has enough common features, else the EG form from (I_(i-1), I_i).
+/// it has enough common features, else the EG form from (I_(i-1), I_i). The tensor is fitted with
+/// the 5 parameters of planar motion, as the replay's (method.md §3.2, §11): the 12-element linear
+/// fit gave single segments of a forward camera an m_ki of 0.18 where the arc's is -0.01, and the
+/// feedforward (17) turned the robot away by 0.25 rad over that segment.
 fn segments_of(camera: &Camera, keys: &[KeyImage]) -> Result<Vec<SegmentInfo>, TeachError> {
     let opts = MeasurementOptions {
+        estimator: EstimatorKind::PlanarMotion,
         ransac: Some(RansacOptions {
             threshold_rad: RANSAC_THRESHOLD_PX * rad_per_px(camera),
             max_iterations: 1000,
             ..RansacOptions::default()
         }),
-        ..MeasurementOptions::default()
     };
     (1..keys.len())
         .map(|i| {

@@ -6,6 +6,7 @@
 use super::accounting::{DirectionAccounting, LinkAccounting};
 use super::error::SimError;
 use super::estimator_figures::true_m;
+use super::frame_log::FrameRow;
 use super::link_faults::{FaultEvent, OutageTracker};
 use super::mcu::{Mcu, McuPort};
 use super::measure::measure;
@@ -407,10 +408,12 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             return;
         }
         let pose = self.plant.plant.pose();
+        let mut tracked = None;
         let (mut m, wall_ms, next) = match self.pixel_camera.as_mut() {
             Some(camera) => {
                 let f = camera.frame(&pose, target);
                 self.recorder.estimator.rendered(f.render_ms);
+                tracked = Some(f.replay.tracked);
                 (f.replay.measurement, f.measure_ms, f.replay.next)
             }
             None => {
@@ -441,6 +444,17 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             _ => None,
         };
         self.recorder.estimator.frame(&m, wall_ms, truth);
+        if let (Some(tracked), Some(key)) = (tracked, keys.get(i)) {
+            self.recorder.estimator.row(FrameRow::of(
+                self.recorder.elapsed_s(t_us),
+                &m,
+                tracked,
+                truth,
+                &pose,
+                &key.pose,
+                next.as_ref(),
+            ));
+        }
         m.age_us = u32::try_from(self.camera.latency_us).unwrap_or(u32::MAX);
         self.recorder.frame(&m);
         self.host
@@ -571,6 +585,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
                     .map(|e| (e.t_us, e.code)),
             ),
         };
+        let frame_rows = recorder.estimator.take_rows();
         let streamed = recorder.stream.take().map(|stream| stream.finish(&info));
         let (metrics, plot_series, trajectory) = match streamed {
             Some(done) => (done.metrics, done.plot_series, done.trajectory),
@@ -591,6 +606,7 @@ impl<'a, M: Mcu> ClosedLoop<'a, M> {
             segments: setup.memory.segments.clone(),
             key_odometry: setup.memory.odometry.clone(),
             switches: info.switches,
+            frames: frame_rows,
         }
     }
 }

@@ -8,6 +8,7 @@
 //! of the target's bearing. The wall times are the only figures of a run that are not
 //! deterministic for a seed ([`EstimatorFigures::without_wall_times`]).
 
+use super::frame_log::FrameRow;
 use crate::memory::replay::TrackingFigures;
 use serde::{Deserialize, Serialize};
 use vpf_protocol::Measurement;
@@ -23,6 +24,7 @@ pub struct EstimatorLog {
     m_error_abs_max: f64,
     m_compared: u64,
     render_ms: Vec<f64>,
+    rows: Vec<FrameRow>,
 }
 
 impl EstimatorLog {
@@ -40,6 +42,16 @@ impl EstimatorLog {
             self.m_error_abs_max = self.m_error_abs_max.max(e.abs());
             self.m_compared += 1;
         }
+    }
+
+    /// Keeps one frame's row of `frames.csv` (pixels mode).
+    pub fn row(&mut self, row: FrameRow) {
+        self.rows.push(row);
+    }
+
+    /// The rows kept so far, handed over (the log keeps none after).
+    pub fn take_rows(&mut self) -> Vec<FrameRow> {
+        std::mem::take(&mut self.rows)
     }
 
     /// Takes the wall time of rendering one frame (pixels mode) [ms].

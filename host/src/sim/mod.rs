@@ -40,6 +40,7 @@ pub mod accounting;
 pub mod closed_loop;
 pub mod error;
 pub mod estimator_figures;
+pub mod frame_log;
 pub mod link_faults;
 pub mod mcu;
 pub mod measure;

@@ -2,6 +2,7 @@
 //! Monte Carlo (per-run metrics, `summary.json`, the noise-sweep plot).
 
 use super::error::SimError;
+use super::frame_log::frames_csv;
 use super::metrics::{to_json, trajectory_csv};
 use super::montecarlo::{JobResult, Summary};
 use super::plots::{plot_noise_sweep, plot_run};
@@ -25,6 +26,9 @@ pub fn ensure_dir(dir: &Path) -> Result<(), SimError> {
         source,
     })
 }
+
+/// File name of the per-frame estimator rows of a pixels run.
+pub const FRAMES_FILE: &str = "frames.csv";
 
 /// File name of the per-tick records.
 pub const TRAJECTORY_FILE: &str = "trajectory.csv";
@@ -52,6 +56,11 @@ pub fn write_run(dir: &Path, world: &World, out: &RunOutput) -> Result<Vec<PathB
     let switch_plot = dir.join(SWITCH_PLOT);
     plot_switches(&switch_plot, &out.switches)?;
     let mut files = vec![metrics, traj, sw, keys];
+    if !out.frames.is_empty() {
+        let frames = dir.join(FRAMES_FILE);
+        write(&frames, &frames_csv(&out.frames))?;
+        files.push(frames);
+    }
     files.extend(super::plots::RUN_PLOTS.iter().map(|f| dir.join(f)));
     files.push(switch_plot);
     Ok(files)

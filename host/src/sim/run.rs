@@ -97,6 +97,8 @@ pub struct RunOutput {
     /// Where `trajectory.csv` was written as the run went ([`run_streaming`]), or why writing
     /// it failed; `None` when the records were kept in `records` instead.
     pub trajectory: Option<Result<std::path::PathBuf, String>>,
+    /// One row per camera frame of a pixels run (`frames.csv`); empty in the points mode.
+    pub frames: Vec<super::frame_log::FrameRow>,
 }
 
 /// Everything a run fixes before the loop starts: the seed, the taught memory and plan, the

@@ -23,3 +23,5 @@ pub mod track;
 
 #[cfg(test)]
 pub(crate) mod tests_tracking;
+#[cfg(test)]
+mod tests_near_key;

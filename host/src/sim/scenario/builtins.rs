@@ -27,6 +27,14 @@ pub const BUILTINS: &[(&str, &str)] = &[
         include_str!("../../../../scenarios/vpf-6.5-fisheye-pixels.toml"),
     ),
     (
+        "vpf-6.4-pixels",
+        include_str!("../../../../scenarios/vpf-6.4-pixels.toml"),
+    ),
+    (
+        "vpf-6.2-pixels",
+        include_str!("../../../../scenarios/vpf-6.2-pixels.toml"),
+    ),
+    (
         "paper-6.1-tt",
         include_str!("../../../../scenarios/paper-6.1-tt.toml"),
     ),
@@ -203,7 +211,9 @@ mod tests {
             [
                 "paper-6.4-pixels",
                 "paper-6.2-pixels",
-                "vpf-6.5-fisheye-pixels"
+                "vpf-6.5-fisheye-pixels",
+                "vpf-6.4-pixels",
+                "vpf-6.2-pixels"
             ]
         );
         for name in names {
@@ -224,7 +234,7 @@ mod tests {
 
     #[test]
     fn every_builtin_parses_and_builds() {
-        assert_eq!(BUILTINS.len(), 29);
+        assert_eq!(BUILTINS.len(), 31);
         assert_eq!(family_builtins().count(), 12);
         for (name, text) in BUILTINS {
             let s = Scenario::builtin(name).unwrap().unwrap();
