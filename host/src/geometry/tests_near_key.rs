@@ -39,8 +39,8 @@ fn walls() -> Setup {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let world = (0..300)
         .map(|_| {
-            let side = if rng.gen_bool(0.5) { 1.2 } else { -1.2 };
-            [side, rng.gen_range(0.5..6.0), rng.gen_range(-0.4..2.1)]
+            let side = if rng.random_bool(0.5) { 1.2 } else { -1.2 };
+            [side, rng.random_range(0.5..6.0), rng.random_range(-0.4..2.1)]
         })
         .collect();
     Setup {
@@ -59,7 +59,7 @@ fn ceiling() -> Setup {
     .unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let world = (0..200)
-        .map(|_| [rng.gen_range(-4.0..4.0), rng.gen_range(-5.0..4.0), 2.6])
+        .map(|_| [rng.random_range(-4.0..4.0), rng.random_range(-5.0..4.0), 2.6])
         .collect();
     Setup {
         camera,
@@ -83,7 +83,10 @@ fn views(s: &Setup, poses: &[Pose; 3], rng: &mut ChaCha8Rng) -> [Vec<Ray>; 3] {
     let noise = Normal::new(0.0, SIGMA_PX).unwrap();
     let mut out: [Vec<Ray>; 3] = Default::default();
     for w in &s.world {
-        let px = poses.map(|p| s.camera.project(&canonical_ray([p.x_m, p.y_m, p.phi_rad], *w)));
+        let px = poses.map(|p| {
+            s.camera
+                .project(&canonical_ray([p.x_m, p.y_m, p.phi_rad], *w))
+        });
         if let [Some(a), Some(b), Some(c)] = px {
             let lifted = [a, b, c].map(|p| {
                 let q = [p[0] + noise.sample(rng), p[1] + noise.sample(rng)];
@@ -127,16 +130,12 @@ fn worst_m_error(name: &str, s: &Setup, bound: f64) -> f64 {
                 );
             }
             assert!(
-                (f64::from(m.f2) - f2_true).abs() < 0.2 * s.spacing_m.recip() * 0.01 + 0.01,
+                (f64::from(m.f2) - f2_true).abs() < 0.02,
                 "{name} {past} m: f2 {} (true {f2_true})",
                 m.f2
             );
             let e = (f64::from(m.m) - m_true).abs();
-            assert!(
-                e < bound,
-                "{name} {past} m: m {} (true {m_true})",
-                m.m
-            );
+            assert!(e < bound, "{name} {past} m: m {} (true {m_true})", m.m);
             assert!(
                 usize::from(m.inliers) * 10 >= v[0].len() * 9,
                 "{name} {past} m: {} inliers of {}",
@@ -166,20 +165,26 @@ fn at_the_key_the_transfer_into_the_previous_key_rejects_true_triplets() {
         // The current camera exactly at the target key, turned by 0.03 rad.
         let mut p = poses(s.spacing_m, 0.0);
         p[2] = Pose::new(0.0, 0.0, 0.03);
-        let threshold = pixel_estimator_config(&s.camera, MeasurementKind::Tt, EstimatorKind::Planar)
-            .tt
-            .ransac
-            .map_or(0.0, |r| r.threshold_rad);
+        let threshold =
+            pixel_estimator_config(&s.camera, MeasurementKind::Tt, EstimatorKind::Planar)
+                .tt
+                .ransac
+                .map_or(0.0, |r| r.threshold_rad);
         let local = |q: &Pose| {
             let (x, y, ph) = (q.x_m, q.y_m, q.phi_rad);
             (-x * ph.cos() - y * ph.sin(), x * ph.sin() - y * ph.cos())
         };
         let (a, b) = (local(&p[1]), local(&p[2]));
-        let tensor = tensor_of_motion(p[1].phi_rad, p[2].phi_rad, &Vector4::new(a.0, a.1, b.0, b.1));
+        let tensor = tensor_of_motion(
+            p[1].phi_rad,
+            p[2].phi_rad,
+            &Vector4::new(a.0, a.1, b.0, b.1),
+        );
         let v = views(&s, &p, &mut ChaCha8Rng::seed_from_u64(9));
         let n = v[0].len();
         let within = |f: &dyn Fn(usize) -> f64| (0..n).filter(|&k| f(k) < threshold).count();
-        let to_current = within(&|k| tensor.transfer_to_current_residual_rad(&v[0][k], &v[1][k], &v[2][k]));
+        let to_current =
+            within(&|k| tensor.transfer_to_current_residual_rad(&v[0][k], &v[1][k], &v[2][k]));
         let symmetric = within(&|k| tensor.transfer_residual_rad(&v[0][k], &v[1][k], &v[2][k]));
         eprintln!("at the key: {to_current} / {symmetric} of {n} within the threshold");
         assert!(to_current * 100 >= n * 95, "{to_current} of {n}");

@@ -194,7 +194,10 @@ fn gradient(normal: &Normals, theta: [f64; 2]) -> Option<[f64; 2]> {
     let d3 = structure_of(None, Some(&rotation_derivative(theta[1])));
     let a4 = Vector2::new(v[0], v[1]);
     let key_pair = (a4.transpose() * normal.key_pair.at(theta[0], true) * a4)[0];
-    Some([2.0 * (d2 * v).dot(&nlv) + key_pair, 2.0 * (d3 * v).dot(&nlv)])
+    Some([
+        2.0 * (d2 * v).dot(&nlv) + key_pair,
+        2.0 * (d3 * v).dot(&nlv),
+    ])
 }
 
 /// Newton search of the headings from `start` (exact gradient, Hessian by differences of the

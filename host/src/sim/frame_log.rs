@@ -124,7 +124,10 @@ mod tests {
         assert!((row.target_right_m + 0.1).abs() < 1e-12);
         let text = frames_csv(&[row]);
         let line = text.lines().nth(1).unwrap_or_default();
-        assert!(line.starts_with("2.500,4,false,degenerate,0,120,"), "{line}");
+        assert!(
+            line.starts_with("2.500,4,false,degenerate,0,120,"),
+            "{line}"
+        );
         assert!(line.ends_with(",0.1000,-0.1000,"), "{line}");
     }
 }

@@ -22,6 +22,6 @@ pub mod render;
 pub mod track;
 
 #[cfg(test)]
-pub(crate) mod tests_tracking;
-#[cfg(test)]
 mod tests_near_key;
+#[cfg(test)]
+pub(crate) mod tests_tracking;

@@ -11,7 +11,7 @@ use crate::vision::track::{SegmentTracker, SegmentTrackerOptions};
 use vpf_protocol::MeasurementKind;
 
 #[test]
-fn near_key_experiment() {
+fn rendered_frames_measure_valid_tt_within_six_centimetres_of_the_key() {
     let calib = CameraConfig {
         intrinsics: CameraIntrinsics::new(200.0, 200.0, 159.5, 119.5, 0.0),
         width_px: 320,
@@ -44,18 +44,33 @@ fn near_key_experiment() {
         SegmentTrackerOptions::default(),
     );
     let (target, previous) = (taught(12), taught(6));
-    let new = pixel_estimator_config(&cam, MeasurementKind::Tt, EstimatorKind::Planar);
-    let old = pixel_estimator_config(&cam, MeasurementKind::Tt, EstimatorKind::PlanarLinear);
-    for k in 0..37 {
+    let cfg = pixel_estimator_config(&cam, MeasurementKind::Tt, EstimatorKind::Planar);
+    // From 0.34 m before the target key to 0.06 m past it, 3 cm to the right, turned 0.02 rad.
+    let mut checked = 0;
+    for k in 0..41 {
         let ahead = 0.34 - 0.01 * k as f64;
         let pose = Pose::new(0.03, target.y_m - ahead, 0.02);
         let px = tracker.advance(&view.render(&pose)).unwrap();
+        if ahead.abs() > 0.061 {
+            continue;
+        }
         let m_true = true_m(MeasurementKind::Tt, &previous, &target, &pose).unwrap();
-        let a = measure_pixels(&cam, &new, 2, &px).measurement;
-        let b = measure_pixels(&cam, &old, 2, &px).measurement;
-        eprintln!(
-            "ahead {ahead:+.2}: n {} true {m_true:.4} | new {:?} {} m {:.4} f2 {:.4} | old {:?} {} m {:.4} f2 {:.4}",
-            px.len(), a.flags, a.inliers, a.m, a.f2, b.flags, b.inliers, b.m, b.f2
+        let m = measure_pixels(&cam, &cfg, 2, &px).measurement;
+        assert!(m.flags.is_valid(), "{ahead:+.2} m ahead: {m:?}");
+        if ahead.abs() > 0.005 {
+            assert_eq!(m.f2 < 0.0, ahead > 0.0, "{ahead:+.2} m ahead: f2 {}", m.f2);
+        }
+        // Measured: at most 0.0016 from the truth within 0.06 m of the key.
+        assert!(
+            (f64::from(m.m) - m_true).abs() < 0.006,
+            "{ahead:+.2} m ahead: m {} (true {m_true})",
+            m.m
         );
+        assert!(
+            usize::from(m.inliers) * 10 >= px.len() * 9,
+            "{ahead:+.2}: {m:?}"
+        );
+        checked += 1;
     }
+    assert_eq!(checked, 13);
 }
