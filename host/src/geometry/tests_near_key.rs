@@ -40,7 +40,11 @@ fn walls() -> Setup {
     let world = (0..300)
         .map(|_| {
             let side = if rng.random_bool(0.5) { 1.2 } else { -1.2 };
-            [side, rng.random_range(0.5..6.0), rng.random_range(-0.4..2.1)]
+            [
+                side,
+                rng.random_range(0.5..6.0),
+                rng.random_range(-0.4..2.1),
+            ]
         })
         .collect();
     Setup {
@@ -59,7 +63,13 @@ fn ceiling() -> Setup {
     .unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let world = (0..200)
-        .map(|_| [rng.random_range(-4.0..4.0), rng.random_range(-5.0..4.0), 2.6])
+        .map(|_| {
+            [
+                rng.random_range(-4.0..4.0),
+                rng.random_range(-5.0..4.0),
+                2.6,
+            ]
+        })
         .collect();
     Setup {
         camera,
@@ -187,6 +197,20 @@ fn at_the_key_the_transfer_into_the_previous_key_rejects_true_triplets() {
             within(&|k| tensor.transfer_to_current_residual_rad(&v[0][k], &v[1][k], &v[2][k]));
         let symmetric = within(&|k| tensor.transfer_residual_rad(&v[0][k], &v[1][k], &v[2][k]));
         eprintln!("at the key: {to_current} / {symmetric} of {n} within the threshold");
+        // The planar-motion fit itself stays determined there (the key pair's epipolar
+        // constraint fixes the previous key's position, which (7) leaves to the noise).
+        let direct = super::MeasurementOptions {
+            estimator: EstimatorKind::PlanarMotion,
+            ransac: None,
+        };
+        let tt = super::tt_measurement(&v[0], &v[1], &v[2], &direct).unwrap();
+        let m_true = true_m(MeasurementKind::Tt, &p[1], &p[0], &p[2]).unwrap();
+        eprintln!(
+            "at the key: m {:.4} (true {m_true:.4}), f2 {:.4}, conditioning {:.2e}",
+            tt.m, tt.f2, tt.conditioning.next_over_largest
+        );
+        assert!(tt.conditioning.next_over_largest > 0.05, "{tt:?}");
+        assert!(tt.f2.abs() < 0.02 && (tt.m - m_true).abs() < 0.02, "{tt:?}");
         assert!(to_current * 100 >= n * 95, "{to_current} of {n}");
         assert!(symmetric * 2 < n, "{symmetric} of {n}");
     }

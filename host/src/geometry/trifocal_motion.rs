@@ -38,6 +38,11 @@ const POLISH_RAD: f64 = 1e-6;
 /// The search stops when a step is shorter than this [rad].
 const TOLERANCE_RAD: f64 = 1e-10;
 
+/// Weight of the key pair's epipolar equation against a triplet's 4 incidence equations. It
+/// matters only where those lose rank (the current camera at the target key); at 1 it moved the
+/// forward camera's RMS m error in `vpf bench accuracy` from 0.0199 to 0.0226, at 0.1 to 0.0205.
+const KEY_PAIR_WEIGHT: f64 = 0.1;
+
 /// The 12 x 12 normal matrix of the incidence equations (7) over the planar elements.
 type Normal = SMatrix<f64, 12, 12>;
 /// L(theta): the 12 planar elements as a linear map of p = (a4_x, a4_z, b4_x, b4_z).
@@ -139,7 +144,7 @@ impl KeyPairEpipolar {
                 } else {
                     w[a] * w[b]
                 };
-                out += self.blocks[a][b] * k;
+                out += self.blocks[a][b] * (k * KEY_PAIR_WEIGHT);
             }
         }
         out
