@@ -106,6 +106,13 @@ pub fn rad_per_px(camera: &Camera) -> f64 {
 /// pixel, so 2 px separates them from wrong tracks with a margin.
 pub const RANSAC_THRESHOLD_PX: f64 = 2.0;
 
+/// Fewest inliers of a consensus from pixels, as a fraction of the tracked triplets (the absolute
+/// floor is `min_inliers`). In the sharpest bend of the 6.2 loop (key 19) about half the tracks of
+/// a segment's first metres are wrong, and at RANSAC's default of one half the measurement came
+/// and went with the tracks; at 0.3 RANSAC's 1000 samples still draw an all-inlier minimal
+/// sample with a probability of 1 - (1 - 0.3^3)^1000, above 0.999.
+pub const PIXEL_MIN_INLIER_FRACTION: f64 = 0.3;
+
 /// Estimator settings for tracked features seen by `camera`: `kind` and `estimator` as given,
 /// RANSAC on with a threshold of [`RANSAC_THRESHOLD_PX`] converted to an angle.
 pub fn pixel_estimator_config(
@@ -116,6 +123,7 @@ pub fn pixel_estimator_config(
     let ransac = RansacOptions {
         threshold_rad: RANSAC_THRESHOLD_PX * rad_per_px(camera),
         max_iterations: 1000,
+        min_inlier_fraction: PIXEL_MIN_INLIER_FRACTION,
         ..RansacOptions::default()
     };
     let opts = MeasurementOptions {
