@@ -4,7 +4,7 @@
 //! to the path, on enough inliers, with m near the truth; with the key-crossing switch its
 //! segments end at their key images, on TT measurements valid at and past them.
 
-use vpf_host::sim::run::{run, RunOptions, World};
+use vpf_host::sim::run::{run, RunOptions, RunOutput, World};
 use vpf_host::sim::scenario::Scenario;
 use vpf_protocol::SwitchTiming;
 
@@ -14,19 +14,24 @@ fn world() -> World {
     World::build(&scenario, &base).unwrap_or_else(|e| panic!("{e}"))
 }
 
-#[test]
-fn a_short_route_from_pixels_completes_close_to_the_path() {
-    let world = world();
-    assert!(world.pixels.is_some());
-    let started = std::time::Instant::now();
-    let out = run(
-        &world,
+/// One run of `world` on seed 1.
+fn run_seed_1(world: &World) -> RunOutput {
+    run(
+        world,
         &RunOptions {
             seed: Some(1),
             ..RunOptions::default()
         },
     )
-    .unwrap_or_else(|e| panic!("{e}"));
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn a_short_route_from_pixels_completes_close_to_the_path() {
+    let world = world();
+    assert!(world.pixels.is_some());
+    let started = std::time::Instant::now();
+    let out = run_seed_1(&world);
     let m = &out.metrics;
     let e = &m.estimator;
     eprintln!(
@@ -77,14 +82,7 @@ fn from_pixels_the_segments_end_by_key_crossing() {
     scenario.controller.switch_timing = Some(SwitchTiming::KeyCrossing);
     scenario.controller.reference_fraction = Some(0.5);
     let world = World::build(&scenario, &base).unwrap_or_else(|e| panic!("{e}"));
-    let out = run(
-        &world,
-        &RunOptions {
-            seed: Some(1),
-            ..RunOptions::default()
-        },
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
+    let out = run_seed_1(&world);
     let m = &out.metrics;
     let sw = &m.switches;
     let near: Vec<_> = out

@@ -22,6 +22,8 @@ pub mod render;
 pub mod track;
 
 #[cfg(test)]
+mod test_support;
+#[cfg(test)]
 mod tests_near_key;
 #[cfg(test)]
 pub(crate) mod tests_tracking;

@@ -1,50 +1,20 @@
 //! The TT measurement from rendered frames at and around the target key image (method.md §3.2,
 //! §11): valid, f2 of the right sign and m near the truth within 0.06 m either side of the key.
 
-use crate::camera::{Camera, CameraConfig, CameraIntrinsics, Mounting};
 use crate::geometry::planar_pose::{true_m, Pose};
 use crate::geometry::EstimatorKind;
-use crate::memory::teach::{teach, TeachFrame, TeachOptions};
 use crate::vision::frontend::{measure_pixels, pixel_estimator_config};
-use crate::vision::render::BoxRoom;
-use crate::vision::track::{SegmentTracker, SegmentTrackerOptions};
+use crate::vision::test_support::{taught_pose, taught_room};
+use crate::vision::track::SegmentTrackerOptions;
 use vpf_protocol::MeasurementKind;
 
 #[test]
 fn rendered_frames_measure_valid_tt_within_six_centimetres_of_the_key() {
-    let calib = CameraConfig {
-        intrinsics: CameraIntrinsics::new(200.0, 200.0, 159.5, 119.5, 0.0),
-        width_px: 320,
-        height_px: 240,
-        mounting: Mounting::Forward,
-    };
-    let cam = Camera::from_config(&calib).unwrap();
-    let room = BoxRoom::default();
-    let view = room.view(&cam);
-    let taught = |i: usize| Pose::new(0.0, -4.0 + 0.05 * i as f64, 0.0);
-    let frames = (0..13).map(|i| {
-        Ok::<_, String>(TeachFrame {
-            name: format!("{i}"),
-            image: view.render(&taught(i)),
-            odometry_m: None,
-        })
-    });
-    let o = TeachOptions {
-        min_tracked_fraction: 0.0,
-        max_spacing_frames: 6,
-        ..TeachOptions::default()
-    };
-    let memory = teach(calib, frames, &o, |_| {}).unwrap();
-    let (t_px, p_px) = memory.segment_matches(2);
-    let mut tracker = SegmentTracker::new(
-        &memory.keys[2].image,
-        &memory.keys[1].image,
-        t_px,
-        p_px,
-        SegmentTrackerOptions::default(),
-    );
-    let (target, previous) = (taught(12), taught(6));
-    let cfg = pixel_estimator_config(&cam, MeasurementKind::Tt, EstimatorKind::Planar);
+    let taught = taught_room();
+    let (cam, view) = (&taught.cam, taught.room.view(&taught.cam));
+    let mut tracker = taught.tracker(SegmentTrackerOptions::default());
+    let (target, previous) = (taught_pose(12), taught_pose(6));
+    let cfg = pixel_estimator_config(cam, MeasurementKind::Tt, EstimatorKind::Planar);
     // From 0.34 m before the target key to 0.06 m past it, 3 cm to the right, turned 0.02 rad.
     let mut checked = 0;
     for k in 0..41 {
@@ -55,7 +25,7 @@ fn rendered_frames_measure_valid_tt_within_six_centimetres_of_the_key() {
             continue;
         }
         let m_true = true_m(MeasurementKind::Tt, &previous, &target, &pose).unwrap();
-        let m = measure_pixels(&cam, &cfg, 2, &px).measurement;
+        let m = measure_pixels(cam, &cfg, 2, &px).measurement;
         assert!(m.flags.is_valid(), "{ahead:+.2} m ahead: {m:?}");
         if ahead.abs() > 0.005 {
             assert_eq!(m.f2 < 0.0, ahead > 0.0, "{ahead:+.2} m ahead: f2 {}", m.f2);

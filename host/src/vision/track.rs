@@ -177,58 +177,24 @@ impl SegmentTracker {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::camera::{Camera, CameraConfig, CameraIntrinsics, Mounting};
     use crate::geometry::planar_pose::true_m;
     use crate::geometry::planar_pose::Pose;
     use crate::geometry::EstimatorKind;
-    use crate::memory::teach::{teach, TeachFrame, TeachOptions};
     use crate::vision::frontend::{measure_pixels, pixel_estimator_config};
-    use crate::vision::render::BoxRoom;
+    use crate::vision::test_support::{taught_pose, taught_room};
     use vpf_protocol::MeasurementKind;
 
     #[test]
     fn a_replay_off_the_taught_path_measures_m_near_the_truth_all_along_the_segment() {
-        let calib = CameraConfig {
-            intrinsics: CameraIntrinsics::new(200.0, 200.0, 159.5, 119.5, 0.0),
-            width_px: 320,
-            height_px: 240,
-            mounting: Mounting::Forward,
-        };
-        let cam = Camera::from_config(&calib).unwrap();
-        let room = BoxRoom::default();
-        let view = room.view(&cam);
-        let taught = |i: usize| Pose {
-            x_m: 0.0,
-            y_m: -4.0 + 0.05 * i as f64,
-            phi_rad: 0.0,
-        };
-        let frames = (0..13).map(|i| {
-            Ok::<_, String>(TeachFrame {
-                name: format!("{i}"),
-                image: view.render(&taught(i)),
-                odometry_m: None,
-            })
+        let taught = taught_room();
+        let (cam, view) = (&taught.cam, taught.room.view(&taught.cam));
+        assert_eq!(taught.memory.keys.len(), 3);
+        let mut tracker = taught.tracker(SegmentTrackerOptions {
+            reanchor_every_frames: 4,
+            ..SegmentTrackerOptions::default()
         });
-        let o = TeachOptions {
-            min_tracked_fraction: 0.0,
-            max_spacing_frames: 6,
-            ..TeachOptions::default()
-        };
-        let memory = teach(calib, frames, &o, |_| {}).unwrap();
-        assert_eq!(memory.keys.len(), 3);
-        let (t_px, p_px) = memory.segment_matches(2);
-        let mut tracker = SegmentTracker::new(
-            &memory.keys[2].image,
-            &memory.keys[1].image,
-            t_px,
-            p_px,
-            SegmentTrackerOptions {
-                reanchor_every_frames: 4,
-                ..SegmentTrackerOptions::default()
-            },
-        );
-        let (target, previous) = (taught(12), taught(6));
-        let cfg = pixel_estimator_config(&cam, MeasurementKind::Tt, EstimatorKind::Planar);
+        let (target, previous) = (taught_pose(12), taught_pose(6));
+        let cfg = pixel_estimator_config(cam, MeasurementKind::Tt, EstimatorKind::Planar);
         // Replay 6 cm to the right of the taught path, turned slightly, from key 1 towards key 2.
         let mut worst: f64 = 0.0;
         for k in 0..12 {
@@ -244,7 +210,7 @@ mod tests {
                 px.len(),
                 tracker.features()
             );
-            let est = measure_pixels(&cam, &cfg, 2, &px);
+            let est = measure_pixels(cam, &cfg, 2, &px);
             assert!(est.measurement.flags.is_valid(), "frame {k}: {est:?}");
             let m_true = true_m(MeasurementKind::Tt, &previous, &target, &pose).unwrap();
             worst = worst.max((f64::from(est.measurement.m) - m_true).abs());
